@@ -1,0 +1,137 @@
+#include "calibration/ModelConfig.hpp"
+
+#include <cstdio>
+#include <sstream>
+#include <sys/stat.h>
+
+#include "core/AtomicFile.hpp"
+#include "core/Error.hpp"
+#include "core/Geometry.hpp"
+#include "core/Yaml.hpp"
+
+namespace rangenav {
+
+std::vector<std::string> profileNames() { return {"perceptron5000-paper", "segcomp-perceptron"}; }
+
+bool isProfileName(const std::string& name) {
+  for (const auto& n : profileNames())
+    if (n == name) return true;
+  return false;
+}
+
+ScannerParams profile(const std::string& name) {
+  ScannerParams p;
+  p.model = ModelKind::Mirror;
+  p.rows = 512;
+  p.cols = 512;
+  p.h1_m = 0.030;
+  p.h2_m = 0.055;
+  p.l_m = -0.055;
+  p.facet_slope = deg2rad(45.0);
+  p.nod_angle = deg2rad(45.0);
+  p.range_bits = 12;
+  if (name == "perceptron5000-paper") {  // paper §2.3.3
+    p.h_fov = deg2rad(61.03);
+    p.v_fov = deg2rad(37.68);
+    p.h_offset = deg2rad(-3.89);
+    p.v_offset = deg2rad(-1.05);
+    p.standoff_units = 656.0;
+    p.range_unit_m = 0.0020644;
+    p.angle_step = AngleStep::Intervals;
+  } else if (name == "segcomp-perceptron") {  // USF SegComp conversion code
+    p.h_fov = deg2rad(51.65);
+    p.v_fov = deg2rad(36.73);
+    p.h_offset = 0.0;
+    p.v_offset = 0.0;
+    p.standoff_units = 830.3;
+    p.range_unit_m = 0.0020236;
+    p.angle_step = AngleStep::Pixels;
+  } else {
+    throw ConfigError("unknown scanner profile '" + name + "' (expected perceptron5000-paper or segcomp-perceptron)");
+  }
+  p.profile = name;
+  return p;
+}
+
+ScannerParams parseModelYaml(const std::string& text, const std::string& where) {
+  const YAML::Node root = loadYamlString(text, where);
+  if (!root || root.IsNull()) throw ConfigError(where + ": empty model file");
+  YamlMap m(root, where);
+  const bool has_profile = m.has("profile");
+  ScannerParams p;
+  if (has_profile) {
+    const std::string name = m.getString("profile");
+    if (!isProfileName(name))
+      throw ConfigError(m.place("profile") + ": unknown profile '" + name +
+                        "' (expected perceptron5000-paper or segcomp-perceptron)");
+    p = profile(name);
+  }
+  auto num = [&](const char* key, double current) {
+    if (!has_profile && !m.has(key)) return m.getDouble(key);  // throws "missing key"
+    return m.getDouble(key, current);
+  };
+  auto integer = [&](const char* key, int current) {
+    if (!has_profile && !m.has(key)) return m.getInt(key);
+    return m.getInt(key, current);
+  };
+  p.model = modelKindFromString(m.getString("model", "mirror"), m.place("model"));
+  p.rows = integer("rows", p.rows);
+  p.cols = integer("cols", p.cols);
+  p.h_fov = deg2rad(num("h_fov_deg", rad2deg(p.h_fov)));
+  p.v_fov = deg2rad(num("v_fov_deg", rad2deg(p.v_fov)));
+  p.h_offset = deg2rad(num("h_offset_deg", rad2deg(p.h_offset)));
+  p.v_offset = deg2rad(num("v_offset_deg", rad2deg(p.v_offset)));
+  p.standoff_units = num("standoff_units", p.standoff_units);
+  p.range_unit_m = num("range_unit_m", p.range_unit_m);
+  p.h1_m = num("h1_m", p.h1_m);
+  p.h2_m = num("h2_m", p.h2_m);
+  // l defaults to -h2 (paper footnote 2) when neither the file nor a profile gives it.
+  p.l_m = m.has("l_m") ? m.getDouble("l_m") : (has_profile ? p.l_m : -p.h2_m);
+  m.accept("l_m");
+  p.facet_slope = deg2rad(num("facet_slope_deg", rad2deg(p.facet_slope)));
+  p.nod_angle = deg2rad(num("nod_angle_deg", rad2deg(p.nod_angle)));
+  if (!has_profile && !m.has("angle_step")) m.getString("angle_step");  // throws "missing key"
+  p.angle_step = angleStepFromString(m.getString("angle_step", toString(p.angle_step)), m.place("angle_step"));
+  p.range_bits = integer("range_bits", p.range_bits);
+  m.finish();
+  validate(p, where);
+  return p;
+}
+
+ScannerParams loadModelFile(const std::string& path) { return parseModelYaml(readFile(path), path); }
+
+ScannerParams loadModel(const std::string& path_or_profile) {
+  struct stat st {};
+  if (::stat(path_or_profile.c_str(), &st) != 0 && isProfileName(path_or_profile)) return profile(path_or_profile);
+  if (::stat(path_or_profile.c_str(), &st) != 0)
+    throw ConfigError(path_or_profile + ": no such model file or built-in profile (profiles: perceptron5000-paper, segcomp-perceptron)");
+  return loadModelFile(path_or_profile);
+}
+
+std::string modelToYaml(const ScannerParams& p) {
+  std::ostringstream o;
+  o.precision(17);
+  o << "# rangenav scanner model (keys: paper-notes.md section 3)\n";
+  o << "model: " << toString(p.model) << "\n";
+  if (!p.profile.empty()) o << "profile: " << p.profile << "\n";
+  o << "rows: " << p.rows << "\n"
+    << "cols: " << p.cols << "\n"
+    << "h_fov_deg: " << rad2deg(p.h_fov) << "\n"
+    << "v_fov_deg: " << rad2deg(p.v_fov) << "\n"
+    << "h_offset_deg: " << rad2deg(p.h_offset) << "\n"
+    << "v_offset_deg: " << rad2deg(p.v_offset) << "\n"
+    << "standoff_units: " << p.standoff_units << "\n"
+    << "range_unit_m: " << p.range_unit_m << "\n"
+    << "h1_m: " << p.h1_m << "\n"
+    << "h2_m: " << p.h2_m << "\n"
+    << "l_m: " << p.l_m << "\n"
+    << "facet_slope_deg: " << rad2deg(p.facet_slope) << "\n"
+    << "nod_angle_deg: " << rad2deg(p.nod_angle) << "\n"
+    << "angle_step: " << toString(p.angle_step) << "\n"
+    << "range_bits: " << p.range_bits << "\n";
+  return o.str();
+}
+
+void saveModelFile(const ScannerParams& p, const std::string& path) { writeFileAtomically(path, modelToYaml(p)); }
+
+}  // namespace rangenav

@@ -1,0 +1,62 @@
+#include "core/AtomicFile.hpp"
+
+#include <atomic>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "core/Error.hpp"
+
+namespace rangenav {
+
+std::string temporaryPathFor(const std::string& target) {
+  static std::atomic<unsigned> counter{0};
+  return target + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
+}
+
+void writeAtomically(const std::string& target, const std::function<void(const std::string&)>& write) {
+  const std::string tmp = temporaryPathFor(target);
+  try {
+    write(tmp);
+  } catch (...) {
+    std::remove(tmp.c_str());
+    throw;
+  }
+  if (std::rename(tmp.c_str(), target.c_str()) != 0) {
+    const std::string why = std::strerror(errno);
+    std::remove(tmp.c_str());
+    throw IoError(target + ": cannot create file (" + why + ")");
+  }
+}
+
+void writeFileAtomically(const std::string& target, const std::string& bytes) {
+  writeAtomically(target, [&](const std::string& tmp) {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw IoError(target + ": cannot open for writing (" + std::strerror(errno) + ")");
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    out.close();
+    if (!out) throw IoError(target + ": write failed");
+  });
+}
+
+void requireRegularFile(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) throw InputError(path + ": no such file");
+  if (S_ISDIR(st.st_mode)) throw InputError(path + ": is a directory, expected a file");
+  if (!S_ISREG(st.st_mode)) throw InputError(path + ": not a regular file");
+}
+
+std::string readFile(const std::string& path) {
+  requireRegularFile(path);
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot open for reading");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+}  // namespace rangenav

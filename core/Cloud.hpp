@@ -1,0 +1,25 @@
+#pragma once
+/// \file Cloud.hpp
+/// A calibrated, organized point cloud in the scanner frame, free of PCL so the model and
+/// simulator stay light. Invalid pixels hold NaN coordinates. Layout matches the first four
+/// floats of pcl::PointXYZI's data so that conversion is a plain copy per point.
+#include <cstddef>
+#include <vector>
+
+namespace rangenav {
+
+struct CloudPoint {
+  float x, y, z;      ///< [m], scanner frame (x along the nodding-mirror axis, y up, z out)
+  float intensity;    ///< sensor intensity, NaN when the image had none
+};
+
+struct OrganizedCloud {
+  int rows = 0;
+  int cols = 0;
+  std::vector<CloudPoint> points;  ///< rows*cols, row-major; NaN x/y/z where invalid
+
+  std::size_t size() const { return points.size(); }
+  std::size_t validCount() const;
+};
+
+}  // namespace rangenav
