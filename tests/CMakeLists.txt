@@ -7,9 +7,13 @@ function(rangenav_add_test name)
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main rangenav_warnings)
   target_compile_definitions(${name} PRIVATE RANGENAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "RANGENAV_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120
+    PROPERTIES ENVIRONMENT "RANGENAV_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endfunction()
 
-rangenav_add_test(test_calibration_model
-  SOURCES calibration/test_scanner_model.cpp calibration/test_model_config.cpp
-  LIBS rangenav::calibration)
+# One folder of tests per library; each folder's CMakeLists.txt is owned by that library's authors.
+foreach(dir core calibration sim io filters mapping planning pipeline apps)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()
