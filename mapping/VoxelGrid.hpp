@@ -1,0 +1,265 @@
+#pragma once
+/// \file VoxelGrid.hpp
+/// A bounded 3-D occupancy grid (unknown / empty / occupied) in the world frame, filled from
+/// calibrated scans by carving every beam from its origin to its hit with an exact 3-D voxel
+/// traversal (Amanatides & Woo 1987). Flat arrays, no per-voxel allocation, plain C++ and Eigen.
+///
+/// Geometry. Voxel (i, j, k) covers the half-open box
+///   [origin.x + i*res, origin.x + (i+1)*res) x [.. j ..) x [.. k ..)
+/// so every point of the world box belongs to exactly one voxel (floor convention). Choose the
+/// origin as a multiple of the resolution to share the grid of OctoMap (whose voxel keys are
+/// floor(coordinate / res)).
+///
+/// Fusion rule (the one OctoMap's insertPointCloud applies, so both maps can be compared):
+/// - within one scan every voxel receives at most one update: "hit" if at least one beam of the
+///   scan ends in it (occupied wins inside a scan), otherwise "miss" if at least one beam of the
+///   scan passes through it; the voxel holding a beam's origin is carved too, unless the beam
+///   ends there;
+/// - across scans the updates add up as log-odds, clamped to [clamp_min, clamp_max] after
+///   every update;
+/// - a voxel is Unknown until its first update, then Occupied if its log-odds is
+///   >= occupied_threshold, Empty otherwise.
+/// Beams whose point or origin is not finite (NaN: no return) are skipped. Beams longer than
+/// max_range_m are carved up to max_range_m (the voxel holding that truncated end included) and
+/// produce no hit. Beams are clipped to the world box: the part inside is carved, and a hit
+/// outside the box is dropped.
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "core/Cloud.hpp"
+
+namespace rangenav {
+
+enum class VoxelState : std::uint8_t { Unknown = 0, Empty = 1, Occupied = 2 };
+
+/// Parameters of a VoxelGrid. The update defaults are OctoMap's (log-odds of p = 0.7 / 0.4,
+/// clamping at p = 0.12 / 0.97, threshold p = 0.5).
+struct VoxelGridConfig {
+  Eigen::Vector3d origin_m = Eigen::Vector3d::Zero();      ///< [m] min corner of voxel (0,0,0), world frame
+  Eigen::Vector3d size_m = Eigen::Vector3d(10.0, 10.0, 3.0);  ///< [m] extent of the world box; voxels per axis = ceil(size/res)
+  double resolution_m = 0.05;                               ///< [m] voxel edge
+  float hit_log_odds = 0.85f;                               ///< [log-odds] added to a voxel a beam of the scan ends in (> 0)
+  float miss_log_odds = -0.4f;                              ///< [log-odds] added to a voxel beams only pass through (< 0)
+  float clamp_min_log_odds = -2.0f;                         ///< [log-odds] lower clamp (< 0)
+  float clamp_max_log_odds = 3.5f;                          ///< [log-odds] upper clamp (> 0)
+  float occupied_threshold_log_odds = 0.0f;                 ///< [log-odds] occupied if log-odds >= this
+  std::size_t max_voxels = 300'000'000;                     ///< refuse grids larger than this (8 bytes per voxel)
+};
+
+/// Throws ConfigError naming `where` and the offending key when a value is out of range.
+void validate(const VoxelGridConfig& cfg, const char* where = "VoxelGridConfig");
+
+/// Options of one scan insertion.
+struct ScanInsertOptions {
+  double max_range_m = std::numeric_limits<double>::infinity();  ///< [m] beams longer than this are carved up to it, no hit
+};
+
+/// What one insertion did.
+struct ScanInsertResult {
+  std::size_t beams = 0;             ///< points offered
+  std::size_t skipped_invalid = 0;   ///< point or origin not finite (no return)
+  std::size_t truncated = 0;         ///< longer than max_range_m: carved up to it, no hit
+  std::size_t outside_box = 0;       ///< beams that do not touch the world box at all
+  std::size_t hits = 0;              ///< beams whose hit lies inside the box
+  std::size_t voxels_traversed = 0;  ///< voxel visits of the traversals (with repeats across beams)
+  std::size_t voxels_hit = 0;        ///< distinct voxels updated as hit
+  std::size_t voxels_missed = 0;     ///< distinct voxels updated as miss
+};
+
+/// Voxel counts per state.
+struct VoxelStateCounts {
+  std::size_t unknown = 0;
+  std::size_t empty = 0;
+  std::size_t occupied = 0;
+};
+
+/// Exact voxel traversal of the segment q0 -> q1 given in grid units (voxel (i,j,k) is the unit
+/// cube [i,i+1) x [j,j+1) x [k,k+1)), clipped to the box [0,dims). Calls
+/// visit(i, j, k, linear_index) for every voxel that holds at least one point of the clipped
+/// segment, in order along the segment, each once; linear_index = i + dims.x*(j + dims.y*k).
+/// Where the segment crosses several voxel faces at once (an edge or corner), the half-open
+/// convention decides: axes stepping up change voxel at the crossing, axes stepping down just
+/// after it, so a corner crossing visits the voxel that owns the corner point too.
+/// Returns false (and visits nothing) when the segment misses the box or is not finite;
+/// `end_inside` tells whether q1 lies in the box (then the last voxel visited holds q1).
+template <class Visit>
+bool traverseGridSegment(const Eigen::Vector3d& q0, const Eigen::Vector3d& q1, const Eigen::Vector3i& dims,
+                         Visit&& visit, bool* end_inside = nullptr);
+
+class VoxelGrid {
+public:
+  /// Validates the configuration (ConfigError) and allocates the grid, all voxels Unknown.
+  explicit VoxelGrid(const VoxelGridConfig& cfg);
+
+  const VoxelGridConfig& config() const { return cfg_; }
+  const Eigen::Vector3i& dims() const { return dims_; }            ///< voxels per axis
+  double resolution() const { return cfg_.resolution_m; }          ///< [m]
+  const Eigen::Vector3d& origin() const { return cfg_.origin_m; }  ///< [m]
+  std::size_t voxelCount() const { return voxels_.size(); }
+  std::uint32_t scansInserted() const { return scans_; }
+
+  bool inside(const Eigen::Vector3i& v) const {
+    return v.x() >= 0 && v.y() >= 0 && v.z() >= 0 && v.x() < dims_.x() && v.y() < dims_.y() && v.z() < dims_.z();
+  }
+  std::size_t index(const Eigen::Vector3i& v) const {
+    return static_cast<std::size_t>(v.x()) +
+           static_cast<std::size_t>(dims_.x()) * (static_cast<std::size_t>(v.y()) +
+                                                  static_cast<std::size_t>(dims_.y()) * static_cast<std::size_t>(v.z()));
+  }
+  /// Voxel holding a world point [m] (may lie outside the grid; check inside()).
+  Eigen::Vector3i voxelOf(const Eigen::Vector3d& p_world) const;
+  /// World coordinates [m] of a voxel centre.
+  Eigen::Vector3d voxelCentre(const Eigen::Vector3i& v) const {
+    return cfg_.origin_m + cfg_.resolution_m * (v.cast<double>() + Eigen::Vector3d::Constant(0.5));
+  }
+
+  /// State of a voxel inside the grid (no bounds check beyond an assert-free index).
+  VoxelState state(const Eigen::Vector3i& v) const { return stateOf(voxels_[index(v)]); }
+  /// State of the voxel holding a world point; Unknown outside the grid.
+  VoxelState stateAt(const Eigen::Vector3d& p_world) const;
+  /// Log-odds of a voxel (0 while Unknown).
+  float logOdds(const Eigen::Vector3i& v) const { return voxels_[index(v)].log_odds; }
+  /// Sets a voxel by hand (map loading, tests): Occupied -> clamp_max, Empty -> clamp_min,
+  /// Unknown -> never observed.
+  void setState(const Eigen::Vector3i& v, VoxelState s);
+  /// Sets a voxel's log-odds (clamped) and marks it observed.
+  void setLogOdds(const Eigen::Vector3i& v, float log_odds);
+  /// All voxels back to Unknown.
+  void clear();
+
+  VoxelStateCounts countStates() const;
+  /// Centres [m] of all occupied voxels, world frame.
+  std::vector<Eigen::Vector3d> occupiedCentres() const;
+
+  /// Voxels the world segment a -> b passes through (clipped to the grid), in order.
+  std::vector<Eigen::Vector3i> traverse(const Eigen::Vector3d& a_world, const Eigen::Vector3d& b_world) const;
+
+  /// Inserts one scan whose points are in the world frame, all beams from one origin.
+  ScanInsertResult insertScan(const OrganizedCloud& cloud_world, const Eigen::Vector3d& origin_world,
+                              const ScanInsertOptions& opts = {});
+  /// Inserts one scan with one origin per point (world frame), e.g. the exit point p_n of each
+  /// pixel's beam. origins_world.size() must equal cloud_world.size() (InputError otherwise).
+  ScanInsertResult insertScan(const OrganizedCloud& cloud_world, const std::vector<Eigen::Vector3d>& origins_world,
+                              const ScanInsertOptions& opts = {});
+  /// Same with points and per-pixel origins in the sensor frame (as ConversionTable and
+  /// ScannerModel::ray(row, col).origin give them), mapped to the world by T_world_sensor on the fly.
+  ScanInsertResult insertScan(const OrganizedCloud& cloud_sensor, const std::vector<Eigen::Vector3d>& origins_sensor,
+                              const Eigen::Isometry3d& T_world_sensor, const ScanInsertOptions& opts = {});
+
+private:
+  struct Voxel {
+    float log_odds;           ///< [log-odds]
+    std::uint32_t last_scan;  ///< scan number of the last update, 0 = never observed
+  };
+  VoxelState stateOf(const Voxel& v) const {
+    if (v.last_scan == 0) return VoxelState::Unknown;
+    return v.log_odds >= cfg_.occupied_threshold_log_odds ? VoxelState::Occupied : VoxelState::Empty;
+  }
+  std::uint32_t beginScan();
+  template <class PointAt, class OriginAt>
+  ScanInsertResult insertImpl(std::size_t n, PointAt&& point_at, OriginAt&& origin_at, const ScanInsertOptions& opts);
+
+  VoxelGridConfig cfg_;
+  Eigen::Vector3i dims_;
+  double inv_res_ = 1.0;
+  std::vector<Voxel> voxels_;
+  std::uint32_t scans_ = 0;  ///< scans inserted (stamps run from 1)
+};
+
+// ------------------------------------------------------------------------------------------------
+
+template <class Visit>
+bool traverseGridSegment(const Eigen::Vector3d& q0, const Eigen::Vector3d& q1, const Eigen::Vector3i& dims,
+                         Visit&& visit, bool* end_inside) {
+  if (end_inside) *end_inside = false;
+  if (!q0.allFinite() || !q1.allFinite()) return false;
+  const Eigen::Vector3d d = q1 - q0;
+
+  // Clip the parameter range [0, 1] to the box [0, dims) (slab test).
+  double t0 = 0.0, t1 = 1.0;
+  for (int a = 0; a < 3; ++a) {
+    const double n = dims[a];
+    if (d[a] == 0.0) {
+      if (q0[a] < 0.0 || q0[a] >= n) return false;
+      continue;
+    }
+    double ta = (0.0 - q0[a]) / d[a];
+    double tb = (n - q0[a]) / d[a];
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+  }
+  if (t0 > t1) return false;
+  bool end_in = true;
+  for (int a = 0; a < 3; ++a) end_in = end_in && q1[a] >= 0.0 && q1[a] < dims[a];
+  if (end_inside) *end_inside = end_in;
+
+  // Start and end voxels (clamped into the grid against rounding at the box faces).
+  int v[3], e[3], step[3];
+  double t_max[3], t_delta[3];
+  const double inf = std::numeric_limits<double>::infinity();
+  int remaining = 0;
+  for (int a = 0; a < 3; ++a) {
+    const double qs = t0 == 0.0 ? q0[a] : q0[a] + t0 * d[a];
+    const double qe = t1 == 1.0 ? q1[a] : q0[a] + t1 * d[a];
+    v[a] = std::clamp(static_cast<int>(std::floor(qs)), 0, dims[a] - 1);
+    e[a] = std::clamp(static_cast<int>(std::floor(qe)), 0, dims[a] - 1);
+    step[a] = d[a] > 0.0 ? 1 : (d[a] < 0.0 ? -1 : 0);
+    // An axis never steps past its end voxel: rounding cannot make the walk overshoot.
+    if (step[a] == 0 || (e[a] - v[a]) * step[a] <= 0) {
+      e[a] = v[a];
+      t_max[a] = inf;
+      t_delta[a] = inf;
+    } else {
+      const double face = v[a] + (step[a] > 0 ? 1 : 0);  // next face crossed along this axis
+      t_max[a] = (face - q0[a]) / d[a];
+      t_delta[a] = 1.0 / std::abs(d[a]);
+      remaining += (e[a] - v[a]) * step[a];
+    }
+  }
+  const std::ptrdiff_t stride[3] = {1, dims[0], static_cast<std::ptrdiff_t>(dims[0]) * dims[1]};
+  std::ptrdiff_t idx = v[0] + stride[1] * v[1] + stride[2] * v[2];
+  visit(v[0], v[1], v[2], static_cast<std::size_t>(idx));
+
+  auto advance = [&](int a) {
+    v[a] += step[a];
+    idx += step[a] * stride[a];
+    --remaining;
+    t_max[a] = (v[a] == e[a]) ? inf : t_max[a] + t_delta[a];
+  };
+  while (remaining > 0) {
+    const double t = std::min(t_max[0], std::min(t_max[1], t_max[2]));
+    const bool tie0 = t_max[0] == t, tie1 = t_max[1] == t, tie2 = t_max[2] == t;
+    const int ties = int(tie0) + int(tie1) + int(tie2);
+    if (ties == 1) {
+      advance(tie0 ? 0 : (tie1 ? 1 : 2));
+    } else {
+      // Several faces at once: up-stepping axes first (their new voxel owns the crossing point),
+      // then the down-stepping ones. Visit after each group that moved.
+      const bool tie[3] = {tie0, tie1, tie2};
+      bool moved_up = false, has_down = false;
+      for (int a = 0; a < 3; ++a) {
+        if (!tie[a]) continue;
+        if (step[a] > 0) {
+          advance(a);
+          moved_up = true;
+        } else {
+          has_down = true;
+        }
+      }
+      if (moved_up && has_down) visit(v[0], v[1], v[2], static_cast<std::size_t>(idx));
+      for (int a = 0; a < 3; ++a)
+        if (tie[a] && step[a] < 0) advance(a);
+    }
+    visit(v[0], v[1], v[2], static_cast<std::size_t>(idx));
+  }
+  return true;
+}
+
+}  // namespace rangenav
