@@ -1,1 +1,3 @@
-# apps
+add_executable(rangenav main.cpp cmd_io.cpp cmd_demo.cpp)
+target_link_libraries(rangenav PRIVATE rangenav::sim rangenav::io rangenav::filters rangenav::calibration
+  CLI11::CLI11 nlohmann_json::nlohmann_json rangenav_warnings)

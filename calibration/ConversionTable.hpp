@@ -1,9 +1,14 @@
 #pragma once
 /// \file ConversionTable.hpp
 /// Whole-image conversion through per-pixel lookup tables, built once per model.
-/// Every model maps a raw range r to a point on a fixed ray, p = p_n + ((r + r0)*delta - s)*d,
-/// which is affine in r: p = A + r*B with A = p_n + (r0*delta - s)*d and B = delta*d.
-/// Converting an image then costs three multiply-adds per pixel.
+/// Every model maps a raw range r to a point on a fixed ray, p = p_n + ((r + r0)*delta - s)*d.
+/// Nearly all of it is separable into per-column and per-row factors (the mirror angles alpha and
+/// beta depend on the column and the row alone):
+///   d   = col_dir (*) row_dir                      (component-wise; all three models)
+///   p_n = (h2*tan(a) + dz(a)*tan(a)*t(b), dz(a)*t(b), dz(a)),  t(b) = tan(theta + b/2)
+/// Only the internal path s mixes the two, so one float per pixel, k = r0*delta - s, is stored.
+/// Converting then costs about ten multiply-adds per pixel (four pixels at a time with SSE2) and
+/// reads little more memory than a copy of the output.
 #include <vector>
 
 #include "calibration/ScannerModel.hpp"
@@ -25,12 +30,21 @@ public:
   OrganizedCloud convert(const RangeImage& image) const;
 
 private:
-  struct Entry {
-    float ax, ay, az;  ///< A [m]
-    float bx, by, bz;  ///< B [m per range unit]
+  struct ColumnFactors {
+    float dx, dy, dz;  ///< direction factors [1]
+    float pz;          ///< dz(alpha) [m]
+    float px;          ///< h2*tan(alpha) [m]
+    float pxt;         ///< dz(alpha)*tan(alpha) [m]
+  };
+  struct RowFactors {
+    float dx, dy, dz;  ///< direction factors [1]
+    float t;           ///< tan(theta + beta/2) for the mirror model, 0 otherwise [1]
   };
   int rows_, cols_;
-  std::vector<Entry> lut_;
+  float delta_;                      ///< [m per range unit]
+  std::vector<float> k_;             ///< per pixel r0*delta - s [m]
+  std::vector<float> col_dx_, col_dy_, col_dz_, col_pz_, col_px_, col_pxt_;  ///< per column (SoA)
+  std::vector<RowFactors> row_;      ///< per row
 };
 
 /// Reference conversion that evaluates the model per pixel (trigonometry every time).

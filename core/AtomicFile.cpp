@@ -60,3 +60,37 @@ std::string readFile(const std::string& path) {
 }
 
 }  // namespace rangenav
+
+namespace rangenav {
+
+std::string StagedOutputs::stage(const std::string& target) {
+  static std::atomic<unsigned> counter{0};
+  const auto slash = target.find_last_of('/');
+  const std::string dir = slash == std::string::npos ? "" : target.substr(0, slash + 1);
+  const std::string name = slash == std::string::npos ? target : target.substr(slash + 1);
+  const auto dot = name.find_last_of('.');
+  const std::string ext = (dot == std::string::npos || dot == 0) ? "" : name.substr(dot);
+  const std::string tmp = dir + "." + name + ".tmp." + std::to_string(::getpid()) + "." +
+                          std::to_string(counter++) + ext;
+  for (const auto& f : files_)
+    if (f.second == target) throw InputError(target + ": named twice as an output");
+  files_.emplace_back(tmp, target);
+  return tmp;
+}
+
+void StagedOutputs::commit() {
+  for (const auto& f : files_) {
+    struct stat st {};
+    if (::stat(f.first.c_str(), &st) != 0) continue;  // a staged output that was not written
+    if (std::rename(f.first.c_str(), f.second.c_str()) != 0)
+      throw IoError(f.second + ": cannot create file (" + std::strerror(errno) + ")");
+  }
+  committed_ = true;
+}
+
+StagedOutputs::~StagedOutputs() {
+  if (committed_) return;
+  for (const auto& f : files_) std::remove(f.first.c_str());
+}
+
+}  // namespace rangenav

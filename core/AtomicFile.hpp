@@ -4,6 +4,8 @@
 /// temporary file beside the target, which is renamed over it only after a successful close.
 #include <functional>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace rangenav {
 
@@ -22,5 +24,28 @@ std::string readFile(const std::string& path);
 
 /// Throws InputError unless `path` names an existing regular file.
 void requireRegularFile(const std::string& path);
+
+}  // namespace rangenav
+
+namespace rangenav {
+
+/// Several outputs of one command that appear together or not at all: stage(target) gives a
+/// temporary path beside target (same extension, so format-by-extension writers still work);
+/// commit() renames every staged file onto its target. Without commit() (an exception, an early
+/// return) the destructor removes the temporaries, so a failed command leaves nothing behind.
+class StagedOutputs {
+public:
+  StagedOutputs() = default;
+  StagedOutputs(const StagedOutputs&) = delete;
+  StagedOutputs& operator=(const StagedOutputs&) = delete;
+  ~StagedOutputs();
+
+  std::string stage(const std::string& target);
+  void commit();
+
+private:
+  std::vector<std::pair<std::string, std::string>> files_;  // (temporary, target)
+  bool committed_ = false;
+};
 
 }  // namespace rangenav

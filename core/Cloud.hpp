@@ -13,6 +13,8 @@ struct CloudPoint {
   float intensity;    ///< sensor intensity, NaN when the image had none
 };
 
+static_assert(sizeof(CloudPoint) == 4 * sizeof(float), "CloudPoint must be four packed floats");
+
 struct OrganizedCloud {
   int rows = 0;
   int cols = 0;

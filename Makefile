@@ -1,0 +1,42 @@
+# rangenav: the two commands a new user needs are `make demo` and `make test`.
+# Each installs missing Debian packages (scripts/install-deps.sh), configures and builds first.
+BUILD      ?= build
+ASAN_BUILD ?= build-asan
+JOBS       ?= $(shell nproc)
+CMAKE_ARGS ?=
+
+.PHONY: all deps configure build demo test sanitize-test bench clean
+
+all: build
+
+deps:
+	@bash scripts/install-deps.sh
+
+$(BUILD)/CMakeCache.txt: | deps
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release $(CMAKE_ARGS)
+
+configure: deps $(BUILD)/CMakeCache.txt
+
+build: configure
+	cmake --build $(BUILD) -j $(JOBS)
+
+# Main demo: simulate the built-in calibration room, convert with the mirror model, fit planes,
+# print the summary and write out/room.range, out/room.pcd, out/summary.json.
+demo: build
+	$(BUILD)/apps/rangenav demo --out out
+
+test: build
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+
+# Everything again under AddressSanitizer + UndefinedBehaviorSanitizer, in its own build dir.
+sanitize-test: deps
+	cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DRANGENAV_SANITIZE=ON -DRANGENAV_BUILD_BENCH=OFF $(CMAKE_ARGS)
+	cmake --build $(ASAN_BUILD) -j $(JOBS)
+	cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+	  ctest --output-on-failure -j $(JOBS)
+
+bench: build
+	$(BUILD)/bench/rangenav_bench
+
+clean:
+	rm -rf $(BUILD) $(ASAN_BUILD) out

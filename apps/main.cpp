@@ -1,0 +1,38 @@
+// rangenav: range images from scanning laser range cameras to calibrated clouds, and beyond.
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <exception>
+#include <iostream>
+
+#include "apps/Commands.hpp"
+#include "core/Error.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"rangenav: calibrated point clouds from scanning laser range cameras (Perceptron 5000 mirror model)"};
+  app.require_subcommand(1);
+  rangenav::cli::addSimulateCommand(app);
+  rangenav::cli::addConvertCommand(app);
+  rangenav::cli::addInfoCommand(app);
+  rangenav::cli::addDemoCommand(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "rangenav: " << e.what() << " (see rangenav --help)\n";
+    return 2;
+  } catch (const rangenav::InputError& e) {
+    std::cerr << "rangenav: " << e.what() << "\n";
+    return 2;
+  } catch (const rangenav::IoError& e) {
+    std::cerr << "rangenav: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "rangenav: internal error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,69 @@
+// Whole-image conversion: lookup tables vs direct per-pixel model evaluation vs a plain copy of a
+// buffer the size of the output (the memory-bandwidth floor). 512 x 512, single thread.
+#include <benchmark/benchmark.h>
+
+#include <cstring>
+#include <random>
+
+#include "calibration/ConversionTable.hpp"
+#include "calibration/ModelConfig.hpp"
+
+using namespace rangenav;
+
+namespace {
+RangeImage makeImage(const ScannerParams& p) {
+  RangeImage img(p.rows, p.cols);
+  img.intensity.assign(img.size(), 0.0);
+  std::mt19937 rng(1);
+  std::uniform_int_distribution<int> ur(1, 4095);
+  for (std::size_t i = 0; i < img.size(); ++i) {
+    img.range[i] = ur(rng);
+    img.valid[i] = (i % 50) != 0;
+    img.intensity[i] = ur(rng) % 256;
+  }
+  return img;
+}
+}  // namespace
+
+static void BM_ConvertLut(benchmark::State& state) {
+  const ScannerModel model(profile("perceptron5000-paper"));
+  const ConversionTable lut(model);
+  const RangeImage img = makeImage(model.params());
+  OrganizedCloud cloud;
+  lut.convert(img, cloud);
+  for (auto _ : state) {
+    lut.convert(img, cloud);
+    benchmark::DoNotOptimize(cloud.points.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(img.size()));
+}
+BENCHMARK(BM_ConvertLut)->Unit(benchmark::kMicrosecond);
+
+static void BM_ConvertNaive(benchmark::State& state) {
+  const ScannerModel model(profile("perceptron5000-paper"));
+  const RangeImage img = makeImage(model.params());
+  OrganizedCloud cloud;
+  convertDirect(model, img, cloud);
+  for (auto _ : state) {
+    convertDirect(model, img, cloud);
+    benchmark::DoNotOptimize(cloud.points.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(img.size()));
+}
+BENCHMARK(BM_ConvertNaive)->Unit(benchmark::kMicrosecond);
+
+static void BM_CopyOutput(benchmark::State& state) {
+  const std::size_t n = 512 * 512;
+  std::vector<CloudPoint> src(n, CloudPoint{1.f, 2.f, 3.f, 4.f}), dst(n);
+  for (auto _ : state) {
+    std::memcpy(dst.data(), src.data(), n * sizeof(CloudPoint));
+    benchmark::DoNotOptimize(dst.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(n));
+}
+BENCHMARK(BM_CopyOutput)->Unit(benchmark::kMicrosecond);
+
+BENCHMARK_MAIN();

@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages rangenav needs, only those that are missing.
+# Runs apt-get as root, or through sudo when available.
+set -euo pipefail
+PKGS=(build-essential cmake pkg-config libpcl-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev
+      libgtest-dev libbenchmark-dev liboctomap-dev libtbb-dev libspdlog-dev libeigen3-dev
+      xvfb xauth parallel)
+missing=()
+for p in "${PKGS[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  exit 0
+fi
+echo "rangenav: installing missing packages: ${missing[*]}" >&2
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then
+  command -v sudo >/dev/null 2>&1 || { echo "rangenav: need root or sudo to install: ${missing[*]}" >&2; exit 1; }
+  SUDO=sudo
+fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
