@@ -103,3 +103,25 @@ TEST(ModelConfig, LoadModelTakesProfileNamesAndFiles) {
   EXPECT_EQ(loadModel(path).standoff_units, 656.0);
   EXPECT_THROW(loadModel(::testing::TempDir()), InputError);  // a directory
 }
+
+TEST(ModelConfig, ShippedModelFilesEqualTheBuiltInProfiles) {
+  for (const auto& name : profileNames()) {
+    const ScannerParams f = loadModelFile(std::string(RANGENAV_SOURCE_DIR) + "/configs/models/" + name + ".yaml");
+    const ScannerParams p = profile(name);
+    EXPECT_EQ(f.rows, p.rows);
+    EXPECT_EQ(f.cols, p.cols);
+    EXPECT_NEAR(f.h_fov, p.h_fov, 1e-15) << name;
+    EXPECT_NEAR(f.v_fov, p.v_fov, 1e-15) << name;
+    EXPECT_NEAR(f.h_offset, p.h_offset, 1e-15) << name;
+    EXPECT_NEAR(f.v_offset, p.v_offset, 1e-15) << name;
+    EXPECT_EQ(f.standoff_units, p.standoff_units);
+    EXPECT_EQ(f.range_unit_m, p.range_unit_m);
+    EXPECT_EQ(f.h1_m, p.h1_m);
+    EXPECT_EQ(f.h2_m, p.h2_m);
+    EXPECT_EQ(f.l_m, p.l_m);
+    EXPECT_NEAR(f.facet_slope, p.facet_slope, 1e-15);
+    EXPECT_NEAR(f.nod_angle, p.nod_angle, 1e-15);
+    EXPECT_EQ(f.angle_step, p.angle_step);
+    EXPECT_EQ(f.range_bits, p.range_bits);
+  }
+}
