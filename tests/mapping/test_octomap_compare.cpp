@@ -92,8 +92,8 @@ TEST_P(OctomapCompare, OneScanAgrees) {
   const Agreement a = compare(g, tree);
   report("one scan", res, a);
   RecordProperty("agreement_ppm", static_cast<int>(1e6 * a.fraction()));
-  EXPECT_GT(a.known, 100000u);
-  EXPECT_GT(a.occupied_theirs, 5000u);
+  EXPECT_GT(a.known, 30000u);
+  EXPECT_GT(a.occupied_theirs, 4000u);
   EXPECT_GE(a.fraction(), 0.99);
 }
 

@@ -147,10 +147,11 @@ TEST(Projection, ScannedRoomFloorObstaclesShadowsAndOverhang) {
     const Eigen::Vector2i q = m.cellOf(Eigen::Vector2d(x, y));
     return m.at(q.x(), q.y());
   };
-  EXPECT_EQ(at(1.0, 0.25), Cell::Empty);      // floor in front of the sensor
+  EXPECT_EQ(at(1.3, -1.0), Cell::Empty);      // floor in front of the sensor
   EXPECT_EQ(at(1.8, -0.2), Cell::Occupied);   // the low box (its top is seen)
   EXPECT_EQ(at(1.52, -0.2), Cell::Occupied);  // its front face
-  EXPECT_EQ(at(2.68, 1.15), Cell::Occupied);  // pillar
+  EXPECT_EQ(at(2.55, 1.15), Cell::Occupied);  // pillar's front face (its inside stays unknown)
+  EXPECT_EQ(at(2.75, 1.15), Cell::Unknown);
   EXPECT_EQ(at(2.25, -0.25), Cell::Unknown);  // floor hidden behind the low box
   EXPECT_EQ(at(1.55, 1.95), Cell::Empty);     // under the shelf at 1.73 m: an overhang
   EXPECT_EQ(at(-1.0, 0.25), Cell::Unknown);   // behind the sensor

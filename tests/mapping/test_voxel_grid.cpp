@@ -79,7 +79,7 @@ TEST(VoxelGrid, DimensionsAndVoxelGeometry) {
 TEST(VoxelGrid, WallCarvesFrontOccupiesWallLeavesBehindUnknown) {
   VoxelGrid g(wallGridConfig());
   const double wall_x = 3.03;  // inside voxel layer i = 30
-  const OrganizedCloud scan = wallScan(wall_x);
+  const OrganizedCloud scan = wallScan(wall_x, 41, 0.3);  // +-0.93 m on the wall: inside the box
   const ScanInsertResult r = g.insertScan(scan, kOrigin);
   EXPECT_EQ(r.beams, scan.size());
   EXPECT_EQ(r.hits, scan.size());
@@ -104,7 +104,10 @@ TEST(VoxelGrid, WallCarvesFrontOccupiesWallLeavesBehindUnknown) {
     const double len = (p - kOrigin).norm();
     for (double s = 0.0; s < len; s += 0.001) {
       const Eigen::Vector3i v = g.voxelOf(kOrigin + (p - kOrigin) * (s / len));
-      if (v.x() < 30) ASSERT_EQ(g.state(v), VoxelState::Empty) << v.transpose();
+      ASSERT_TRUE(g.inside(v));
+      if (v.x() < 30) {
+        ASSERT_EQ(g.state(v), VoxelState::Empty) << v.transpose();
+      }
     }
   }
   // Nothing is known behind the wall, nothing in front is occupied.
@@ -112,10 +115,14 @@ TEST(VoxelGrid, WallCarvesFrontOccupiesWallLeavesBehindUnknown) {
     for (int j = 0; j < g.dims().y(); ++j)
       for (int i = 0; i < g.dims().x(); ++i) {
         const Eigen::Vector3i v(i, j, k);
-        if (i > 30) ASSERT_EQ(g.state(v), VoxelState::Unknown);
-        if (i < 30) ASSERT_NE(g.state(v), VoxelState::Occupied);
+        if (i > 30) {
+          ASSERT_EQ(g.state(v), VoxelState::Unknown);
+        }
+        if (i < 30) {
+          ASSERT_NE(g.state(v), VoxelState::Occupied);
+        }
       }
-  EXPECT_EQ(g.state(g.voxelOf(Eigen::Vector3d(2.95, 1.95, 0.0))), VoxelState::Unknown);  // 33 deg off axis
+  EXPECT_EQ(g.state(g.voxelOf(Eigen::Vector3d(2.95, 1.95, 0.0))), VoxelState::Unknown);  // 33 deg off axis, the fan is +-17
   EXPECT_EQ(g.state(g.voxelOf(Eigen::Vector3d(1.0, 0.03, 0.02))), VoxelState::Empty);
   // The voxel at the origin is crossed by all 1681 rays but updated once in the scan.
   EXPECT_FLOAT_EQ(g.logOdds(g.voxelOf(kOrigin)), g.config().miss_log_odds);

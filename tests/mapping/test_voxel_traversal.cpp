@@ -104,7 +104,9 @@ TEST(VoxelTraversal, MatchesDenseSamplingOnRandomSegments) {
         EXPECT_LT(t_out - t_in, 2.0 / kSamples) << "segment " << s;
       }
       // Consecutive voxels are face neighbours (random segments cross no edges or corners).
-      if (n > 0) EXPECT_EQ((v - w.voxels[n - 1]).cwiseAbs().sum(), 1);
+      if (n > 0) {
+        EXPECT_EQ((v - w.voxels[n - 1]).cwiseAbs().sum(), 1);
+      }
     }
     for (const Key& k : sampled) EXPECT_TRUE(walked.count(k)) << "sampled voxel missing, segment " << s;
 
@@ -113,8 +115,12 @@ TEST(VoxelTraversal, MatchesDenseSamplingOnRandomSegments) {
       return (p.array() >= 0).all() && (p.array() < dims.cast<double>().array()).all();
     };
     EXPECT_EQ(w.end_inside, in_box(b));
-    if (in_box(b)) EXPECT_EQ(w.voxels.back(), floorOf(b));
-    if (in_box(a)) EXPECT_EQ(w.voxels.front(), floorOf(a));
+    if (in_box(b)) {
+      EXPECT_EQ(w.voxels.back(), floorOf(b));
+    }
+    if (in_box(a)) {
+      EXPECT_EQ(w.voxels.front(), floorOf(a));
+    }
   }
   EXPECT_GT(compared, kSegments / 3);  // the random set really exercises the walk
   RecordProperty("slivers", slivers);
