@@ -1,1 +1,4 @@
-# planning
+add_library(rangenav_planning
+  CSpace.cpp Wavefront.cpp Execution.cpp)
+add_library(rangenav::planning ALIAS rangenav_planning)
+target_link_libraries(rangenav_planning PUBLIC rangenav::mapping Eigen3::Eigen PRIVATE rangenav_warnings)

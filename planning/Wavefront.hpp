@@ -1,0 +1,77 @@
+#pragma once
+/// \file Wavefront.hpp
+/// Barraquand-Latombe NF1 wavefront planner on a classified configuration space (paper §3.1,
+/// ref. [6]), extended with the paper's two favoured criteria as user weights.
+///
+/// - The wavefront spreads from the goal over plannable cells (unknown overlap allowed unless
+///   `allow_unknown` is false), 8-connected, without corner cutting: a diagonal move needs both
+///   side cells plannable too.
+/// - Cost of a move from cell a into neighbour b: step length x (1 + clearance_weight * max(0, 1 -
+///   clearance(b) / preferred_clearance_m) + vision_weight * [b not vision safe]).
+///   With both weights 0 the potential is the plain NF1 in octile distances (straight step 1,
+///   diagonal step sqrt 2, in integer units of 1/1000 cell: 1000 and 1414), computed exactly by a
+///   bucket queue (Dial's algorithm), so it is the octile shortest-path distance to the goal.
+/// - Path extraction: steepest descent from the start, each step to the neighbour minimising
+///   potential(nb) + cost(cell -> nb), which strictly decreases the potential down to the goal.
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <vector>
+
+#include "planning/CSpace.hpp"
+
+namespace rangenav {
+
+struct WavefrontConfig {
+  double clearance_weight = 0.0;       ///< extra cost per metre at zero clearance [dimensionless, >= 0]
+  double preferred_clearance_m = 0.0;  ///< [m] clearance below which the clearance cost rises (<= cap)
+  double vision_weight = 0.0;          ///< extra cost per metre in non-vision-safe cells [dimensionless, >= 0]
+  bool allow_unknown = true;           ///< plan through configurations overlapping unknown cells
+};
+
+/// The navigation function: potential of every cell (cost to the goal).
+struct NavigationFunction {
+  static constexpr std::int64_t kUnreached = INT64_MAX;
+  static constexpr std::int64_t kUnitsPerCell = 1000;  ///< potential units per straight step
+  int width = 0;
+  int height = 0;
+  double resolution_m = 0.05;         ///< [m]
+  Eigen::Vector2i goal{0, 0};         ///< goal cell (col, row)
+  WavefrontConfig config;
+  std::vector<std::int64_t> potential;  ///< [1/1000 cell, weighted] per cell; kUnreached if unreachable
+  std::vector<std::uint32_t> step_cost; ///< [units] cost of a straight step into each cell
+  std::vector<std::uint32_t> diag_cost; ///< [units] cost of a diagonal step into each cell
+  std::vector<std::uint8_t> passable;   ///< 1: the wavefront may enter the cell
+
+  bool reached(int col, int row) const { return potential[static_cast<std::size_t>(row) * width + col] != kUnreached; }
+  /// Weighted cost [m] from the cell to the goal (infinity if unreachable).
+  double costToGoal_m(int col, int row) const;
+};
+
+struct PlanResult {
+  bool reachable = false;              ///< a path exists from start to goal
+  std::vector<Eigen::Vector2i> path;   ///< cells (col, row) from start to goal inclusive
+  double length_m = 0.0;               ///< [m] geometric length of the path
+  double cost = 0.0;                   ///< weighted length [m] (= length_m when both weights are 0)
+};
+
+/// Computes the wavefront from `goal`. Throws InputError if the goal is outside the grid,
+/// ConfigError on negative weights or a preferred clearance above the CSpace clearance cap.
+/// An unplannable goal gives a function that reaches nothing.
+NavigationFunction computeNavigationFunction(const CSpace& cspace, Eigen::Vector2i goal, const WavefrontConfig& config = {});
+
+/// Steepest descent from `start`; reachable false (empty path) if the start is not reached.
+PlanResult descend(const NavigationFunction& nf, Eigen::Vector2i start);
+
+/// computeNavigationFunction + descend.
+PlanResult planWavefront(const CSpace& cspace, Eigen::Vector2i start, Eigen::Vector2i goal, const WavefrontConfig& config = {});
+
+/// Exact octile shortest path (A*, straight 1, diagonal sqrt 2, no corner cutting) over the cells
+/// with passable[i] != 0 on a width x height grid. `cost` is left equal to length_m.
+PlanResult shortestPathOctile(const std::vector<std::uint8_t>& passable, int width, int height, double resolution_m,
+                              Eigen::Vector2i start, Eigen::Vector2i goal);
+/// The same over the plannable cells of `cspace` (full knowledge: classify the true map first);
+/// with allow_unknown false, over the followable cells only.
+PlanResult shortestPathOctile(const CSpace& cspace, Eigen::Vector2i start, Eigen::Vector2i goal, bool allow_unknown = true);
+
+}  // namespace rangenav

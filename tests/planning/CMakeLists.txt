@@ -1,0 +1,3 @@
+rangenav_add_test(test_planning
+  SOURCES test_cspace.cpp
+  LIBS rangenav::planning)

@@ -1,0 +1,81 @@
+#pragma once
+/// Helpers shared by the planning tests: hand-drawn grids and seeded random grids, and an
+/// independent supercover test by exact integer geometry.
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <map>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "mapping/Grid2D.hpp"
+
+namespace rangenav::test {
+
+/// Parses a drawing, first line = top row (highest y). '#' Occupied, '?' Unknown, '.' Empty; any
+/// other character is an Empty cell whose position is returned in `marks`.
+inline Grid2D drawGrid(const std::vector<std::string>& lines, double res,
+                       std::map<char, Eigen::Vector2i>* marks = nullptr) {
+  const int h = static_cast<int>(lines.size()), w = static_cast<int>(lines.front().size());
+  Grid2D g(w, h, res, Cell::Empty);
+  for (int y = 0; y < h; ++y) {
+    const int row = h - 1 - y;
+    for (int x = 0; x < w; ++x) {
+      const char c = lines[static_cast<std::size_t>(y)].at(static_cast<std::size_t>(x));
+      if (c == '#') g.at(x, row) = Cell::Occupied;
+      else if (c == '?') g.at(x, row) = Cell::Unknown;
+      else if (c != '.' && marks) (*marks)[c] = Eigen::Vector2i(x, row);
+    }
+  }
+  return g;
+}
+
+/// Random grid: each cell Occupied / Unknown with the given probabilities, else Empty; blobs of
+/// unknown make frontiers more realistic when `unknown_blobs` > 0.
+inline Grid2D randomGrid(std::mt19937& rng, int w, int h, double p_occ, double p_unk, int unknown_blobs = 0,
+                         double res = 1.0) {
+  Grid2D g(w, h, res, Cell::Empty);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (auto& c : g.cells) {
+    const double v = u(rng);
+    c = v < p_occ ? Cell::Occupied : (v < p_occ + p_unk ? Cell::Unknown : Cell::Empty);
+  }
+  std::uniform_int_distribution<int> ux(0, w - 1), uy(0, h - 1), ur(2, std::max(3, std::min(w, h) / 4));
+  for (int b = 0; b < unknown_blobs; ++b) {
+    const int cx = ux(rng), cy = uy(rng), r = ur(rng);
+    for (int y = std::max(0, cy - r); y <= std::min(h - 1, cy + r); ++y)
+      for (int x = std::max(0, cx - r); x <= std::min(w - 1, cx + r); ++x)
+        if ((x - cx) * (x - cx) + (y - cy) * (y - cy) <= r * r && g.at(x, y) != Cell::Occupied) g.at(x, y) = Cell::Unknown;
+  }
+  return g;
+}
+
+/// Does the closed square of cell (x, y) touch the segment between the centres of a and b?
+/// Exact: coordinates doubled so that centres are odd integers.
+inline bool squareTouchesSegment(Eigen::Vector2i a, Eigen::Vector2i b, int x, int y) {
+  const long long px = 2LL * a.x() + 1, py = 2LL * a.y() + 1, qx = 2LL * b.x() + 1, qy = 2LL * b.y() + 1;
+  const long long x0 = 2LL * x, x1 = x0 + 2, y0 = 2LL * y, y1 = y0 + 2;
+  if (std::max(std::min(px, qx), x0) > std::min(std::max(px, qx), x1)) return false;
+  if (std::max(std::min(py, qy), y0) > std::min(std::max(py, qy), y1)) return false;
+  int pos = 0, neg = 0;
+  const long long cx[4] = {x0, x1, x0, x1}, cy[4] = {y0, y0, y1, y1};
+  for (int k = 0; k < 4; ++k) {
+    const long long f = (qx - px) * (cy[k] - py) - (qy - py) * (cx[k] - px);
+    if (f > 0) ++pos;
+    if (f < 0) ++neg;
+  }
+  return !(pos == 4 || neg == 4);
+}
+
+/// Brute force: every cell strictly between a and b whose square touches the segment is Empty.
+inline bool bruteVisible(const Grid2D& g, Eigen::Vector2i a, Eigen::Vector2i b) {
+  for (int y = std::min(a.y(), b.y()); y <= std::max(a.y(), b.y()); ++y)
+    for (int x = std::min(a.x(), b.x()); x <= std::max(a.x(), b.x()); ++x) {
+      if ((x == a.x() && y == a.y()) || (x == b.x() && y == b.y())) continue;
+      if (squareTouchesSegment(a, b, x, y) && g.at(x, y) != Cell::Empty) return false;
+    }
+  return true;
+}
+
+}  // namespace rangenav::test
