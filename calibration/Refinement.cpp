@@ -1,0 +1,502 @@
+#include "calibration/Refinement.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <unsupported/Eigen/NonLinearOptimization>
+
+#include "core/Error.hpp"
+
+namespace rangenav {
+
+std::vector<RefineParam> allRefineParams() {
+  return {RefineParam::HFov,      RefineParam::VFov, RefineParam::HOffset, RefineParam::VOffset, RefineParam::Standoff,
+          RefineParam::RangeUnit, RefineParam::H2,   RefineParam::H1,      RefineParam::NodAngle, RefineParam::L};
+}
+
+std::string toString(RefineParam p) {
+  switch (p) {
+    case RefineParam::HFov: return "H";
+    case RefineParam::VFov: return "V";
+    case RefineParam::HOffset: return "H0";
+    case RefineParam::VOffset: return "V0";
+    case RefineParam::Standoff: return "r0";
+    case RefineParam::RangeUnit: return "delta";
+    case RefineParam::H2: return "h2";
+    case RefineParam::H1: return "h1";
+    case RefineParam::NodAngle: return "theta";
+    case RefineParam::L: return "l";
+  }
+  return "?";
+}
+
+std::string unitOf(RefineParam p) {
+  switch (p) {
+    case RefineParam::HFov:
+    case RefineParam::VFov:
+    case RefineParam::HOffset:
+    case RefineParam::VOffset:
+    case RefineParam::NodAngle: return "rad";
+    case RefineParam::Standoff: return "range units";
+    default: return "m";
+  }
+}
+
+double getParam(const ScannerParams& s, RefineParam p) {
+  switch (p) {
+    case RefineParam::HFov: return s.h_fov;
+    case RefineParam::VFov: return s.v_fov;
+    case RefineParam::HOffset: return s.h_offset;
+    case RefineParam::VOffset: return s.v_offset;
+    case RefineParam::Standoff: return s.standoff_units;
+    case RefineParam::RangeUnit: return s.range_unit_m;
+    case RefineParam::H2: return s.h2_m;
+    case RefineParam::H1: return s.h1_m;
+    case RefineParam::NodAngle: return s.nod_angle;
+    case RefineParam::L: return s.l_m;
+  }
+  return 0.0;
+}
+
+void setParam(ScannerParams& s, RefineParam p, double v) {
+  switch (p) {
+    case RefineParam::HFov: s.h_fov = v; break;
+    case RefineParam::VFov: s.v_fov = v; break;
+    case RefineParam::HOffset: s.h_offset = v; break;
+    case RefineParam::VOffset: s.v_offset = v; break;
+    case RefineParam::Standoff: s.standoff_units = v; break;
+    case RefineParam::RangeUnit: s.range_unit_m = v; break;
+    case RefineParam::H2: s.h2_m = v; break;
+    case RefineParam::H1: s.h1_m = v; break;
+    case RefineParam::NodAngle: s.nod_angle = v; break;
+    case RefineParam::L: s.l_m = v; break;
+  }
+}
+
+namespace {
+
+/// Typical magnitude of each parameter, for finite-difference steps.
+double typicalScale(RefineParam p) {
+  switch (p) {
+    case RefineParam::Standoff: return 100.0;
+    case RefineParam::RangeUnit: return 1e-3;
+    case RefineParam::H1:
+    case RefineParam::H2:
+    case RefineParam::L: return 0.01;
+    default: return 0.1;
+  }
+}
+
+std::string num(double x) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.3g", x);
+  return buf;
+}
+
+struct PlanePixel {
+  double row, col, range_units;
+};
+
+/// The least-squares problem: x = [free globals..., (c0, c1, c2) per plane].
+struct Problem {
+  ScannerParams base;
+  std::vector<RefineParam> free;
+  const std::vector<FovTarget>* targets = nullptr;
+  std::vector<std::vector<PlanePixel>> pixels;  // per plane
+  std::vector<double> plane_distance;           // per plane, NaN if unmeasured
+  RefineOptions opt;
+  std::size_t n_target_res = 0, m = 0;
+
+  std::size_t nGlobal() const { return free.size(); }
+  std::size_t nUnknowns() const { return free.size() + 3 * pixels.size(); }
+
+  void layout() {
+    n_target_res = 0;
+    for (const FovTarget& t : *targets) n_target_res += std::isfinite(t.range_units) ? 3 : 2;
+    m = n_target_res;
+    for (std::size_t k = 0; k < pixels.size(); ++k) m += pixels[k].size() + (std::isfinite(plane_distance[k]) ? 1 : 0);
+  }
+
+  ScannerParams paramsOf(const Eigen::VectorXd& x) const {
+    ScannerParams p = base;
+    for (std::size_t j = 0; j < free.size(); ++j) setParam(p, free[j], x(static_cast<Eigen::Index>(j)));
+    return p;
+  }
+
+  /// Target residuals into f[0, n_target_res); returns false if the model is invalid at x.
+  void targetResiduals(const ScannerModel& model, Eigen::VectorXd& f) const {
+    Eigen::Index i = 0;
+    for (const FovTarget& t : *targets) {
+      const PixelCoordinate pc = model.fromPoint(t.position_m);
+      f(i++) = (pc.col - t.col) / opt.pixel_sigma_px;
+      f(i++) = (pc.row - t.row) / opt.pixel_sigma_px;
+      if (std::isfinite(t.range_units))
+        f(i++) = (pc.range_units - t.range_units) * model.params().range_unit_m / opt.range_sigma_m;
+    }
+  }
+
+  static void planeOf(const Eigen::VectorXd& x, Eigen::Index o, double& c0, double& c1, double& c2, double& N) {
+    c0 = x(o);
+    c1 = x(o + 1);
+    c2 = x(o + 2);
+    N = std::sqrt(1.0 + c1 * c1 + c2 * c2);
+  }
+
+  /// Plane k's residuals (points, then the distance residual) starting at f(row0); points in pts.
+  void planeResiduals(const ScannerModel& model, const Eigen::VectorXd& x, std::size_t k, Eigen::VectorXd& f,
+                      Eigen::Index row0, std::vector<Eigen::Vector3d>* pts) const {
+    double c0, c1, c2, N;
+    planeOf(x, static_cast<Eigen::Index>(nGlobal() + 3 * k), c0, c1, c2, N);
+    Eigen::Index i = row0;
+    for (const PlanePixel& px : pixels[k]) {
+      const Eigen::Vector3d p = model.toPoint(px.row, px.col, px.range_units);
+      if (pts) pts->push_back(p);
+      f(i++) = (p.z() - c0 - c1 * p.x() - c2 * p.y()) / N / opt.range_sigma_m;
+    }
+    if (std::isfinite(plane_distance[k])) f(i++) = (c0 - plane_distance[k]) / opt.plane_distance_sigma_m;
+  }
+
+  void evaluate(const Eigen::VectorXd& x, Eigen::VectorXd& f, std::vector<std::vector<Eigen::Vector3d>>* pts) const {
+    f.resize(static_cast<Eigen::Index>(m));
+    const ScannerModel model(paramsOf(x));  // throws ConfigError for parameters out of range
+    targetResiduals(model, f);
+    Eigen::Index row = static_cast<Eigen::Index>(n_target_res);
+    if (pts) pts->assign(pixels.size(), {});
+    for (std::size_t k = 0; k < pixels.size(); ++k) {
+      planeResiduals(model, x, k, f, row, pts ? &(*pts)[k] : nullptr);
+      row += static_cast<Eigen::Index>(pixels[k].size() + (std::isfinite(plane_distance[k]) ? 1 : 0));
+    }
+  }
+
+  /// Weighted Jacobian: central differences for the globals, analytic for the plane poses.
+  void jacobian(const Eigen::VectorXd& x, Eigen::MatrixXd& J) const {
+    J.setZero(static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(nUnknowns()));
+    Eigen::VectorXd fp, fm;
+    for (std::size_t j = 0; j < free.size(); ++j) {
+      const Eigen::Index jj = static_cast<Eigen::Index>(j);
+      const double h = 1e-6 * std::max(std::fabs(x(jj)), typicalScale(free[j]));
+      Eigen::VectorXd xp = x, xm = x;
+      xp(jj) += h;
+      xm(jj) -= h;
+      evaluate(xp, fp, nullptr);
+      evaluate(xm, fm, nullptr);
+      J.col(jj) = (fp - fm) / (2 * h);
+    }
+    Eigen::VectorXd f;
+    std::vector<std::vector<Eigen::Vector3d>> pts;
+    evaluate(x, f, &pts);
+    Eigen::Index row = static_cast<Eigen::Index>(n_target_res);
+    for (std::size_t k = 0; k < pixels.size(); ++k) {
+      const Eigen::Index o = static_cast<Eigen::Index>(nGlobal() + 3 * k);
+      double c0, c1, c2, N;
+      planeOf(x, o, c0, c1, c2, N);
+      for (const Eigen::Vector3d& p : pts[k]) {
+        const double r = (p.z() - c0 - c1 * p.x() - c2 * p.y()) / N;  // [m]
+        J(row, o) = -1.0 / N / opt.range_sigma_m;
+        J(row, o + 1) = (-p.x() / N - r * c1 / (N * N)) / opt.range_sigma_m;
+        J(row, o + 2) = (-p.y() / N - r * c2 / (N * N)) / opt.range_sigma_m;
+        ++row;
+      }
+      if (std::isfinite(plane_distance[k])) J(row++, o) = 1.0 / opt.plane_distance_sigma_m;
+    }
+  }
+};
+
+/// Functor in the form Eigen's MINPACK Levenberg-Marquardt expects.
+struct LmFunctor {
+  using Scalar = double;
+  enum { InputsAtCompileTime = Eigen::Dynamic, ValuesAtCompileTime = Eigen::Dynamic };
+  using InputType = Eigen::VectorXd;
+  using ValueType = Eigen::VectorXd;
+  using JacobianType = Eigen::MatrixXd;
+  const Problem* pb;
+  int inputs() const { return static_cast<int>(pb->nUnknowns()); }
+  int values() const { return static_cast<int>(pb->m); }
+  int operator()(const Eigen::VectorXd& x, Eigen::VectorXd& f) const {
+    try {
+      pb->evaluate(x, f, nullptr);
+    } catch (const Error&) {
+      f = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(pb->m), 1e6);  // outside the model's domain
+    }
+    return 0;
+  }
+  int df(const Eigen::VectorXd& x, Eigen::MatrixXd& J) const {
+    pb->jacobian(x, J);
+    return 0;
+  }
+};
+
+std::string lmStatus(int s) {
+  switch (s) {
+    case Eigen::LevenbergMarquardtSpace::RelativeReductionTooSmall: return "relative reduction of the cost below tolerance";
+    case Eigen::LevenbergMarquardtSpace::RelativeErrorTooSmall: return "relative change of the parameters below tolerance";
+    case Eigen::LevenbergMarquardtSpace::RelativeErrorAndReductionTooSmall: return "cost and parameters below tolerance";
+    case Eigen::LevenbergMarquardtSpace::CosinusTooSmall: return "residuals orthogonal to the Jacobian";
+    case Eigen::LevenbergMarquardtSpace::TooManyFunctionEvaluation: return "function evaluation budget exhausted";
+    case Eigen::LevenbergMarquardtSpace::FtolTooSmall: return "no further reduction of the cost possible";
+    case Eigen::LevenbergMarquardtSpace::XtolTooSmall: return "no further improvement of the parameters possible";
+    case Eigen::LevenbergMarquardtSpace::GtolTooSmall: return "residuals orthogonal to the Jacobian (machine precision)";
+    default: return "improper input parameters";
+  }
+}
+
+/// Unit-diagonal scaling of N = J^T J: returns D (1/sqrt(N_ii)) and D N D.
+Eigen::MatrixXd scaledNormal(const Eigen::MatrixXd& N, const std::vector<Eigen::Index>& cols, Eigen::VectorXd& D) {
+  const Eigen::Index n = static_cast<Eigen::Index>(cols.size());
+  Eigen::MatrixXd S(n, n);
+  D.resize(n);
+  for (Eigen::Index a = 0; a < n; ++a) D(a) = 1.0 / std::sqrt(N(cols[static_cast<std::size_t>(a)], cols[static_cast<std::size_t>(a)]));
+  for (Eigen::Index a = 0; a < n; ++a)
+    for (Eigen::Index b = 0; b < n; ++b)
+      S(a, b) = N(cols[static_cast<std::size_t>(a)], cols[static_cast<std::size_t>(b)]) * D(a) * D(b);
+  return S;
+}
+
+/// The identifiability rule (see Refinement.hpp). `all` holds every candidate in priority order;
+/// N is J^T J over [all..., planes...]. Returns the accepted candidates and fills reasons.
+std::vector<RefineParam> identifiable(const std::vector<RefineParam>& all, const Eigen::MatrixXd& N,
+                                      const RefineOptions& opt, std::vector<std::string>& reasons) {
+  const Eigen::Index ng = static_cast<Eigen::Index>(all.size());
+  std::vector<Eigen::Index> nuisance;
+  for (Eigen::Index c = ng; c < N.cols(); ++c) nuisance.push_back(c);
+  std::vector<RefineParam> accepted;
+  std::vector<Eigen::Index> acc_cols;
+  reasons.assign(all.size(), "");
+  for (Eigen::Index j = 0; j < ng; ++j) {
+    if (!(N(j, j) > 0) || !std::isfinite(N(j, j))) {
+      reasons[static_cast<std::size_t>(j)] = "no observation depends on it";
+      continue;
+    }
+    std::vector<Eigen::Index> cols = acc_cols;
+    cols.push_back(j);
+    const Eigen::Index jpos = static_cast<Eigen::Index>(cols.size()) - 1;
+    cols.insert(cols.end(), nuisance.begin(), nuisance.end());
+    Eigen::VectorXd D;
+    const Eigen::MatrixXd S = scaledNormal(N, cols, D);
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(S, Eigen::EigenvaluesOnly);
+    const double rel = es.eigenvalues()(0) / es.eigenvalues()(es.eigenvalues().size() - 1);
+    if (!(rel >= opt.min_relative_eigenvalue)) {
+      reasons[static_cast<std::size_t>(j)] = "its column is nearly a combination of the others (relative eigenvalue " +
+                                             num(rel) + " < " + num(opt.min_relative_eigenvalue) + ")";
+      continue;
+    }
+    const Eigen::MatrixXd C = S.ldlt().solve(Eigen::MatrixXd::Identity(S.rows(), S.cols()));
+    double worst = 0.0;
+    std::string with;
+    for (Eigen::Index a = 0; a < jpos; ++a) {
+      const double c = C(a, jpos) / std::sqrt(C(a, a) * C(jpos, jpos));
+      if (std::fabs(c) > std::fabs(worst)) {
+        worst = c;
+        with = toString(accepted[static_cast<std::size_t>(a)]);
+      }
+    }
+    if (std::fabs(worst) > opt.max_abs_correlation) {
+      reasons[static_cast<std::size_t>(j)] =
+          "correlation " + num(worst) + " with " + with + " exceeds " + num(opt.max_abs_correlation);
+      continue;
+    }
+    accepted.push_back(all[static_cast<std::size_t>(j)]);
+    acc_cols.push_back(j);
+  }
+  return accepted;
+}
+
+Eigen::VectorXd startVector(const Problem& pb, const ScannerParams& start, const Eigen::VectorXd& planes0) {
+  Eigen::VectorXd x(static_cast<Eigen::Index>(pb.nUnknowns()));
+  for (std::size_t j = 0; j < pb.free.size(); ++j) x(static_cast<Eigen::Index>(j)) = getParam(start, pb.free[j]);
+  x.tail(planes0.size()) = planes0;
+  return x;
+}
+
+}  // namespace
+
+RefineResult refineCalibration(const std::vector<FovTarget>& targets, const std::vector<PlaneObservation>& planes,
+                               const ScannerParams& start, const RefineOptions& options) {
+  const std::string who = "calibration refinement";
+  if (!(options.pixel_sigma_px > 0) || !(options.range_sigma_m > 0) || !(options.plane_distance_sigma_m > 0))
+    throw InputError(who + ": sigmas must be > 0");
+  if (options.samples_per_plane < 3) throw InputError(who + ": samples_per_plane must be at least 3");
+  std::vector<RefineParam> candidates;
+  for (RefineParam p : allRefineParams())  // priority order, duplicates dropped
+    if (std::find(options.candidates.begin(), options.candidates.end(), p) != options.candidates.end())
+      candidates.push_back(p);
+  if (candidates.empty()) throw InputError(who + ": no candidate parameters to estimate");
+  for (std::size_t i = 0; i < targets.size(); ++i) {
+    const FovTarget& t = targets[i];
+    const std::string name = "target " + (t.id.empty() ? "#" + std::to_string(i) : "'" + t.id + "'");
+    if (!t.position_m.allFinite() || !std::isfinite(t.row) || !std::isfinite(t.col) ||
+        std::isinf(t.range_units))
+      throw InputError(who + ": " + name + " has a non-finite position, pixel or range");
+    if (!(t.position_m.z() > 0)) throw InputError(who + ": " + name + " is behind the scanner (expected z > 0)");
+  }
+  const ScannerModel start_model(start);
+
+  // Problem with every candidate free (for the rule) and the sampled plane pixels.
+  Problem pb;
+  pb.base = start;
+  pb.free = candidates;
+  pb.targets = &targets;
+  pb.opt = options;
+  Eigen::VectorXd planes0(static_cast<Eigen::Index>(3 * planes.size()));
+  for (std::size_t k = 0; k < planes.size(); ++k) {
+    const PlaneObservation& po = planes[k];
+    const std::string where = po.name.empty() ? "plane image #" + std::to_string(k) : po.name;
+    po.image.checkConsistent(where);
+    if (po.image.rows != start.rows || po.image.cols != start.cols)
+      throw InputError(where + ": image is " + std::to_string(po.image.rows) + " x " + std::to_string(po.image.cols) +
+                       ", the model expects " + std::to_string(start.rows) + " x " + std::to_string(start.cols));
+    const std::size_t valid = po.image.validCount();
+    if (valid < 3) throw DegenerateError(where + ": fewer than 3 valid pixels");
+    const std::size_t step = std::max<std::size_t>(1, valid / static_cast<std::size_t>(options.samples_per_plane));
+    std::vector<PlanePixel> px;
+    std::vector<Eigen::Vector3d> pts;
+    std::size_t seen = 0;
+    for (int r = 0; r < po.image.rows; ++r)
+      for (int c = 0; c < po.image.cols; ++c) {
+        const std::size_t i = po.image.index(r, c);
+        if (!po.image.valid[i] || !std::isfinite(po.image.range[i])) continue;
+        if (seen++ % step != 0 || px.size() >= static_cast<std::size_t>(options.samples_per_plane)) continue;
+        px.push_back({static_cast<double>(r), static_cast<double>(c), po.image.range[i]});
+        pts.push_back(start_model.toPoint(r, c, po.image.range[i]));
+      }
+    const Plane pl = fitPlaneLeastSquares(pts);
+    if (!(std::fabs(pl.normal.z()) > 0.2))
+      throw InputError(where + ": the plane does not face the scanner (normal z component " + num(pl.normal.z()) +
+                       ", expected |n_z| > 0.2)");
+    const Eigen::Index o = static_cast<Eigen::Index>(3 * k);
+    planes0(o) = pl.d / pl.normal.z();
+    planes0(o + 1) = -pl.normal.x() / pl.normal.z();
+    planes0(o + 2) = -pl.normal.y() / pl.normal.z();
+    pb.pixels.push_back(std::move(px));
+    pb.plane_distance.push_back(po.distance_m);
+    if (std::isinf(po.distance_m)) throw InputError(where + ": distance_m is infinite");
+  }
+  pb.layout();
+  if (pb.m <= pb.nUnknowns())
+    throw DegenerateError(who + ": " + std::to_string(pb.m) + " residuals for " + std::to_string(pb.nUnknowns()) +
+                          " unknowns (expected more residuals than unknowns)");
+
+  RefineResult res;
+  auto normalAt = [&](const std::vector<RefineParam>& free, const ScannerParams& at, const Eigen::VectorXd& pl,
+                      Eigen::VectorXd* f_out) {
+    Problem q = pb;
+    q.free = free;
+    q.layout();
+    const Eigen::VectorXd x = startVector(q, at, pl);
+    Eigen::MatrixXd J;
+    q.jacobian(x, J);
+    if (f_out) q.evaluate(x, *f_out, nullptr);
+    return Eigen::MatrixXd(J.transpose() * J);
+  };
+
+  // Rule at the start; solve; rule at the solution; re-solve if the held set changed.
+  std::vector<std::string> reasons;
+  Eigen::VectorXd f0;
+  std::vector<RefineParam> free = identifiable(candidates, normalAt(candidates, start, planes0, &f0), options, reasons);
+  res.cost_start = 0.5 * f0.squaredNorm();
+  Eigen::VectorXd x;
+  Problem solved;
+  for (int pass = 0; pass < 3; ++pass) {
+    if (free.empty()) throw DegenerateError(who + ": the data cannot determine any of the candidate parameters");
+    solved = pb;
+    solved.free = free;
+    solved.layout();
+    x = startVector(solved, start, planes0);
+    LmFunctor functor{&solved};
+    Eigen::LevenbergMarquardt<LmFunctor> lm(functor);
+    lm.parameters.maxfev = options.max_function_evaluations;
+    lm.parameters.xtol = options.tolerance;
+    lm.parameters.ftol = options.tolerance;
+    const int status = lm.minimize(x);
+    ++res.solves;
+    res.function_evaluations = static_cast<int>(lm.nfev);
+    res.status = lmStatus(status);
+    res.converged = status >= 1 && status <= 4;
+    if (status >= 6 && status <= 8) res.converged = true;  // at machine precision
+    const ScannerParams at = solved.paramsOf(x);
+    std::vector<std::string> again;
+    const std::vector<RefineParam> free2 =
+        identifiable(candidates, normalAt(candidates, at, x.tail(planes0.size()), nullptr), options, again);
+    if (free2 == free) break;
+    free = free2;
+    reasons = again;
+  }
+
+  // Covariance s^2 (J^T J)^-1 at the solution.
+  Eigen::MatrixXd J;
+  solved.jacobian(x, J);
+  Eigen::VectorXd f;
+  solved.evaluate(x, f, nullptr);
+  res.cost_final = 0.5 * f.squaredNorm();
+  res.residuals = solved.m;
+  res.unknowns = solved.nUnknowns();
+  const double s2 = f.squaredNorm() / static_cast<double>(solved.m - solved.nUnknowns());
+  res.sigma0 = std::sqrt(s2);
+  const Eigen::MatrixXd N = J.transpose() * J;
+  std::vector<Eigen::Index> cols(static_cast<std::size_t>(N.cols()));
+  for (Eigen::Index c = 0; c < N.cols(); ++c) cols[static_cast<std::size_t>(c)] = c;
+  Eigen::VectorXd D;
+  const Eigen::MatrixXd S = scaledNormal(N, cols, D);
+  const Eigen::MatrixXd Si = S.ldlt().solve(Eigen::MatrixXd::Identity(S.rows(), S.cols()));
+  const Eigen::MatrixXd cov = s2 * D.asDiagonal() * Si * D.asDiagonal();
+  const Eigen::Index ng = static_cast<Eigen::Index>(free.size());
+  res.correlation.resize(ng, ng);
+  for (Eigen::Index a = 0; a < ng; ++a)
+    for (Eigen::Index b = 0; b < ng; ++b) res.correlation(a, b) = cov(a, b) / std::sqrt(cov(a, a) * cov(b, b));
+
+  res.params = solved.paramsOf(x);
+  res.estimated = free;
+  for (std::size_t j = 0; j < candidates.size(); ++j) {
+    RefinedParameter rp;
+    rp.which = candidates[j];
+    rp.name = toString(rp.which);
+    rp.unit = unitOf(rp.which);
+    rp.start = getParam(start, rp.which);
+    rp.value = getParam(res.params, rp.which);
+    const auto it = std::find(free.begin(), free.end(), rp.which);
+    rp.estimated = it != free.end();
+    if (rp.estimated) {
+      const Eigen::Index a = it - free.begin();
+      rp.sigma = std::sqrt(cov(a, a));
+    } else {
+      rp.held_reason = reasons[j];
+    }
+    res.parameters.push_back(rp);
+  }
+
+  // Residual summaries in physical units.
+  double sp = 0, sr = 0, sl = 0;
+  std::size_t np = 0, nr = 0, nl = 0;
+  Eigen::Index i = 0;
+  for (const FovTarget& t : targets) {
+    for (int k = 0; k < 2; ++k, ++i) sp += std::pow(f(i) * options.pixel_sigma_px, 2);
+    np += 1;
+    if (std::isfinite(t.range_units)) {
+      sr += std::pow(f(i++) * options.range_sigma_m, 2);
+      ++nr;
+    }
+  }
+  for (std::size_t k = 0; k < planes.size(); ++k) {
+    double sk = 0;
+    for (std::size_t q = 0; q < solved.pixels[k].size(); ++q, ++i) sk += std::pow(f(i) * options.range_sigma_m, 2);
+    if (std::isfinite(solved.plane_distance[k])) ++i;
+    sl += sk;
+    nl += solved.pixels[k].size();
+    RefinedPlane rpl;
+    rpl.name = planes[k].name;
+    const Eigen::Index o = static_cast<Eigen::Index>(ng + 3 * static_cast<Eigen::Index>(k));
+    const double Nn = std::sqrt(1.0 + x(o + 1) * x(o + 1) + x(o + 2) * x(o + 2));
+    rpl.plane.normal = Eigen::Vector3d(-x(o + 1), -x(o + 2), 1.0) / Nn;
+    rpl.plane.d = x(o) / Nn;
+    rpl.points = static_cast<int>(solved.pixels[k].size());
+    rpl.rms_m = std::sqrt(sk / static_cast<double>(std::max<std::size_t>(1, solved.pixels[k].size())));
+    res.planes.push_back(rpl);
+  }
+  res.rms_pixel_px = np ? std::sqrt(sp / static_cast<double>(np)) : 0.0;  // per target (hypot of row, col)
+  res.rms_target_range_m = nr ? std::sqrt(sr / static_cast<double>(nr)) : 0.0;
+  res.rms_plane_m = nl ? std::sqrt(sl / static_cast<double>(nl)) : 0.0;
+  return res;
+}
+
+}  // namespace rangenav
