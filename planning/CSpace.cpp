@@ -13,85 +13,137 @@ namespace {
 
 constexpr std::int32_t kInf = std::numeric_limits<std::int32_t>::max() / 4;
 
+/// Scratch buffers of one classification, kept per thread so that repeated classifications
+/// (and incremental updates) do not pay for fresh pages every time.
+struct Workspace {
+  std::vector<std::uint8_t> occ, unk, fr, empty_row;
+  std::vector<std::int32_t> d2occ, d2unk, g;
+  std::vector<std::uint16_t> geo;      // 4-connected path length from the frontier through Empty cells
+  std::vector<std::int32_t> geo_src, queue;  // the frontier cell each path starts from; BFS queue
+  std::vector<int> v;
+  std::vector<std::int64_t> zn, zd;
+  std::vector<std::int64_t> f;
+  std::vector<std::int32_t> tile_start, tile_fill;
+  std::vector<Eigen::Matrix<std::int16_t, 2, 1>> frontier;  // window (col, row) of each frontier cell, by tile
+  // Line table: for every offset (dx, dy) with dx^2 + dy^2 <= R^2 the linear offsets (grid stride)
+  // of the supercover cells strictly between the ends, ordered from both ends inwards.
+  int table_radius = -1;
+  int table_stride = -1;
+  double table_blind2 = -1.0;
+  std::vector<std::int32_t> line_start, line_cells;
+};
+
+Workspace& workspace() {
+  thread_local Workspace ws;
+  return ws;
+}
+
 /// Exact squared Euclidean distance transform (Felzenszwalb & Huttenlocher 2012, separable):
 /// first the 1-D transform of the binary feature image along every column (for a binary image
 /// this is the distance to the nearest feature in the column, two sweeps), then the lower
-/// envelope of parabolas along every row. `nearest` (optional) receives the index of a nearest
-/// feature. Cells with no feature at all get kInf.
-void distanceTransform(const std::vector<std::uint8_t>& feature, int w, int h, std::vector<std::int32_t>& d2,
-                       std::vector<std::int32_t>* nearest) {
+/// envelope of parabolas along every row. The envelope's intersection abscissae are kept as exact
+/// fractions (numerator, 2 x column gap), so there is no rounding and no division. Cells with no
+/// feature at all get kInf.
+void distanceTransform(Workspace& ws, const std::vector<std::uint8_t>& feature, int w, int h,
+                       std::vector<std::int32_t>& d2) {
   const std::size_t n = static_cast<std::size_t>(w) * h;
-  std::vector<std::int32_t> g(n);
-  std::vector<std::int32_t> grow;  // row of the nearest feature in the column
-  if (nearest) grow.resize(n);
+  std::vector<std::int32_t>& g = ws.g;
+  g.resize(n);
   // Column pass, swept row by row (cache friendly).
-  for (int r = 0; r < h; ++r) {
+  for (int c = 0; c < w; ++c) g[static_cast<std::size_t>(c)] = feature[static_cast<std::size_t>(c)] ? 0 : kInf;
+  for (int r = 1; r < h; ++r) {
     const std::size_t o = static_cast<std::size_t>(r) * w;
     for (int c = 0; c < w; ++c) {
-      if (feature[o + c]) {
-        g[o + c] = 0;
-        if (nearest) grow[o + c] = r;
-      } else if (r > 0 && g[o - w + c] < kInf) {
-        g[o + c] = g[o - w + c] + 1;
-        if (nearest) grow[o + c] = grow[o - w + c];
-      } else {
-        g[o + c] = kInf;
-      }
+      const std::int32_t up = g[o - w + c];
+      g[o + c] = feature[o + c] ? 0 : (up < kInf ? up + 1 : kInf);
     }
   }
   for (int r = h - 2; r >= 0; --r) {
     const std::size_t o = static_cast<std::size_t>(r) * w;
     for (int c = 0; c < w; ++c) {
-      const std::int32_t below = g[o + w + c];
-      if (below < kInf && below + 1 < g[o + c]) {
-        g[o + c] = below + 1;
-        if (nearest) grow[o + c] = grow[o + w + c];
-      }
+      const std::int32_t below = g[o + w + c] + 1;
+      if (below < g[o + c]) g[o + c] = below;
     }
   }
-  // Row pass: lower envelope of the parabolas (q - v)^2 + g(v)^2 over the columns v with g finite.
-  d2.assign(n, kInf);
-  if (nearest) nearest->assign(n, -1);
-  std::vector<int> v(static_cast<std::size_t>(w));
-  std::vector<double> z(static_cast<std::size_t>(w) + 1);
-  std::vector<std::int64_t> f(static_cast<std::size_t>(w));
+  // Row pass: lower envelope of the parabolas (q - p)^2 + g(p)^2 over the columns p with g finite.
+  // Parabola k (apex v[k]) is lowest on (zn[k]/zd[k], zn[k+1]/zd[k+1]]; zd = 0 marks -infinity.
+  d2.resize(n);
+  std::vector<int>& v = ws.v;
+  std::vector<std::int64_t>& f = ws.f;
+  std::vector<std::int64_t>& zn = ws.zn;
+  std::vector<std::int64_t>& zd = ws.zd;
+  v.resize(static_cast<std::size_t>(w));
+  f.resize(static_cast<std::size_t>(w));
+  zn.resize(static_cast<std::size_t>(w) + 1);
+  zd.resize(static_cast<std::size_t>(w) + 1);
   for (int r = 0; r < h; ++r) {
     const std::size_t o = static_cast<std::size_t>(r) * w;
     int k = -1;
     for (int q = 0; q < w; ++q) {
       const std::int32_t gq = g[o + q];
       if (gq >= kInf) continue;
-      f[q] = static_cast<std::int64_t>(gq) * gq;
+      f[q] = static_cast<std::int64_t>(gq) * gq + static_cast<std::int64_t>(q) * q;  // f + q^2
       if (k < 0) {
         k = 0;
         v[0] = q;
-        z[0] = -std::numeric_limits<double>::infinity();
-        z[1] = std::numeric_limits<double>::infinity();
+        zd[0] = 0;
         continue;
       }
-      double s = 0.0;
-      while (true) {  // z[0] = -inf stops the loop at k = 0
+      std::int64_t num = 0, den = 1;
+      while (true) {
         const int p = v[k];
-        s = static_cast<double>((f[q] + static_cast<std::int64_t>(q) * q) - (f[p] + static_cast<std::int64_t>(p) * p)) /
-            (2.0 * (q - p));
-        if (s > z[k]) break;
+        num = f[q] - f[p];
+        den = 2 * static_cast<std::int64_t>(q - p);
+        // Stop when s = num/den lies right of z[k] (always for z[0] = -infinity).
+        if (zd[k] == 0 || num * zd[k] > zn[k] * den) break;
         --k;
       }
       ++k;
       v[k] = q;
-      z[k] = s;
-      z[k + 1] = std::numeric_limits<double>::infinity();
+      zn[k] = num;
+      zd[k] = den;
     }
-    if (k < 0) continue;
+    if (k < 0) {
+      std::fill(d2.begin() + static_cast<std::ptrdiff_t>(o), d2.begin() + static_cast<std::ptrdiff_t>(o + w), kInf);
+      continue;
+    }
     int j = 0;
     for (int q = 0; q < w; ++q) {
-      while (z[j + 1] < q) ++j;
+      while (j < k && zn[j + 1] < static_cast<std::int64_t>(q) * zd[j + 1]) ++j;  // z[j+1] < q
       const int p = v[j];
-      const std::int64_t d = static_cast<std::int64_t>(q - p) * (q - p) + f[p];
+      const std::int64_t d = f[p] - static_cast<std::int64_t>(p) * p + static_cast<std::int64_t>(q - p) * (q - p);
       d2[o + q] = d >= kInf ? kInf : static_cast<std::int32_t>(d);
-      if (nearest) (*nearest)[o + q] = grow[o + p] * w + p;
     }
   }
+}
+
+/// Builds (or keeps) the line table for radius R [cells] and the grid stride.
+void buildLineTable(Workspace& ws, int R, double blind2, int stride) {
+  if (ws.table_radius == R && ws.table_stride == stride && ws.table_blind2 == blind2) return;
+  const int side = 2 * R + 1;
+  ws.line_start.assign(static_cast<std::size_t>(side) * side + 1, 0);
+  ws.line_cells.clear();
+  std::vector<std::int32_t> cells;
+  for (int dy = -R; dy <= R; ++dy)
+    for (int dx = -R; dx <= R; ++dx) {
+      const std::size_t key = static_cast<std::size_t>(dy + R) * side + (dx + R);
+      ws.line_start[key] = static_cast<std::int32_t>(ws.line_cells.size());
+      if (static_cast<double>(dx * dx + dy * dy) > blind2) continue;
+      cells.clear();
+      forEachLineCell(Eigen::Vector2i(0, 0), Eigen::Vector2i(dx, dy), [&](int x, int y) {
+        if ((x || y) && (x != dx || y != dy)) cells.push_back(y * stride + x);
+        return true;
+      });
+      // From both ends inwards: a blocker near either end is found early.
+      for (std::size_t lo = 0, hi = cells.size(); lo < hi;) {
+        ws.line_cells.push_back(cells[lo++]);
+        if (lo < hi) ws.line_cells.push_back(cells[--hi]);
+      }
+    }
+  ws.line_start.back() = static_cast<std::int32_t>(ws.line_cells.size());
+  ws.table_radius = R;
+  ws.table_stride = stride;
+  ws.table_blind2 = blind2;
 }
 
 void validate(const CSpaceConfig& c) {
@@ -145,58 +197,142 @@ inline bool visibleFast(const Grid2D& grid, int ax, int ay, int bx, int by) {
 
 /// Classifies the cells in `area` (clipped, non-empty) reading the grid within area + margin.
 void classifyWindow(const Grid2D& grid, CSpace& cs, const CellBox& area) {
+  Workspace& ws = workspace();
   const Radii rad = radiiOf(cs.config, grid.resolution_m);
   const CellBox win = clip(grow(area, rad.margin), grid.width, grid.height);
   const int ww = win.col_max - win.col_min + 1, wh = win.row_max - win.row_min + 1;
   const std::size_t wn = static_cast<std::size_t>(ww) * wh;
+  const Cell* cells = grid.cells.data();
+  const int gw = grid.width;
 
-  // Feature images over the window.
-  std::vector<std::uint8_t> occ(wn), unk(wn), fr(wn);
+  // Feature images over the window. Frontier: Unknown with an Empty 8-neighbour, i.e. Unknown and
+  // inside the 3 x 3 dilation of the Empty cells (computed separably; rows beyond the window are
+  // read from the grid).
+  ws.occ.resize(wn);
+  ws.unk.resize(wn);
+  ws.fr.resize(wn);
+  auto dilatedEmptyRow = [&](int gy, std::uint8_t* out) {  // out[c] for window columns
+    if (gy < 0 || gy >= grid.height) {
+      std::fill(out, out + ww, std::uint8_t{0});
+      return;
+    }
+    const Cell* row = cells + static_cast<std::size_t>(gy) * gw;
+    for (int c = 0; c < ww; ++c) {
+      const int x = win.col_min + c;
+      out[c] = (row[x] == Cell::Empty) | (x > 0 && row[x - 1] == Cell::Empty) | (x + 1 < gw && row[x + 1] == Cell::Empty);
+    }
+  };
+  ws.empty_row.resize(static_cast<std::size_t>(ww) * 3);
+  std::uint8_t* rows3[3] = {ws.empty_row.data(), ws.empty_row.data() + ww, ws.empty_row.data() + 2 * ww};
+  dilatedEmptyRow(win.row_min - 1, rows3[0]);
+  dilatedEmptyRow(win.row_min, rows3[1]);
   for (int r = 0; r < wh; ++r) {
     const int gy = win.row_min + r;
+    dilatedEmptyRow(gy + 1, rows3[2]);
+    const Cell* row = cells + static_cast<std::size_t>(gy) * gw + win.col_min;
+    const std::size_t o = static_cast<std::size_t>(r) * ww;
     for (int c = 0; c < ww; ++c) {
-      const int gx = win.col_min + c;
-      const Cell cell = grid.cells[grid.index(gx, gy)];
-      const std::size_t wi = static_cast<std::size_t>(r) * ww + c;
-      occ[wi] = cell == Cell::Occupied;
-      unk[wi] = cell == Cell::Unknown;
-      if (cell == Cell::Unknown) {
-        bool frontier = false;
-        for (int dy = -1; dy <= 1 && !frontier; ++dy)
-          for (int dx = -1; dx <= 1 && !frontier; ++dx)
-            if ((dx || dy) && grid.inside(gx + dx, gy + dy) && grid.at(gx + dx, gy + dy) == Cell::Empty) frontier = true;
-        fr[wi] = frontier;
-      }
+      const Cell cell = row[c];
+      ws.occ[o + c] = cell == Cell::Occupied;
+      const bool u = cell == Cell::Unknown;
+      ws.unk[o + c] = u;
+      ws.fr[o + c] = u & (rows3[0][c] | rows3[1][c] | rows3[2][c]);
+    }
+    std::uint8_t* t = rows3[0];
+    rows3[0] = rows3[1];
+    rows3[1] = rows3[2];
+    rows3[2] = t;
+  }
+  distanceTransform(ws, ws.occ, ww, wh, ws.d2occ);
+  distanceTransform(ws, ws.unk, ww, wh, ws.d2unk);
+  const std::vector<std::int32_t>& d2occ = ws.d2occ;
+  const std::vector<std::int32_t>& d2unk = ws.d2unk;
+
+  // Pruning bound. A directly visible frontier cell F is joined to the robot cell C by its
+  // supercover: a 4-connected chain of Empty cells of exactly |dx| + |dy| steps (at a lattice
+  // corner both side cells belong to it). So the 4-connected path length `geo` from the frontier
+  // through Empty cells satisfies geo(C) <= |dx| + |dy| <= sqrt(2) R_blind for every F that C
+  // sees, and a frontier cell nearer than geo(C) in |dx| + |dy| cannot be seen. The chain lies in
+  // the bounding box of C and F, inside the window, so a search confined to the window gives a
+  // geo(C) that is still <= |dx| + |dy| for every visible F: pruning never changes the answer.
+  const int geo_max = static_cast<int>(std::floor(std::sqrt(2.0 * rad.blind2)));
+  constexpr std::uint16_t kFar = 0xFFFF;
+  ws.geo.assign(wn, kFar);
+  ws.geo_src.resize(wn);
+  ws.queue.clear();
+  for (std::size_t wi = 0; wi < wn; ++wi)
+    if (ws.fr[wi]) {
+      ws.geo[wi] = 0;
+      ws.geo_src[wi] = static_cast<std::int32_t>(wi);
+      ws.queue.push_back(static_cast<std::int32_t>(wi));
+    }
+  for (std::size_t head = 0; head < ws.queue.size(); ++head) {
+    const std::int32_t a = ws.queue[head];
+    const int d = ws.geo[static_cast<std::size_t>(a)] + 1;
+    if (d > geo_max) break;  // FIFO: every later entry is at least as far
+    const int ar = a / ww, ac = a - ar * ww;
+    const std::int32_t nbr[4] = {ac > 0 ? a - 1 : -1, ac + 1 < ww ? a + 1 : -1, ar > 0 ? a - ww : -1,
+                                 ar + 1 < wh ? a + ww : -1};
+    for (const std::int32_t b : nbr) {
+      if (b < 0 || ws.geo[static_cast<std::size_t>(b)] != kFar) continue;
+      if (ws.occ[static_cast<std::size_t>(b)] | ws.unk[static_cast<std::size_t>(b)]) continue;  // Empty cells only
+      ws.geo[static_cast<std::size_t>(b)] = static_cast<std::uint16_t>(d);
+      ws.geo_src[static_cast<std::size_t>(b)] = ws.geo_src[static_cast<std::size_t>(a)];
+      ws.queue.push_back(b);
     }
   }
-  std::vector<std::int32_t> d2occ, d2unk, d2fr, nearfr;
-  distanceTransform(occ, ww, wh, d2occ, nullptr);
-  distanceTransform(unk, ww, wh, d2unk, nullptr);
-  distanceTransform(fr, ww, wh, d2fr, &nearfr);
 
   // Frontier cells bucketed in 8 x 8 tiles (CSR) for the disc queries.
   constexpr int T = 8;
   const int tx_n = (ww + T - 1) / T, ty_n = (wh + T - 1) / T;
-  std::vector<std::int32_t> tile_start(static_cast<std::size_t>(tx_n) * ty_n + 1, 0);
-  for (std::size_t wi = 0; wi < wn; ++wi)
-    if (fr[wi]) ++tile_start[static_cast<std::size_t>((wi / ww) / T) * tx_n + (wi % ww) / T + 1];
-  for (std::size_t t = 1; t < tile_start.size(); ++t) tile_start[t] += tile_start[t - 1];
-  std::vector<std::int32_t> tile_fill(tile_start.begin(), tile_start.end() - 1);
-  std::vector<Eigen::Matrix<std::int16_t, 2, 1>> frontier(static_cast<std::size_t>(tile_start.back()));
-  for (std::size_t wi = 0; wi < wn; ++wi)
-    if (fr[wi]) {
-      const int c = static_cast<int>(wi % ww), r = static_cast<int>(wi / ww);
-      frontier[static_cast<std::size_t>(tile_fill[static_cast<std::size_t>(r / T) * tx_n + c / T]++)] =
-          Eigen::Matrix<std::int16_t, 2, 1>(static_cast<std::int16_t>(c), static_cast<std::int16_t>(r));
+  ws.tile_start.assign(static_cast<std::size_t>(tx_n) * ty_n + 1, 0);
+  for (int r = 0; r < wh; ++r)
+    for (int c = 0; c < ww; ++c)
+      if (ws.fr[static_cast<std::size_t>(r) * ww + c]) ++ws.tile_start[static_cast<std::size_t>(r / T) * tx_n + c / T + 1];
+  for (std::size_t t = 1; t < ws.tile_start.size(); ++t) ws.tile_start[t] += ws.tile_start[t - 1];
+  ws.tile_fill.assign(ws.tile_start.begin(), ws.tile_start.end() - 1);
+  ws.frontier.resize(static_cast<std::size_t>(ws.tile_start.back()));
+  for (int r = 0; r < wh; ++r)
+    for (int c = 0; c < ww; ++c) {
+      const std::size_t wi = static_cast<std::size_t>(r) * ww + c;
+      if (ws.fr[wi])
+        ws.frontier[static_cast<std::size_t>(ws.tile_fill[static_cast<std::size_t>(r / T) * tx_n + c / T]++)] =
+            Eigen::Matrix<std::int16_t, 2, 1>(static_cast<std::int16_t>(c), static_cast<std::int16_t>(r));
     }
 
+  const int R = rad.blind;
+  buildLineTable(ws, R, rad.blind2, gw);
+  const int side = 2 * R + 1;
+  const std::int32_t* line_start = ws.line_start.data();
+  const std::int32_t* line_cells = ws.line_cells.data();
+  // Is the cell at grid index `base` (window cell c, r) able to see window cell f directly?
+  auto sees = [&](std::size_t base, int dx, int dy) {
+    const std::size_t key = static_cast<std::size_t>(dy + R) * side + (dx + R);
+    for (std::int32_t k = line_start[key]; k < line_start[key + 1]; ++k)
+      if (cells[static_cast<std::ptrdiff_t>(base) + line_cells[k]] != Cell::Empty) return false;
+    return true;
+  };
   // Is any frontier cell within R_blind of window cell (c, r) directly visible?
-  auto seesFrontier = [&](int c, int r, std::size_t wi) {
-    const int gx = win.col_min + c, gy = win.row_min + r;
-    // The nearest frontier cell first: most cells near a frontier see it.
-    const int nf = nearfr[wi];
-    if (visibleFast(grid, gx, gy, win.col_min + nf % ww, win.row_min + nf / ww)) return true;
-    const int R = rad.blind;
+  Eigen::Vector2i last_seen(0, 0);  // window cell a cell of row last_seen_row saw
+  int last_seen_row = -1;
+  auto seesFrontier = [&](std::size_t base, int c, int r, std::size_t wi) {
+    // The frontier cell the shortest path comes from first: most cells near a frontier see it.
+    const int g0 = ws.geo[wi];
+    const std::int32_t nf = ws.geo_src[wi];
+    const int nfr = nf / ww, nfc = nf - nfr * ww;
+    {
+      const int ex = nfc - c, ey = nfr - r;
+      if (static_cast<double>(ex * ex + ey * ey) <= rad.blind2 && sees(base, ex, ey)) {
+        last_seen = Eigen::Vector2i(nfc, nfr);
+        last_seen_row = r;
+        return true;
+      }
+    }
+    // Then the one the previous cell of the row saw.
+    if (last_seen_row == r && (last_seen.x() != nfc || last_seen.y() != nfr)) {
+      const int ex = last_seen.x() - c, ey = last_seen.y() - r;
+      if (static_cast<double>(ex * ex + ey * ey) <= rad.blind2 && sees(base, ex, ey)) return true;
+    }
     const int tx0 = std::max(0, (c - R) / T), tx1 = std::min(tx_n - 1, (c + R) / T);
     const int ty0 = std::max(0, (r - R) / T), ty1 = std::min(ty_n - 1, (r + R) / T);
     for (int ty = ty0; ty <= ty1; ++ty) {
@@ -204,16 +340,20 @@ void classifyWindow(const Grid2D& grid, CSpace& cs, const CellBox& area) {
       const int ddy = std::max({0, y0 - r, r - y1});
       for (int tx = tx0; tx <= tx1; ++tx) {
         const std::size_t t = static_cast<std::size_t>(ty) * tx_n + tx;
-        if (tile_start[t] == tile_start[t + 1]) continue;
+        if (ws.tile_start[t] == ws.tile_start[t + 1]) continue;
         const int x0 = tx * T, x1 = x0 + T - 1;
         const int ddx = std::max({0, x0 - c, c - x1});
         if (static_cast<double>(ddx * ddx + ddy * ddy) > rad.blind2) continue;
-        for (std::int32_t k = tile_start[t]; k < tile_start[t + 1]; ++k) {
-          const int fc = frontier[static_cast<std::size_t>(k)].x(), frr = frontier[static_cast<std::size_t>(k)].y();
-          const int ex = fc - c, ey = frr - r;
+        for (std::int32_t k = ws.tile_start[t]; k < ws.tile_start[t + 1]; ++k) {
+          const auto& f = ws.frontier[static_cast<std::size_t>(k)];
+          const int ex = f.x() - c, ey = f.y() - r;
+          if (std::abs(ex) + std::abs(ey) < g0) continue;  // cannot be seen (see geo above)
           if (static_cast<double>(ex * ex + ey * ey) > rad.blind2) continue;
-          if (fc == nf % ww && frr == nf / ww) continue;  // tested above
-          if (visibleFast(grid, gx, gy, win.col_min + fc, win.row_min + frr)) return true;
+          if (sees(base, ex, ey)) {
+            last_seen = Eigen::Vector2i(f.x(), f.y());
+            last_seen_row = r;
+            return true;
+          }
         }
       }
     }
@@ -227,18 +367,19 @@ void classifyWindow(const Grid2D& grid, CSpace& cs, const CellBox& area) {
       const int c = gx - win.col_min;
       const std::size_t wi = static_cast<std::size_t>(r) * ww + c;
       const std::size_t gi = grid.index(gx, gy);
-      const Cell cell = grid.cells[gi];
-      const double d_occ = std::sqrt(static_cast<double>(d2occ[wi]));
-      cs.clearance_m[gi] = static_cast<float>(std::min(d_occ, rad.cap)) * res;
-      const bool plannable = cell != Cell::Occupied && static_cast<double>(d2occ[wi]) >= rad.rho2;
+      const Cell cell = cells[gi];
+      const double d2o = static_cast<double>(d2occ[wi]);
+      cs.clearance_m[gi] = d2o >= rad.cap * rad.cap ? static_cast<float>(rad.cap) * res
+                                                      : static_cast<float>(std::sqrt(d2o)) * res;
+      const bool plannable = cell != Cell::Occupied && d2o >= rad.rho2;
       const bool overlap = cell == Cell::Unknown || static_cast<double>(d2unk[wi]) < rad.rho2;
       cs.plannable[gi] = plannable;
       cs.overlaps_unknown[gi] = overlap;
       ConfigClass k;
       if (cell == Cell::Unknown) k = ConfigClass::Unknown;
       else if (!plannable || overlap) k = ConfigClass::Collision;
-      else if (static_cast<double>(d2fr[wi]) > rad.blind2) k = ConfigClass::VisionSafe;
-      else k = seesFrontier(c, r, wi) ? ConfigClass::PhysicalSafe : ConfigClass::VisionSafe;
+      else if (ws.geo[wi] > geo_max) k = ConfigClass::VisionSafe;
+      else k = seesFrontier(gi, c, r, wi) ? ConfigClass::PhysicalSafe : ConfigClass::VisionSafe;
       cs.classes[gi] = k;
     }
   }
