@@ -174,91 +174,144 @@ private:
 
 // ------------------------------------------------------------------------------------------------
 
+namespace detail {
+
+/// State of one exact voxel walk (Amanatides & Woo) in grid units. Crossing times are parameters
+/// t in [0, 1] along q0 -> q1; an axis whose end voxel is reached gets t = infinity, so rounding
+/// can never make the walk overshoot its end voxel.
+struct GridWalk {
+  double tx, ty, tz;        ///< next face crossing per axis
+  double dtx, dty, dtz;     ///< t between faces per axis
+  std::ptrdiff_t idx;       ///< linear index of the current voxel
+  std::ptrdiff_t ix, iy, iz;  ///< index change of one step per axis (signed)
+  int i, j, k;              ///< current voxel
+  int sx, sy, sz;           ///< step direction per axis (-1, 0, 1)
+  int nx, ny, nz;           ///< steps left per axis
+  int remaining;            ///< steps left in all
+
+  /// Clips q0 -> q1 to the box [0, dims) and places the walk on its first voxel. False when the
+  /// segment misses the box or is not finite.
+  bool init(const Eigen::Vector3d& q0, const Eigen::Vector3d& q1, const Eigen::Vector3i& dims, bool* end_inside) {
+    if (end_inside) *end_inside = false;
+    if (!q0.allFinite() || !q1.allFinite()) return false;
+    const Eigen::Vector3d d = q1 - q0;
+    double t0 = 0.0, t1 = 1.0;  // slab clipping of the parameter range
+    for (int a = 0; a < 3; ++a) {
+      const double n = dims[a];
+      if (d[a] == 0.0) {
+        if (q0[a] < 0.0 || q0[a] >= n) return false;
+        continue;
+      }
+      double ta = (0.0 - q0[a]) / d[a];
+      double tb = (n - q0[a]) / d[a];
+      if (ta > tb) std::swap(ta, tb);
+      t0 = std::max(t0, ta);
+      t1 = std::min(t1, tb);
+    }
+    if (t0 > t1) return false;
+    if (end_inside) {
+      bool in = true;
+      for (int a = 0; a < 3; ++a) in = in && q1[a] >= 0.0 && q1[a] < dims[a];
+      *end_inside = in;
+    }
+    const double inf = std::numeric_limits<double>::infinity();
+    int v[3], st[3], left[3];
+    double tm[3], td[3];
+    remaining = 0;
+    for (int a = 0; a < 3; ++a) {
+      // Start and end voxels, clamped into the grid against rounding at the box faces.
+      const double qs = t0 == 0.0 ? q0[a] : q0[a] + t0 * d[a];
+      const double qe = t1 == 1.0 ? q1[a] : q0[a] + t1 * d[a];
+      v[a] = std::clamp(static_cast<int>(std::floor(qs)), 0, dims[a] - 1);
+      const int e = std::clamp(static_cast<int>(std::floor(qe)), 0, dims[a] - 1);
+      st[a] = d[a] > 0.0 ? 1 : (d[a] < 0.0 ? -1 : 0);
+      left[a] = (e - v[a]) * st[a];
+      if (st[a] == 0 || left[a] <= 0) {
+        left[a] = 0;
+        tm[a] = inf;
+        td[a] = inf;
+      } else {
+        const double face = v[a] + (st[a] > 0 ? 1 : 0);  // next face crossed along this axis
+        tm[a] = (face - q0[a]) / d[a];
+        td[a] = 1.0 / std::abs(d[a]);
+        remaining += left[a];
+      }
+    }
+    const std::ptrdiff_t stride1 = dims[0], stride2 = static_cast<std::ptrdiff_t>(dims[0]) * dims[1];
+    i = v[0], j = v[1], k = v[2];
+    sx = st[0], sy = st[1], sz = st[2];
+    nx = left[0], ny = left[1], nz = left[2];
+    tx = tm[0], ty = tm[1], tz = tm[2];
+    dtx = td[0], dty = td[1], dtz = td[2];
+    ix = sx, iy = sy * stride1, iz = sz * stride2;
+    idx = i + stride1 * j + stride2 * k;
+    return true;
+  }
+
+  void stepX() {
+    i += sx;
+    idx += ix;
+    tx = --nx == 0 ? std::numeric_limits<double>::infinity() : tx + dtx;
+    --remaining;
+  }
+  void stepY() {
+    j += sy;
+    idx += iy;
+    ty = --ny == 0 ? std::numeric_limits<double>::infinity() : ty + dty;
+    --remaining;
+  }
+  void stepZ() {
+    k += sz;
+    idx += iz;
+    tz = --nz == 0 ? std::numeric_limits<double>::infinity() : tz + dtz;
+    --remaining;
+  }
+
+  /// Several faces at once (an edge or corner) at time t: up-stepping axes first (their new voxel
+  /// owns the crossing point), then the down-stepping ones. Visits after each group that moved.
+  template <class Visit>
+  void tieStep(double t, Visit& visit) {
+    const bool bx = tx == t, by = ty == t, bz = tz == t;
+    const bool up = (bx && sx > 0) || (by && sy > 0) || (bz && sz > 0);
+    const bool down = (bx && sx < 0) || (by && sy < 0) || (bz && sz < 0);
+    if (bx && sx > 0) stepX();
+    if (by && sy > 0) stepY();
+    if (bz && sz > 0) stepZ();
+    if (up && down) visit(i, j, k, static_cast<std::size_t>(idx));
+    if (bx && sx < 0) stepX();
+    if (by && sy < 0) stepY();
+    if (bz && sz < 0) stepZ();
+    visit(i, j, k, static_cast<std::size_t>(idx));
+  }
+
+  /// One step (the smallest crossing time wins), then visits. Requires remaining > 0.
+  template <class Visit>
+  void step(Visit& visit) {
+    if (tx < ty) {
+      if (tx < tz) stepX();
+      else if (tz < tx) stepZ();
+      else return tieStep(tx, visit);
+    } else if (ty < tx) {
+      if (ty < tz) stepY();
+      else if (tz < ty) stepZ();
+      else return tieStep(ty, visit);
+    } else {
+      if (tz < tx) stepZ();
+      else return tieStep(tx, visit);
+    }
+    visit(i, j, k, static_cast<std::size_t>(idx));
+  }
+};
+
+}  // namespace detail
+
 template <class Visit>
 bool traverseGridSegment(const Eigen::Vector3d& q0, const Eigen::Vector3d& q1, const Eigen::Vector3i& dims,
                          Visit&& visit, bool* end_inside) {
-  if (end_inside) *end_inside = false;
-  if (!q0.allFinite() || !q1.allFinite()) return false;
-  const Eigen::Vector3d d = q1 - q0;
-
-  // Clip the parameter range [0, 1] to the box [0, dims) (slab test).
-  double t0 = 0.0, t1 = 1.0;
-  for (int a = 0; a < 3; ++a) {
-    const double n = dims[a];
-    if (d[a] == 0.0) {
-      if (q0[a] < 0.0 || q0[a] >= n) return false;
-      continue;
-    }
-    double ta = (0.0 - q0[a]) / d[a];
-    double tb = (n - q0[a]) / d[a];
-    if (ta > tb) std::swap(ta, tb);
-    t0 = std::max(t0, ta);
-    t1 = std::min(t1, tb);
-  }
-  if (t0 > t1) return false;
-  bool end_in = true;
-  for (int a = 0; a < 3; ++a) end_in = end_in && q1[a] >= 0.0 && q1[a] < dims[a];
-  if (end_inside) *end_inside = end_in;
-
-  // Start and end voxels (clamped into the grid against rounding at the box faces).
-  int v[3], e[3], step[3];
-  double t_max[3], t_delta[3];
-  const double inf = std::numeric_limits<double>::infinity();
-  int remaining = 0;
-  for (int a = 0; a < 3; ++a) {
-    const double qs = t0 == 0.0 ? q0[a] : q0[a] + t0 * d[a];
-    const double qe = t1 == 1.0 ? q1[a] : q0[a] + t1 * d[a];
-    v[a] = std::clamp(static_cast<int>(std::floor(qs)), 0, dims[a] - 1);
-    e[a] = std::clamp(static_cast<int>(std::floor(qe)), 0, dims[a] - 1);
-    step[a] = d[a] > 0.0 ? 1 : (d[a] < 0.0 ? -1 : 0);
-    // An axis never steps past its end voxel: rounding cannot make the walk overshoot.
-    if (step[a] == 0 || (e[a] - v[a]) * step[a] <= 0) {
-      e[a] = v[a];
-      t_max[a] = inf;
-      t_delta[a] = inf;
-    } else {
-      const double face = v[a] + (step[a] > 0 ? 1 : 0);  // next face crossed along this axis
-      t_max[a] = (face - q0[a]) / d[a];
-      t_delta[a] = 1.0 / std::abs(d[a]);
-      remaining += (e[a] - v[a]) * step[a];
-    }
-  }
-  const std::ptrdiff_t stride[3] = {1, dims[0], static_cast<std::ptrdiff_t>(dims[0]) * dims[1]};
-  std::ptrdiff_t idx = v[0] + stride[1] * v[1] + stride[2] * v[2];
-  visit(v[0], v[1], v[2], static_cast<std::size_t>(idx));
-
-  auto advance = [&](int a) {
-    v[a] += step[a];
-    idx += step[a] * stride[a];
-    --remaining;
-    t_max[a] = (v[a] == e[a]) ? inf : t_max[a] + t_delta[a];
-  };
-  while (remaining > 0) {
-    const double t = std::min(t_max[0], std::min(t_max[1], t_max[2]));
-    const bool tie0 = t_max[0] == t, tie1 = t_max[1] == t, tie2 = t_max[2] == t;
-    const int ties = int(tie0) + int(tie1) + int(tie2);
-    if (ties == 1) {
-      advance(tie0 ? 0 : (tie1 ? 1 : 2));
-    } else {
-      // Several faces at once: up-stepping axes first (their new voxel owns the crossing point),
-      // then the down-stepping ones. Visit after each group that moved.
-      const bool tie[3] = {tie0, tie1, tie2};
-      bool moved_up = false, has_down = false;
-      for (int a = 0; a < 3; ++a) {
-        if (!tie[a]) continue;
-        if (step[a] > 0) {
-          advance(a);
-          moved_up = true;
-        } else {
-          has_down = true;
-        }
-      }
-      if (moved_up && has_down) visit(v[0], v[1], v[2], static_cast<std::size_t>(idx));
-      for (int a = 0; a < 3; ++a)
-        if (tie[a] && step[a] < 0) advance(a);
-    }
-    visit(v[0], v[1], v[2], static_cast<std::size_t>(idx));
-  }
+  detail::GridWalk w;
+  if (!w.init(q0, q1, dims, end_inside)) return false;
+  visit(w.i, w.j, w.k, static_cast<std::size_t>(w.idx));
+  while (w.remaining > 0) w.step(visit);
   return true;
 }
 
