@@ -106,6 +106,7 @@ struct Problem {
   std::vector<std::vector<PlanePixel>> pixels;  // per plane
   std::vector<double> plane_distance;           // per plane, NaN if unmeasured
   RefineOptions opt;
+  std::vector<Eigen::Vector3d> target_sigma;    // per target: col [px], row [px], range [m]
   std::size_t n_target_res = 0, m = 0;
 
   std::size_t nGlobal() const { return free.size(); }
@@ -127,12 +128,13 @@ struct Problem {
   /// Target residuals into f[0, n_target_res); returns false if the model is invalid at x.
   void targetResiduals(const ScannerModel& model, Eigen::VectorXd& f) const {
     Eigen::Index i = 0;
-    for (const FovTarget& t : *targets) {
+    for (std::size_t k = 0; k < targets->size(); ++k) {
+      const FovTarget& t = (*targets)[k];
+      const Eigen::Vector3d& sig = target_sigma[k];
       const PixelCoordinate pc = model.fromPoint(t.position_m);
-      f(i++) = (pc.col - t.col) / opt.pixel_sigma_px;
-      f(i++) = (pc.row - t.row) / opt.pixel_sigma_px;
-      if (std::isfinite(t.range_units))
-        f(i++) = (pc.range_units - t.range_units) * model.params().range_unit_m / opt.range_sigma_m;
+      f(i++) = (pc.col - t.col) / sig(0);
+      f(i++) = (pc.row - t.row) / sig(1);
+      if (std::isfinite(t.range_units)) f(i++) = (pc.range_units - t.range_units) * model.params().range_unit_m / sig(2);
     }
   }
 
@@ -314,8 +316,9 @@ Eigen::VectorXd startVector(const Problem& pb, const ScannerParams& start, const
 RefineResult refineCalibration(const std::vector<FovTarget>& targets, const std::vector<PlaneObservation>& planes,
                                const ScannerParams& start, const RefineOptions& options) {
   const std::string who = "calibration refinement";
-  if (!(options.pixel_sigma_px > 0) || !(options.range_sigma_m > 0) || !(options.plane_distance_sigma_m > 0))
-    throw InputError(who + ": sigmas must be > 0");
+  if (!(options.pixel_sigma_px > 0) || !(options.range_sigma_m > 0) || !(options.plane_distance_sigma_m > 0) ||
+      !(options.survey_sigma_m >= 0) || !std::isfinite(options.survey_sigma_m))
+    throw InputError(who + ": sigmas must be > 0 (survey_sigma_m >= 0)");
   if (options.samples_per_plane < 3) throw InputError(who + ": samples_per_plane must be at least 3");
   std::vector<RefineParam> candidates;
   for (RefineParam p : allRefineParams())  // priority order, duplicates dropped
@@ -338,6 +341,17 @@ RefineResult refineCalibration(const std::vector<FovTarget>& targets, const std:
   pb.free = candidates;
   pb.targets = &targets;
   pb.opt = options;
+  // Per-target sigmas: pixel (or range) noise and the survey noise seen across (or along) the ray.
+  {
+    const double col_rad = start.h_fov / (start.angle_step == AngleStep::Intervals ? start.cols - 1 : start.cols);
+    const double row_rad = start.v_fov / (start.angle_step == AngleStep::Intervals ? start.rows - 1 : start.rows);
+    for (const FovTarget& t : targets) {
+      const double across = options.survey_sigma_m / t.position_m.norm();  // [rad]
+      pb.target_sigma.emplace_back(std::hypot(options.pixel_sigma_px, across / col_rad),
+                                   std::hypot(options.pixel_sigma_px, across / row_rad),
+                                   std::hypot(options.range_sigma_m, options.survey_sigma_m));
+    }
+  }
   Eigen::VectorXd planes0(static_cast<Eigen::Index>(3 * planes.size()));
   for (std::size_t k = 0; k < planes.size(); ++k) {
     const PlaneObservation& po = planes[k];
@@ -346,20 +360,21 @@ RefineResult refineCalibration(const std::vector<FovTarget>& targets, const std:
     if (po.image.rows != start.rows || po.image.cols != start.cols)
       throw InputError(where + ": image is " + std::to_string(po.image.rows) + " x " + std::to_string(po.image.cols) +
                        ", the model expects " + std::to_string(start.rows) + " x " + std::to_string(start.cols));
-    const std::size_t valid = po.image.validCount();
-    if (valid < 3) throw DegenerateError(where + ": fewer than 3 valid pixels");
-    const std::size_t step = std::max<std::size_t>(1, valid / static_cast<std::size_t>(options.samples_per_plane));
+    // Valid pixels in row-major order; take samples_per_plane of them evenly spaced in that list.
+    std::vector<std::size_t> valid;
+    for (std::size_t i = 0; i < po.image.size(); ++i)
+      if (po.image.valid[i] && std::isfinite(po.image.range[i])) valid.push_back(i);
+    if (valid.size() < 3) throw DegenerateError(where + ": fewer than 3 valid pixels");
+    const std::size_t take = std::min(valid.size(), static_cast<std::size_t>(options.samples_per_plane));
     std::vector<PlanePixel> px;
     std::vector<Eigen::Vector3d> pts;
-    std::size_t seen = 0;
-    for (int r = 0; r < po.image.rows; ++r)
-      for (int c = 0; c < po.image.cols; ++c) {
-        const std::size_t i = po.image.index(r, c);
-        if (!po.image.valid[i] || !std::isfinite(po.image.range[i])) continue;
-        if (seen++ % step != 0 || px.size() >= static_cast<std::size_t>(options.samples_per_plane)) continue;
-        px.push_back({static_cast<double>(r), static_cast<double>(c), po.image.range[i]});
-        pts.push_back(start_model.toPoint(r, c, po.image.range[i]));
-      }
+    for (std::size_t s = 0; s < take; ++s) {
+      const std::size_t i = valid[(2 * s + 1) * valid.size() / (2 * take)];
+      const int r = static_cast<int>(i / static_cast<std::size_t>(po.image.cols));
+      const int c = static_cast<int>(i % static_cast<std::size_t>(po.image.cols));
+      px.push_back({static_cast<double>(r), static_cast<double>(c), po.image.range[i]});
+      pts.push_back(start_model.toPoint(r, c, po.image.range[i]));
+    }
     const Plane pl = fitPlaneLeastSquares(pts);
     if (!(std::fabs(pl.normal.z()) > 0.2))
       throw InputError(where + ": the plane does not face the scanner (normal z component " + num(pl.normal.z()) +
@@ -418,7 +433,7 @@ RefineResult refineCalibration(const std::vector<FovTarget>& targets, const std:
     std::vector<std::string> again;
     const std::vector<RefineParam> free2 =
         identifiable(candidates, normalAt(candidates, at, x.tail(planes0.size()), nullptr), options, again);
-    if (free2 == free) break;
+    if (free2 == free || pass == 2) break;  // stable (or out of passes: keep what was solved)
     free = free2;
     reasons = again;
   }
@@ -469,11 +484,12 @@ RefineResult refineCalibration(const std::vector<FovTarget>& targets, const std:
   double sp = 0, sr = 0, sl = 0;
   std::size_t np = 0, nr = 0, nl = 0;
   Eigen::Index i = 0;
-  for (const FovTarget& t : targets) {
-    for (int k = 0; k < 2; ++k, ++i) sp += std::pow(f(i) * options.pixel_sigma_px, 2);
+  for (std::size_t k = 0; k < targets.size(); ++k) {
+    const Eigen::Vector3d& sig = solved.target_sigma[k];
+    for (int q = 0; q < 2; ++q, ++i) sp += std::pow(f(i) * sig(q), 2);
     np += 1;
-    if (std::isfinite(t.range_units)) {
-      sr += std::pow(f(i++) * options.range_sigma_m, 2);
+    if (std::isfinite(targets[k].range_units)) {
+      sr += std::pow(f(i++) * sig(2), 2);
       ++nr;
     }
   }

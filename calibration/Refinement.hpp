@@ -4,8 +4,9 @@
 /// (Eigen's Levenberg-Marquardt, MINPACK port) over H, V, H0, V0, r0, delta and, where the data can
 /// separate them, h2, h1, theta and l. Observations:
 ///   - calibration targets: predicted pixel (ScannerModel::fromPoint of the surveyed position)
-///     minus observed pixel, divided by pixel_sigma_px; and, when the target's range is given,
-///     (predicted - observed range units) * delta / range_sigma_m;
+///     minus observed pixel, divided by hypot(pixel_sigma_px, survey sigma across the ray in
+///     pixels); and, when the target's range is given, (predicted - observed range units) * delta
+///     divided by hypot(range_sigma_m, survey_sigma_m);
 ///   - plane images: for a sample of valid pixels, the signed distance of toPoint(row, col, r) to
 ///     that image's plane divided by range_sigma_m. Each plane's pose is a nuisance parameter,
 ///     z = c0 + c1 x + c2 y (so planes must face the scanner); when the plane's distance on the
@@ -60,6 +61,9 @@ struct PlaneObservation {
 struct RefineOptions {
   std::vector<RefineParam> candidates = allRefineParams();  ///< parameters that may be estimated
   double pixel_sigma_px = 0.1;          ///< target pixel position sigma [px]
+  /// Target survey sigma per axis [m]; adds survey_sigma_m / distance (as pixels) to each target's
+  /// pixel sigma and survey_sigma_m to its range sigma.
+  double survey_sigma_m = 0.001;
   double range_sigma_m = 0.002;         ///< range sigma of plane pixels and target ranges [m]
   double plane_distance_sigma_m = 0.001;  ///< sigma of a measured plane distance [m]
   int samples_per_plane = 300;          ///< valid pixels used per plane image (evenly taken)

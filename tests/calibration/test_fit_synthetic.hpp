@@ -51,8 +51,9 @@ struct Noise {
 };
 inline Noise noNoise() { return Noise{0.0, 0.0, 0.0, false}; }
 
-/// Raw range of pixel (row, col) looking at `plane`; false when there is no return (behind,
-/// nearer than the standoff, or beyond the last range value, where the camera would wrap).
+/// Raw range of pixel (row, col) looking at `plane`; false when there is no return: behind, or a
+/// noise-free range within 10 units of either end of [0, 2^bits - 1] (nearer than the standoff,
+/// or where the camera would wrap). Deciding on the noise-free range keeps the noise untruncated.
 inline bool planeRaw(const ScannerModel& m, const Plane& plane, double row, double col, double noise_m, bool quantize,
                      std::mt19937& rng, double& raw) {
   const PixelRay ray = m.ray(row, col);
@@ -60,11 +61,12 @@ inline bool planeRaw(const ScannerModel& m, const Plane& plane, double row, doub
   if (!(std::fabs(nd) > 1e-9)) return false;
   const double t = (plane.d - plane.normal.dot(ray.origin)) / nd;
   if (!(t > 0)) return false;
+  const double exact = m.rangeUnits(t + ray.internal_path_m);
+  if (!(exact >= 10.0 && exact <= m.params().maxRangeUnits() - 10.0)) return false;
   std::normal_distribution<double> g(0.0, 1.0);
-  const double R = t + ray.internal_path_m + (noise_m > 0 ? noise_m * g(rng) : 0.0);
-  raw = m.rangeUnits(R);
+  raw = exact + (noise_m > 0 ? noise_m * g(rng) / m.params().range_unit_m : 0.0);
   if (quantize) raw = std::round(raw);
-  return raw >= 0 && raw <= m.params().maxRangeUnits();
+  return true;
 }
 
 /// Plane image with valid pixels only in (2 half + 1)^2 patches around `patch_centres` (row, col)
@@ -142,14 +144,16 @@ struct Dataset {
   std::vector<FovTarget> targets;
 };
 
-/// 14 distances x `images` plane images with patches around the true and the start centre
-/// pixel, and 36 targets.
+/// 14 distances (each moved by a uniform +-distance_jitter_m) x `images` plane images with
+/// patches around the true and the start centre pixel, and 36 targets.
 inline Dataset makeDataset(const ScannerParams& truth, const ScannerParams& start, const Noise& noise, unsigned seed,
-                           int images = 4) {
+                           int images = 4, double distance_jitter_m = 0.0) {
   std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> jitter(-distance_jitter_m, distance_jitter_m);
   const ScannerModel m(truth);
   Dataset d;
-  for (double z : planeDistances()) {
+  for (double z0 : planeDistances()) {
+    const double z = z0 + (distance_jitter_m > 0 ? jitter(rng) : 0.0);
     RangeImageSet s;
     s.distance_m = z;
     for (int k = 0; k < images; ++k)
