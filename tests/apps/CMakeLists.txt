@@ -1,0 +1,5 @@
+rangenav_add_test(test_cli
+  SOURCES test_cli.cpp
+  LIBS rangenav::core nlohmann_json::nlohmann_json)
+target_compile_definitions(test_cli PRIVATE RANGENAV_CLI="$<TARGET_FILE:rangenav>")
+add_dependencies(test_cli rangenav)
