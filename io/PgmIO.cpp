@@ -63,9 +63,9 @@ RangeImage readPgm(const std::string& path, const RangeReadOptions& options) {
     throw FormatError(path + ": truncated PGM: no whitespace and no data after maxval");
   ++pos;  // exactly one whitespace character ends the header
 
-  RangeImage image(static_cast<int>(height), static_cast<int>(width));
+  // Check the data size before allocating anything the header claims.
   const std::size_t bytes_per_sample = maxval < 256 ? 1 : 2;
-  const std::size_t expected = image.size() * bytes_per_sample;
+  const std::size_t expected = static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * bytes_per_sample;
   const std::size_t found = bytes.size() - pos;
   if (found < expected)
     throw FormatError(path + ": truncated PGM data: expected " + std::to_string(expected) + " bytes (" +
@@ -76,6 +76,7 @@ RangeImage readPgm(const std::string& path, const RangeReadOptions& options) {
     throw FormatError(path + ": " + std::to_string(found - expected) + " bytes of trailing garbage after the PGM data (byte offset " +
                       std::to_string(pos + expected) + ")");
 
+  RangeImage image(static_cast<int>(height), static_cast<int>(width));
   image.range_type = bytes_per_sample == 1 ? SampleType::U8 : SampleType::U16;
   const auto* p = reinterpret_cast<const unsigned char*>(bytes.data() + pos);
   for (std::size_t i = 0; i < image.size(); ++i) {

@@ -51,8 +51,9 @@ void writeRangeImage(const std::string& path, const RangeImage& image, const Ran
 RangeImage readUsf(const std::string& path, const RangeReadOptions& options = {});
 void writeUsf(const std::string& path, const RangeImage& image, const RangeWriteOptions& options = {});
 
-/// Binary PGM (P5), 8-bit (maxval < 256) or 16-bit big-endian samples; no intensity. The writer
-/// uses maxval 255 if every stored value is <= 255, else 65535.
+/// Binary PGM (P5), 8-bit (maxval < 256) or 16-bit big-endian samples. PGM has no intensity
+/// channel: the writer does not store image.intensity. The writer uses maxval 255 if every
+/// stored value is <= 255, else 65535.
 RangeImage readPgm(const std::string& path, const RangeReadOptions& options = {});
 void writePgm(const std::string& path, const RangeImage& image, const RangeWriteOptions& options = {});
 

@@ -63,8 +63,8 @@ RangeImage readUsf(const std::string& path, const RangeReadOptions& options) {
                       ": expected an empty line after the 10 USF header lines, found '" +
                       lines[kHeaderLines].substr(0, 40) + "'");
 
-  RangeImage image(rows, cols);
-  const std::size_t expected = image.size() * 4;
+  // Check the data size before allocating anything the header claims.
+  const std::size_t expected = static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols) * 4;
   const std::size_t found = bytes.size() - pos;
   if (found < expected)
     throw FormatError(path + ": truncated USF data: expected " + std::to_string(expected) + " bytes (" +
@@ -75,6 +75,7 @@ RangeImage readUsf(const std::string& path, const RangeReadOptions& options) {
                       std::to_string(rows) + "x" + std::to_string(cols) + " words (byte offset " +
                       std::to_string(pos + expected) + ")");
 
+  RangeImage image(rows, cols);
   image.range_type = SampleType::U16;
   image.intensity_type = SampleType::U32;
   image.intensity.assign(image.size(), 0.0);

@@ -165,6 +165,12 @@ TEST(RangePcd, ReadsHandWrittenAsciiAndBinary) {
   EXPECT_EQ(a.range_type, SampleType::U16);
   EXPECT_EQ(a.intensity_type, SampleType::F32);
 
+  // A header without the leading comment is still recognised by content.
+  const std::string bare = readBytes(dir + "/a.pcd");
+  writeBytes(dir + "/bare.pgm", bare.substr(bare.find("VERSION")));
+  EXPECT_EQ(detectRangeFormat(dir + "/bare.pgm"), RangeFormat::Pcd);
+  EXPECT_EQ(readRangeImage(dir + "/bare.pgm").range, a.range);
+
   // Binary, signed 16 bit, little-endian, no intensity; invalid_value -1.
   std::string bin = pcdHeader("range", "2", "I", 2, 2, "binary");
   for (std::int16_t v : {std::int16_t{-1}, std::int16_t{300}, std::int16_t{-300}, std::int16_t{0}}) {
