@@ -40,11 +40,16 @@ constexpr std::size_t kMaxHeaderBytes = 1 << 16;   ///< [bytes] before the DATA 
 /// ratio than this is corrupt.
 constexpr std::size_t kMaxLzfRatio = 128;
 
+/// Splits on spaces, tabs and carriage returns, as PCL's ASCII reader does.
 std::vector<std::string> split(const std::string& line) {
   std::vector<std::string> out;
-  std::istringstream ss(line);
-  std::string tok;
-  while (ss >> tok) out.push_back(tok);
+  std::size_t i = 0;
+  while (i < line.size()) {
+    while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\r')) ++i;
+    const std::size_t start = i;
+    while (i < line.size() && line[i] != ' ' && line[i] != '\t' && line[i] != '\r') ++i;
+    if (i > start) out.emplace_back(line, start, i - start);
+  }
   return out;
 }
 
