@@ -5,7 +5,11 @@
 #include <set>
 #include <tuple>
 
+#include "calibration/ConversionTable.hpp"
+#include "calibration/ModelConfig.hpp"
+#include "calibration/ScannerModel.hpp"
 #include "core/Error.hpp"
+#include "core/RangeImage.hpp"
 #include "mapping/VoxelGrid.hpp"
 
 using namespace rangenav;
@@ -327,4 +331,62 @@ TEST(VoxelGrid, BadConfigurationsAreRejected) {
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("resolution_m"), std::string::npos);
   }
+}
+
+// End to end with the camera model: a range image of a wall 4 m in front of the scanner,
+// converted by the LUT, inserted with every pixel's own beam origin p_n (the exit point on the
+// nodding mirror) and the scanner mounted 1 m up, looking along world +x.
+TEST(VoxelGrid, ScannerImageWithPerPixelExitPoints) {
+  const ScannerModel model(profile("segcomp-perceptron"));
+  const int rows = model.params().rows, cols = model.params().cols;
+  const double wall_z = 4.0;  // [m] sensor frame
+  RangeImage img(rows, cols);
+  std::vector<Eigen::Vector3d> origins(img.size());
+  std::size_t invalid = 0;
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) {
+      const PixelRay ray = model.ray(r, c);
+      const std::size_t i = img.index(r, c);
+      origins[i] = ray.origin;
+      const double r3 = (wall_z - ray.origin.z()) / ray.direction.z();
+      img.range[i] = model.rangeUnits(ray.internal_path_m + r3);
+      img.valid[i] = (r < 16 && c < 16) ? 0 : 1;  // a patch without return
+      invalid += img.valid[i] ? 0 : 1;
+    }
+  const OrganizedCloud cloud = ConversionTable(model).convert(img);
+  Eigen::Isometry3d T_world_sensor = Eigen::Isometry3d::Identity();
+  T_world_sensor.linear() << 0, 0, 1,  // world x = sensor z (out of the scanner)
+      -1, 0, 0,                        // world y = -sensor x
+      0, 1, 0;                         // world z = sensor y (up)
+  T_world_sensor.translation() = Eigen::Vector3d(0.27, 0.0, 1.0);  // wall at world x = 4.27
+
+  VoxelGridConfig cfg;
+  cfg.origin_m = Eigen::Vector3d(-1.0, -4.0, -1.0);
+  cfg.size_m = Eigen::Vector3d(7.0, 8.0, 5.0);
+  cfg.resolution_m = 0.1;
+  VoxelGrid g(cfg);
+  const ScanInsertResult res = g.insertScan(cloud, origins, T_world_sensor);
+  EXPECT_EQ(res.skipped_invalid, invalid);
+  EXPECT_EQ(res.hits, img.size() - invalid);
+
+  const int wall_i = g.voxelOf(Eigen::Vector3d(4.27, 0, 0)).x();
+  std::size_t occupied = 0;
+  for (int k = 0; k < g.dims().z(); ++k)
+    for (int j = 0; j < g.dims().y(); ++j)
+      for (int i = 0; i < g.dims().x(); ++i) {
+        const VoxelState s = g.state(Eigen::Vector3i(i, j, k));
+        if (s == VoxelState::Occupied) {
+          ++occupied;
+          ASSERT_EQ(i, wall_i);
+        }
+        if (i > wall_i) {
+          ASSERT_EQ(s, VoxelState::Unknown);
+        }
+      }
+  EXPECT_GT(occupied, 1000u);
+  // The optical axis: free from the scanner to the wall.
+  for (double x = 0.35; x < 4.15; x += 0.1) EXPECT_EQ(g.stateAt(Eigen::Vector3d(x, 0.0, 1.0)), VoxelState::Empty) << x;
+  EXPECT_EQ(g.stateAt(Eigen::Vector3d(4.27, 0.0, 1.0)), VoxelState::Occupied);
+  EXPECT_EQ(g.stateAt(Eigen::Vector3d(4.45, 0.0, 1.0)), VoxelState::Unknown);
+  EXPECT_EQ(g.stateAt(Eigen::Vector3d(-0.5, 0.0, 1.0)), VoxelState::Unknown);  // behind the scanner
 }
