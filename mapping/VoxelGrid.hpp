@@ -19,6 +19,9 @@
 ///   every update;
 /// - a voxel is Unknown until its first update, then Occupied if its log-odds is
 ///   >= occupied_threshold, Empty otherwise.
+/// Exactness: the walk visits every voxel that holds a point of the segment and no other, up to
+/// double rounding for segments passing within ~1e-12 voxel of an edge or corner. Its cost is one
+/// step per voxel per beam; beams are not parallelized (TBB not used).
 /// Beams whose point or origin is not finite (NaN: no return) are skipped. Beams longer than
 /// max_range_m are carved up to max_range_m (the voxel holding that truncated end included) and
 /// produce no hit. Beams are clipped to the world box: the part inside is carved, and a hit
