@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <map>
+#include <random>
 #include <set>
 
 #include "calibration/ConversionTable.hpp"
@@ -469,5 +470,42 @@ TEST(Simulator, CullingChangesNothing) {
       EXPECT_EQ(culled.image.range, brute.image.range);
       EXPECT_EQ(culled.image.intensity, brute.image.intensity);
     }
+  }
+}
+
+TEST(Simulator, CullingChangesNothingOnManySmallObjects) {
+  // A seeded field of small primitives, about a pixel across, so that tile edges matter.
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::string yaml = "name: confetti\nobjects:\n  - {type: plane, id: 1, reflectance: 0.2, point_m: [0, 0, 6], normal: [0, 0, 1]}\n";
+  const char* types[] = {"sphere", "disc", "cylinder", "box"};
+  std::uint32_t id = 10;
+  for (int i = 0; i < 400; ++i) {
+    const double z = 3.0 + 1.5 * (u(rng) + 1.0);
+    const std::string c = "[" + std::to_string(0.45 * z * u(rng)) + ", " + std::to_string(0.32 * z * u(rng)) + ", " +
+                          std::to_string(z) + "]";
+    const std::string size = std::to_string(0.012 + 0.008 * u(rng));
+    const std::string type = types[i % 4];
+    yaml += "  - {type: " + type + ", id: " + std::to_string(id) + ", reflectance: 0.9, center_m: " + c;
+    if (type == "sphere") yaml += ", radius_m: " + size;
+    if (type == "disc") yaml += ", normal: [" + std::to_string(u(rng)) + ", 0.3, -1], radius_m: " + size;
+    if (type == "cylinder") yaml += ", axis: [1, " + std::to_string(u(rng)) + ", 0.2], radius_m: " + size + ", length_m: 0.05";
+    if (type == "box") yaml += ", size_m: [" + size + ", " + size + ", " + size + "], rpy_deg: [10, 20, 30]";
+    yaml += "}\n";
+    id += 10;
+  }
+  const Scene s = parseSceneYaml(yaml, "confetti.yaml");
+  for (const char* name : {"segcomp-perceptron", "perceptron5000-paper"}) {
+    const ScannerModel m(small(name, 160));
+    const Simulator sim(m);
+    SimOptions o;
+    o.intensity_supersample = 4;
+    const SimResult culled = sim.run(s, o);
+    o.cull = false;
+    const SimResult brute = sim.run(s, o);
+    std::set<std::uint32_t> seen(culled.truth_label.begin(), culled.truth_label.end());
+    EXPECT_GT(seen.size(), 100u);  // many of the small objects are hit
+    EXPECT_EQ(culled.truth_label, brute.truth_label) << name;
+    EXPECT_EQ(culled.image.intensity, brute.image.intensity) << name;
   }
 }
