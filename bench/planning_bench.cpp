@@ -117,11 +117,12 @@ void BM_NF1Wavefront1024(benchmark::State& state) {
   Eigen::Vector2i goal(64, 64);
   while (!cs.plannable[cs.index(goal.x(), goal.y())]) goal.x() += 1;
   std::size_t reached = 0;
+  NavigationFunction nf;  // reused, as a replanning loop would
   for (auto _ : state) {
-    const NavigationFunction nf = computeNavigationFunction(cs, goal, wc);
+    computeNavigationFunction(cs, goal, wc, nf);
     benchmark::DoNotOptimize(nf.potential.data());
-    reached = static_cast<std::size_t>(std::count_if(nf.potential.begin(), nf.potential.end(),
-                                                     [](std::int64_t p) { return p != NavigationFunction::kUnreached; }));
+    reached = static_cast<std::size_t>(std::count_if(nf.potential.begin(), nf.potential.end(),  // padded
+                                                     [](NavigationFunction::Potential p) { return p != NavigationFunction::kUnreached; }));
   }
   state.counters["reached_cells"] = static_cast<double>(reached);
 }

@@ -27,12 +27,127 @@ constexpr int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
 }  // namespace
 
 double NavigationFunction::costToGoal_m(int col, int row) const {
-  const std::int64_t p = potential[static_cast<std::size_t>(row) * width + col];
+  const NavigationFunction::Potential p = potentialAt(col, row);
   if (p == kUnreached) return std::numeric_limits<double>::infinity();
   return static_cast<double>(p) / kUnits * resolution_m;
 }
 
+namespace {
+
+/// Padded neighbour offsets: straight (+x, -x, +y, -y), then diagonal with their two side cells.
+struct Offsets {
+  std::ptrdiff_t straight[4];
+  std::ptrdiff_t diag[4];
+  std::ptrdiff_t side_a[4];
+  std::ptrdiff_t side_b[4];
+  explicit Offsets(std::ptrdiff_t s)
+      : straight{1, -1, s, -s}, diag{1 + s, 1 - s, -1 + s, -1 - s}, side_a{1, 1, -1, -1}, side_b{s, -s, s, -s} {}
+};
+
+/// Plain NF1 with octile costs: two monotone FIFO queues (straight, diagonal) of key << 32 | node
+/// words. Blocked cells carry potential 0 during the sweep, so "improves" alone rejects them;
+/// they are set back to kUnreached at the end.
+void wavefrontUniform(NavigationFunction& nf, std::size_t goal) {
+  using P = NavigationFunction::Potential;
+  const Offsets off(nf.stride);
+  P* pot = nf.potential.data();
+  const std::uint8_t* pass = nf.passable.data();
+  const std::size_t np = nf.potential.size();
+  for (std::size_t i = 0; i < np; ++i) pot[i] = pass[i] ? NavigationFunction::kUnreached : 0;
+  thread_local std::vector<std::uint64_t> qs_mem, qd_mem;  // kept: repeated planning reuses the pages
+  if (qs_mem.size() < np / 2 + 64) qs_mem.resize(np / 2 + 64);
+  if (qd_mem.size() < np / 2 + 64) qd_mem.resize(np / 2 + 64);
+  std::uint64_t* qs = qs_mem.data();
+  std::uint64_t* qd = qd_mem.data();
+  std::size_t sh = 0, st = 0, dh = 0, dt = 0;
+  pot[goal] = 0;
+  qs[st++] = goal;
+  while (sh < st || dh < dt) {
+    if (st + 4 > qs_mem.size()) {
+      qs_mem.resize(qs_mem.size() * 2);
+      qs = qs_mem.data();
+    }
+    if (dt + 4 > qd_mem.size()) {
+      qd_mem.resize(qd_mem.size() * 2);
+      qd = qd_mem.data();
+    }
+    // Keys are in the high bits: the smaller word is the smaller key.
+    std::uint64_t e;
+    if (dh == dt || (sh < st && qs[sh] <= qd[dh])) e = qs[sh++];
+    else e = qd[dh++];
+    const P key = static_cast<P>(e >> 32);
+    const std::size_t b = static_cast<std::uint32_t>(e);
+    if (key != pot[b]) continue;  // stale
+    const P ns = key + static_cast<P>(kUnits), nd = key + static_cast<P>(kDiagUnits);
+    for (int k = 0; k < 4; ++k) {
+      const std::size_t a = b + off.straight[k];
+      if (ns < pot[a]) {
+        pot[a] = ns;
+        qs[st++] = (static_cast<std::uint64_t>(ns) << 32) | a;
+      }
+    }
+    for (int k = 0; k < 4; ++k) {
+      const std::size_t a = b + off.diag[k];
+      // No corner cutting: both side cells of the diagonal move must be passable.
+      if (nd < pot[a] && pass[b + off.side_a[k]] && pass[b + off.side_b[k]]) {
+        pot[a] = nd;
+        qd[dt++] = (static_cast<std::uint64_t>(nd) << 32) | a;
+      }
+    }
+  }
+  for (std::size_t i = 0; i < np; ++i)
+    if (!pass[i]) pot[i] = NavigationFunction::kUnreached;
+}
+
+/// Weighted wavefront: Dial's bucket queue with a power-of-two ring of buckets.
+void wavefrontWeighted(NavigationFunction& nf, std::size_t goal, std::uint32_t max_cost) {
+  using P = NavigationFunction::Potential;
+  const Offsets off(nf.stride);
+  P* pot = nf.potential.data();
+  const std::uint8_t* pass = nf.passable.data();
+  std::size_t nb = 1;
+  while (nb <= max_cost) nb <<= 1;
+  const std::uint64_t mask = nb - 1;
+  thread_local std::vector<std::vector<std::uint32_t>> buckets;
+  if (buckets.size() < nb) buckets.resize(nb);
+  for (auto& b : buckets) b.clear();
+  pot[goal] = 0;
+  buckets[0].push_back(static_cast<std::uint32_t>(goal));
+  std::size_t pending = 1;
+  for (std::uint64_t cur = 0; pending > 0; ++cur) {
+    auto& bucket = buckets[static_cast<std::size_t>(cur & mask)];
+    while (!bucket.empty()) {
+      const std::size_t b = bucket.back();
+      bucket.pop_back();
+      --pending;
+      if (pot[b] != cur) continue;  // stale
+      const std::uint64_t into_straight = nf.step_cost[b], into_diag = nf.diag_cost[b];
+      for (int k = 0; k < 8; ++k) {
+        const bool diag = k >= 4;
+        const std::size_t a = b + (diag ? off.diag[k - 4] : off.straight[k]);
+        if (!pass[a]) continue;
+        if (diag && (!pass[b + off.side_a[k - 4]] || !pass[b + off.side_b[k - 4]])) continue;
+        const std::uint64_t nd = cur + (diag ? into_diag : into_straight);
+        if (nd < pot[a]) {
+          if (nd >= NavigationFunction::kUnreached) throw Error("wavefront: potential overflows 32 bits (weights too large for this map)");
+          pot[a] = static_cast<P>(nd);
+          buckets[static_cast<std::size_t>(nd & mask)].push_back(static_cast<std::uint32_t>(a));
+          ++pending;
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+
 NavigationFunction computeNavigationFunction(const CSpace& cs, Eigen::Vector2i goal, const WavefrontConfig& cfg) {
+  NavigationFunction nf;
+  computeNavigationFunction(cs, goal, cfg, nf);
+  return nf;
+}
+
+void computeNavigationFunction(const CSpace& cs, Eigen::Vector2i goal, const WavefrontConfig& cfg, NavigationFunction& nf) {
   checkCell(cs, goal, "goal");
   if (!(cfg.clearance_weight >= 0.0) || !(cfg.vision_weight >= 0.0) || !std::isfinite(cfg.clearance_weight) ||
       !std::isfinite(cfg.vision_weight))
@@ -41,72 +156,57 @@ NavigationFunction computeNavigationFunction(const CSpace& cs, Eigen::Vector2i g
       !(cfg.preferred_clearance_m > 0.0 && cfg.preferred_clearance_m <= cs.config.clearance_cap_m + 1e-12))
     throw ConfigError("wavefront: preferred_clearance_m must be in (0, clearance_cap_m = " +
                       std::to_string(cs.config.clearance_cap_m) + "] when clearance_weight > 0");
-  NavigationFunction nf;
+  if (static_cast<std::size_t>(cs.width + 2) * static_cast<std::size_t>(cs.height + 2) > 0xFFFFFFFFull)
+    throw ConfigError("wavefront: grid too large");
   nf.width = cs.width;
   nf.height = cs.height;
+  nf.stride = cs.width + 2;
   nf.resolution_m = cs.resolution_m;
   nf.goal = goal;
   nf.config = cfg;
   const int w = cs.width, h = cs.height;
-  const std::size_t n = static_cast<std::size_t>(w) * h;
-  nf.potential.assign(n, NavigationFunction::kUnreached);
-  nf.passable.resize(n);
-  for (std::size_t i = 0; i < n; ++i)
-    nf.passable[i] = cs.plannable[i] && (cfg.allow_unknown || !cs.overlaps_unknown[i]);
+  const std::size_t np = static_cast<std::size_t>(w + 2) * static_cast<std::size_t>(h + 2);
+  nf.potential.assign(np, NavigationFunction::kUnreached);
+  nf.passable.assign(np, 0);
+  for (int row = 0; row < h; ++row) {
+    const std::size_t o = cs.index(0, row), po = nf.paddedIndex(0, row);
+    for (int c = 0; c < w; ++c)
+      nf.passable[po + c] = cs.plannable[o + c] && (cfg.allow_unknown || !cs.overlaps_unknown[o + c]);
+  }
   const bool uniform = cfg.clearance_weight == 0.0 && cfg.vision_weight == 0.0;
-  nf.step_cost.assign(n, static_cast<std::uint32_t>(kUnits));
-  nf.diag_cost.assign(n, static_cast<std::uint32_t>(kDiagUnits));
   std::uint32_t max_cost = static_cast<std::uint32_t>(kDiagUnits);
+  nf.step_cost.clear();
+  nf.diag_cost.clear();
   if (!uniform) {
-    for (std::size_t i = 0; i < n; ++i) {
-      double factor = 1.0;
-      if (cfg.clearance_weight > 0.0)
-        factor += cfg.clearance_weight * std::max(0.0, 1.0 - cs.clearance_m[i] / cfg.preferred_clearance_m);
-      if (cs.classes[i] != ConfigClass::VisionSafe) factor += cfg.vision_weight;
-      const double sc = std::round(kUnits * factor), dc = std::round(kUnits * std::sqrt(2.0) * factor);
-      if (dc > 1e8) throw ConfigError("wavefront: weights too large (a step would cost more than 1e5 cells)");
-      nf.step_cost[i] = static_cast<std::uint32_t>(sc);
-      nf.diag_cost[i] = static_cast<std::uint32_t>(dc);
-      max_cost = std::max(max_cost, nf.diag_cost[i]);
-    }
-  }
-  const std::size_t gi = static_cast<std::size_t>(goal.y()) * w + goal.x();
-  if (!nf.passable[gi]) return nf;
-
-  // Dial's bucket queue: costs are positive integers <= max_cost, so max_cost + 1 circular buckets.
-  const std::size_t nb = static_cast<std::size_t>(max_cost) + 1;
-  std::vector<std::vector<std::uint32_t>> buckets(nb);
-  nf.potential[gi] = 0;
-  buckets[0].push_back(static_cast<std::uint32_t>(gi));
-  std::size_t pending = 1;
-  std::vector<std::int64_t>& pot = nf.potential;
-  const std::uint8_t* pass = nf.passable.data();
-  for (std::int64_t cur = 0; pending > 0; ++cur) {
-    auto& bucket = buckets[static_cast<std::size_t>(cur % static_cast<std::int64_t>(nb))];
-    while (!bucket.empty()) {
-      const std::uint32_t b = bucket.back();
-      bucket.pop_back();
-      --pending;
-      if (pot[b] != cur) continue;  // stale entry
-      const int bx = static_cast<int>(b % w), by = static_cast<int>(b / w);
-      const std::int64_t into_straight = nf.step_cost[b], into_diag = nf.diag_cost[b];
-      for (int k = 0; k < 8; ++k) {
-        const int ax = bx + kDx[k], ay = by + kDy[k];
-        if (ax < 0 || ay < 0 || ax >= w || ay >= h) continue;
-        const std::size_t a = static_cast<std::size_t>(ay) * w + ax;
-        if (!pass[a]) continue;
-        // No corner cutting: both side cells of a diagonal move must be passable.
-        if (k >= 4 && (!pass[static_cast<std::size_t>(by) * w + ax] || !pass[static_cast<std::size_t>(ay) * w + bx])) continue;
-        const std::int64_t nd = cur + (k < 4 ? into_straight : into_diag);
-        if (nd < pot[a]) {
-          pot[a] = nd;
-          buckets[static_cast<std::size_t>(nd % static_cast<std::int64_t>(nb))].push_back(static_cast<std::uint32_t>(a));
-          ++pending;
-        }
+    nf.step_cost.assign(np, static_cast<std::uint32_t>(kUnits));
+    nf.diag_cost.assign(np, static_cast<std::uint32_t>(kDiagUnits));
+    for (int row = 0; row < h; ++row)
+      for (int c = 0; c < w; ++c) {
+        const std::size_t i = cs.index(c, row), pi = nf.paddedIndex(c, row);
+        double factor = 1.0;
+        if (cfg.clearance_weight > 0.0)
+          factor += cfg.clearance_weight * std::max(0.0, 1.0 - cs.clearance_m[i] / cfg.preferred_clearance_m);
+        if (cs.classes[i] != ConfigClass::VisionSafe) factor += cfg.vision_weight;
+        const double sc = std::round(kUnits * factor), dc = std::round(kUnits * std::sqrt(2.0) * factor);
+        if (dc > 1e8) throw ConfigError("wavefront: weights too large (a step would cost more than 1e5 cells)");
+        nf.step_cost[pi] = static_cast<std::uint32_t>(sc);
+        nf.diag_cost[pi] = static_cast<std::uint32_t>(dc);
+        max_cost = std::max(max_cost, nf.diag_cost[pi]);
       }
-    }
   }
-  return nf;
+  const std::size_t gi = nf.paddedIndex(goal.x(), goal.y());
+  if (!nf.passable[gi]) return;
+  // The FIFO keys hold 32 bits: a potential is at most (cells - 1) diagonal steps.
+  const bool keys_fit = static_cast<double>(np) * kDiagUnits < 4.0e9;
+  if (uniform && keys_fit) {
+    wavefrontUniform(nf, gi);
+  } else {
+    if (uniform) {  // a huge grid: the bucket queue with the uniform costs
+      nf.step_cost.assign(np, static_cast<std::uint32_t>(kUnits));
+      nf.diag_cost.assign(np, static_cast<std::uint32_t>(kDiagUnits));
+    }
+    wavefrontWeighted(nf, gi, max_cost);
+  }
 }
 
 PlanResult descend(const NavigationFunction& nf, Eigen::Vector2i start) {
@@ -114,30 +214,27 @@ PlanResult descend(const NavigationFunction& nf, Eigen::Vector2i start) {
     throw InputError("wavefront: start cell (" + std::to_string(start.x()) + ", " + std::to_string(start.y()) +
                      ") is outside the grid");
   PlanResult res;
-  const int w = nf.width, h = nf.height;
-  auto idx = [w](int x, int y) { return static_cast<std::size_t>(y) * w + x; };
-  if (nf.potential[idx(start.x(), start.y())] == NavigationFunction::kUnreached) return res;
+  if (!nf.reached(start.x(), start.y())) return res;
   res.reachable = true;
   Eigen::Vector2i cur = start;
   res.path.push_back(cur);
   double len_cells = 0.0;
   while (cur != nf.goal) {
-    const std::int64_t here = nf.potential[idx(cur.x(), cur.y())];
-    std::int64_t best = NavigationFunction::kUnreached;
+    const std::size_t b = nf.paddedIndex(cur.x(), cur.y());
+    std::uint64_t best = UINT64_MAX;
     int best_k = -1;
     for (int k = 0; k < 8; ++k) {
-      const int x = cur.x() + kDx[k], y = cur.y() + kDy[k];
-      if (x < 0 || y < 0 || x >= w || y >= h) continue;
-      const std::size_t a = idx(x, y);
+      const std::size_t a = nf.paddedIndex(cur.x() + kDx[k], cur.y() + kDy[k]);  // the border is never passable
       if (!nf.passable[a] || nf.potential[a] == NavigationFunction::kUnreached) continue;
-      if (k >= 4 && (!nf.passable[idx(x, cur.y())] || !nf.passable[idx(cur.x(), y)])) continue;
-      const std::int64_t v = nf.potential[a] + (k < 4 ? nf.step_cost[a] : nf.diag_cost[a]);
+      if (k >= 4 && (!nf.passable[nf.paddedIndex(cur.x() + kDx[k], cur.y())] || !nf.passable[nf.paddedIndex(cur.x(), cur.y() + kDy[k])]))
+        continue;
+      const std::uint64_t v = static_cast<std::uint64_t>(nf.potential[a]) + (k < 4 ? nf.straightCostInto(a) : nf.diagonalCostInto(a));
       if (v < best) {
         best = v;
         best_k = k;
       }
     }
-    if (best_k < 0 || best != here)
+    if (best_k < 0 || best != nf.potential[b])
       throw Error("wavefront: inconsistent navigation function at cell (" + std::to_string(cur.x()) + ", " +
                   std::to_string(cur.y()) + ")");
     cur += Eigen::Vector2i(kDx[best_k], kDy[best_k]);

@@ -9,8 +9,10 @@
 /// - Cost of a move from cell a into neighbour b: step length x (1 + clearance_weight * max(0, 1 -
 ///   clearance(b) / preferred_clearance_m) + vision_weight * [b not vision safe]).
 ///   With both weights 0 the potential is the plain NF1 in octile distances (straight step 1,
-///   diagonal step sqrt 2, in integer units of 1/1000 cell: 1000 and 1414), computed exactly by a
-///   bucket queue (Dial's algorithm), so it is the octile shortest-path distance to the goal.
+///   diagonal step sqrt 2, in integer units of 1/1000 cell: 1000 and 1414), computed exactly with
+///   two FIFO queues (one per step kind: each receives keys in increasing order, so popping the
+///   smaller head is Dijkstra in linear time); it is the octile shortest-path distance to the
+///   goal. With weights, Dial's bucket queue (exact for integer costs).
 /// - Path extraction: steepest descent from the start, each step to the neighbour minimising
 ///   potential(nb) + cost(cell -> nb), which strictly decreases the potential down to the goal.
 #include <Eigen/Core>
@@ -29,23 +31,37 @@ struct WavefrontConfig {
   bool allow_unknown = true;           ///< plan through configurations overlapping unknown cells
 };
 
-/// The navigation function: potential of every cell (cost to the goal).
+/// The navigation function: potential of every cell (cost to the goal). The arrays are padded by
+/// a one-cell border that is never passable (index with paddedIndex()).
 struct NavigationFunction {
-  static constexpr std::int64_t kUnreached = INT64_MAX;
+  using Potential = std::uint32_t;
+  static constexpr Potential kUnreached = UINT32_MAX;
   static constexpr std::int64_t kUnitsPerCell = 1000;  ///< potential units per straight step
+  static constexpr std::int64_t kUnitsPerDiagonal = 1414;  ///< round(1000 sqrt 2)
   int width = 0;
   int height = 0;
-  double resolution_m = 0.05;         ///< [m]
-  Eigen::Vector2i goal{0, 0};         ///< goal cell (col, row)
+  int stride = 0;                       ///< width + 2
+  double resolution_m = 0.05;           ///< [m]
+  Eigen::Vector2i goal{0, 0};           ///< goal cell (col, row)
   WavefrontConfig config;
-  std::vector<std::int64_t> potential;  ///< [1/1000 cell, weighted] per cell; kUnreached if unreachable
-  std::vector<std::uint32_t> step_cost; ///< [units] cost of a straight step into each cell
-  std::vector<std::uint32_t> diag_cost; ///< [units] cost of a diagonal step into each cell
-  std::vector<std::uint8_t> passable;   ///< 1: the wavefront may enter the cell
+  std::vector<Potential> potential;     ///< [units, weighted] per padded cell; kUnreached if unreachable
+  std::vector<std::uint32_t> step_cost; ///< [units] cost of a straight step into each padded cell (empty: 1000)
+  std::vector<std::uint32_t> diag_cost; ///< [units] cost of a diagonal step into each padded cell (empty: 1414)
+  std::vector<std::uint8_t> passable;   ///< 1: the wavefront may enter the padded cell
 
-  bool reached(int col, int row) const { return potential[static_cast<std::size_t>(row) * width + col] != kUnreached; }
+  std::size_t paddedIndex(int col, int row) const {
+    return static_cast<std::size_t>(row + 1) * static_cast<std::size_t>(stride) + static_cast<std::size_t>(col + 1);
+  }
+  Potential potentialAt(int col, int row) const { return potential[paddedIndex(col, row)]; }
+  bool reached(int col, int row) const { return potentialAt(col, row) != kUnreached; }
   /// Weighted cost [m] from the cell to the goal (infinity if unreachable).
   double costToGoal_m(int col, int row) const;
+  std::uint32_t straightCostInto(std::size_t padded) const {
+    return step_cost.empty() ? static_cast<std::uint32_t>(kUnitsPerCell) : step_cost[padded];
+  }
+  std::uint32_t diagonalCostInto(std::size_t padded) const {
+    return diag_cost.empty() ? static_cast<std::uint32_t>(kUnitsPerDiagonal) : diag_cost[padded];
+  }
 };
 
 struct PlanResult {
@@ -57,8 +73,12 @@ struct PlanResult {
 
 /// Computes the wavefront from `goal`. Throws InputError if the goal is outside the grid,
 /// ConfigError on negative weights or a preferred clearance above the CSpace clearance cap.
-/// An unplannable goal gives a function that reaches nothing.
+/// An unplannable goal gives a function that reaches nothing. Throws Error if a weighted
+/// potential would exceed 32 bits.
 NavigationFunction computeNavigationFunction(const CSpace& cspace, Eigen::Vector2i goal, const WavefrontConfig& config = {});
+/// The same into `out`, reusing its memory (for repeated replanning).
+void computeNavigationFunction(const CSpace& cspace, Eigen::Vector2i goal, const WavefrontConfig& config,
+                               NavigationFunction& out);
 
 /// Steepest descent from `start`; reachable false (empty path) if the start is not reached.
 PlanResult descend(const NavigationFunction& nf, Eigen::Vector2i start);
