@@ -107,6 +107,10 @@ struct Problem {
   std::vector<double> plane_distance;           // per plane, NaN if unmeasured
   RefineOptions opt;
   std::vector<Eigen::Vector3d> target_sigma;    // per target: col [px], row [px], range [m]
+  // Range noise lives in raw range units. A residual in metres carries that noise times delta, so
+  // least squares would shrink delta to shrink the noise (a bias of about -m sigma_delta^2 / delta).
+  // Range residuals are therefore scaled by delta_ref / delta: metres at the starting delta.
+  double delta_ref = 1.0;  // [m per range unit]
   std::size_t n_target_res = 0, m = 0;
 
   std::size_t nGlobal() const { return free.size(); }
@@ -134,7 +138,7 @@ struct Problem {
       const PixelCoordinate pc = model.fromPoint(t.position_m);
       f(i++) = (pc.col - t.col) / sig(0);
       f(i++) = (pc.row - t.row) / sig(1);
-      if (std::isfinite(t.range_units)) f(i++) = (pc.range_units - t.range_units) * model.params().range_unit_m / sig(2);
+      if (std::isfinite(t.range_units)) f(i++) = (pc.range_units - t.range_units) * delta_ref / sig(2);
     }
   }
 
@@ -150,11 +154,12 @@ struct Problem {
                       Eigen::Index row0, std::vector<Eigen::Vector3d>* pts) const {
     double c0, c1, c2, N;
     planeOf(x, static_cast<Eigen::Index>(nGlobal() + 3 * k), c0, c1, c2, N);
+    const double w = delta_ref / model.params().range_unit_m / opt.range_sigma_m;
     Eigen::Index i = row0;
     for (const PlanePixel& px : pixels[k]) {
       const Eigen::Vector3d p = model.toPoint(px.row, px.col, px.range_units);
       if (pts) pts->push_back(p);
-      f(i++) = (p.z() - c0 - c1 * p.x() - c2 * p.y()) / N / opt.range_sigma_m;
+      f(i++) = (p.z() - c0 - c1 * p.x() - c2 * p.y()) / N * w;
     }
     if (std::isfinite(plane_distance[k])) f(i++) = (c0 - plane_distance[k]) / opt.plane_distance_sigma_m;
   }
@@ -189,15 +194,16 @@ struct Problem {
     std::vector<std::vector<Eigen::Vector3d>> pts;
     evaluate(x, f, &pts);
     Eigen::Index row = static_cast<Eigen::Index>(n_target_res);
+    const double w = delta_ref / paramsOf(x).range_unit_m / opt.range_sigma_m;
     for (std::size_t k = 0; k < pixels.size(); ++k) {
       const Eigen::Index o = static_cast<Eigen::Index>(nGlobal() + 3 * k);
       double c0, c1, c2, N;
       planeOf(x, o, c0, c1, c2, N);
       for (const Eigen::Vector3d& p : pts[k]) {
         const double r = (p.z() - c0 - c1 * p.x() - c2 * p.y()) / N;  // [m]
-        J(row, o) = -1.0 / N / opt.range_sigma_m;
-        J(row, o + 1) = (-p.x() / N - r * c1 / (N * N)) / opt.range_sigma_m;
-        J(row, o + 2) = (-p.y() / N - r * c2 / (N * N)) / opt.range_sigma_m;
+        J(row, o) = -1.0 / N * w;
+        J(row, o + 1) = (-p.x() / N - r * c1 / (N * N)) * w;
+        J(row, o + 2) = (-p.y() / N - r * c2 / (N * N)) * w;
         ++row;
       }
       if (std::isfinite(plane_distance[k])) J(row++, o) = 1.0 / opt.plane_distance_sigma_m;
@@ -341,6 +347,7 @@ RefineResult refineCalibration(const std::vector<FovTarget>& targets, const std:
   pb.free = candidates;
   pb.targets = &targets;
   pb.opt = options;
+  pb.delta_ref = start.range_unit_m;
   // Per-target sigmas: pixel (or range) noise and the survey noise seen across (or along) the ray.
   {
     const double col_rad = start.h_fov / (start.angle_step == AngleStep::Intervals ? start.cols - 1 : start.cols);
@@ -481,6 +488,7 @@ RefineResult refineCalibration(const std::vector<FovTarget>& targets, const std:
   }
 
   // Residual summaries in physical units.
+  const double to_m = res.params.range_unit_m / solved.delta_ref;  // undo the delta_ref / delta scaling
   double sp = 0, sr = 0, sl = 0;
   std::size_t np = 0, nr = 0, nl = 0;
   Eigen::Index i = 0;
@@ -489,13 +497,13 @@ RefineResult refineCalibration(const std::vector<FovTarget>& targets, const std:
     for (int q = 0; q < 2; ++q, ++i) sp += std::pow(f(i) * sig(q), 2);
     np += 1;
     if (std::isfinite(targets[k].range_units)) {
-      sr += std::pow(f(i++) * sig(2), 2);
+      sr += std::pow(f(i++) * sig(2) * to_m, 2);
       ++nr;
     }
   }
   for (std::size_t k = 0; k < planes.size(); ++k) {
     double sk = 0;
-    for (std::size_t q = 0; q < solved.pixels[k].size(); ++q, ++i) sk += std::pow(f(i) * options.range_sigma_m, 2);
+    for (std::size_t q = 0; q < solved.pixels[k].size(); ++q, ++i) sk += std::pow(f(i) * options.range_sigma_m * to_m, 2);
     if (std::isfinite(solved.plane_distance[k])) ++i;
     sl += sk;
     nl += solved.pixels[k].size();

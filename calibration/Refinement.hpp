@@ -12,6 +12,9 @@
 ///     z = c0 + c1 x + c2 y (so planes must face the scanner); when the plane's distance on the
 ///     z axis was measured (as in §2.3.1) the residual (c0 - distance_m) / plane_distance_sigma_m
 ///     is added.
+/// Range noise is noise in raw range units, so the range residuals (target ranges and plane points)
+/// are expressed in metres at the STARTING delta (scaled by delta_start / delta): in plain metres
+/// their noise would scale with delta and least squares would bias delta low.
 /// gamma is never estimated: it enters the model only through h1 / tan(gamma), so it cannot be
 /// told apart from h1.
 ///
