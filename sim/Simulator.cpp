@@ -75,10 +75,15 @@ Simulator::Simulator(const ScannerModel& model) : model_(model) {
   for (int r = 0; r < rows; ++r)
     for (int c = 0; c < cols; ++c) rays_[static_cast<std::size_t>(r) * cols + c] = model_.ray(r, c);
 
-  // View cone of each tile, covering every ray whose fractional pixel lies in the tile extended
-  // by half a pixel (where sub-pixel rays go): the pixel rays plus the extended boundary sampled
-  // every half pixel, widened by a one-pixel angular margin (the direction field is smooth, so
-  // the deviation between samples is far below a pixel).
+  // View cone of each tile: around the tile's pixel rays, widened by one pixel's angular pitch
+  // (the largest at the tile's corners) so that it also covers the sub-pixel rays, which lie
+  // within half a pixel in row and column (at most 0.71 pitch) of a pixel ray.
+  auto rayAt = [&](int r, int c) -> const PixelRay& { return rays_[static_cast<std::size_t>(r) * cols + c]; };
+  auto pitchAt = [&](int r, int c) {
+    const int rn = r + 1 < rows ? r + 1 : r - 1, cn = c + 1 < cols ? c + 1 : c - 1;
+    return std::max(angleBetween(rayAt(r, c).direction, rayAt(rn, c).direction),
+                    angleBetween(rayAt(r, c).direction, rayAt(r, cn).direction));
+  };
   for (int r0 = 0; r0 < rows; r0 += kTile) {
     for (int c0 = 0; c0 < cols; c0 += kTile) {
       Tile t;
@@ -86,41 +91,29 @@ Simulator::Simulator(const ScannerModel& model) : model_(model) {
       t.col0 = c0;
       t.row1 = std::min(rows, r0 + kTile);
       t.col1 = std::min(cols, c0 + kTile);
-      std::vector<PixelRay> samples;
-      for (int r = t.row0; r < t.row1; ++r)
-        for (int c = t.col0; c < t.col1; ++c) samples.push_back(rays_[static_cast<std::size_t>(r) * cols + c]);
-      const double ra = t.row0 - 0.5, rb = t.row1 - 0.5, ca = t.col0 - 0.5, cb = t.col1 - 0.5;
-      const int nr = 2 * (t.row1 - t.row0), nc = 2 * (t.col1 - t.col0);
-      for (int i = 0; i <= nc; ++i) {
-        const double c = ca + (cb - ca) * i / nc;
-        samples.push_back(model_.ray(ra, c));
-        samples.push_back(model_.ray(rb, c));
-      }
-      for (int i = 0; i <= nr; ++i) {
-        const double r = ra + (rb - ra) * i / nr;
-        samples.push_back(model_.ray(r, ca));
-        samples.push_back(model_.ray(r, cb));
-      }
       Eigen::Vector3d axis = Eigen::Vector3d::Zero(), apex = Eigen::Vector3d::Zero();
-      for (const auto& s : samples) {
-        axis += s.direction;
-        apex += s.origin;
+      for (int r = t.row0; r < t.row1; ++r) {
+        for (int c = t.col0; c < t.col1; ++c) {
+          axis += rayAt(r, c).direction;
+          apex += rayAt(r, c).origin;
+        }
       }
       t.axis = axis.normalized();
-      t.apex = apex / static_cast<double>(samples.size());
+      t.apex = apex / static_cast<double>((t.row1 - t.row0) * (t.col1 - t.col0));
       t.half_angle = 0.0;
       t.apex_radius = 0.0;
-      for (const auto& s : samples) {
-        t.half_angle = std::max(t.half_angle, angleBetween(t.axis, s.direction));
-        t.apex_radius = std::max(t.apex_radius, (s.origin - t.apex).norm());
+      for (int r = t.row0; r < t.row1; ++r) {
+        for (int c = t.col0; c < t.col1; ++c) {
+          t.half_angle = std::max(t.half_angle, angleBetween(t.axis, rayAt(r, c).direction));
+          t.apex_radius = std::max(t.apex_radius, (rayAt(r, c).origin - t.apex).norm());
+        }
       }
-      // Margin: one pixel's angular pitch at the tile corner, plus round-off.
-      const PixelRay& p00 = rays_[static_cast<std::size_t>(t.row0) * cols + t.col0];
-      const int rn = std::min(rows - 1, t.row0 + 1), cn = std::min(cols - 1, t.col0 + 1);
-      const double pitch = std::max(angleBetween(p00.direction, rays_[static_cast<std::size_t>(rn) * cols + t.col0].direction),
-                                    angleBetween(p00.direction, rays_[static_cast<std::size_t>(t.row0) * cols + cn].direction));
+      double pitch = 0.0;
+      for (int r : {t.row0, t.row1 - 1})
+        for (int c : {t.col0, t.col1 - 1}) pitch = std::max(pitch, pitchAt(r, c));
+      // Sub-pixel ray origins move less than a pixel's worth of p_n: allow the same margin.
       t.half_angle += pitch + 1e-9;
-      t.apex_radius += 1e-9;
+      t.apex_radius = 1.5 * t.apex_radius + 1e-9;
       tiles_.push_back(t);
     }
   }
