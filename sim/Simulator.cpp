@@ -134,6 +134,7 @@ SimResult Simulator::run(const Scene& scene, const Eigen::Isometry3d& T_world_se
 void Simulator::run(const Scene& scene, const Eigen::Isometry3d& T_world_sensor, const SimOptions& opts,
                     SimResult& res) const {
   validate(opts);
+  validate(scene, "scene '" + scene.name + "'");  // scenes built in code get the file's checks too
   if (!T_world_sensor.matrix().allFinite()) throw InputError("simulate: T_world_sensor is not finite");
   const ScannerParams& P = model_.params();
   const int rows = P.rows, cols = P.cols;

@@ -68,7 +68,8 @@ public:
 
   const ScannerModel& model() const { return model_; }
 
-  /// Simulates the scene with the sensor at scene.T_world_sensor.
+  /// Simulates the scene with the sensor at scene.T_world_sensor. Throws ConfigError for bad
+  /// options or an invalid scene (see validate(const Scene&, ...)).
   SimResult run(const Scene& scene, const SimOptions& opts = {}) const;
   /// Simulates the scene with the sensor at T_world_sensor (e.g. carried by a robot).
   SimResult run(const Scene& scene, const Eigen::Isometry3d& T_world_sensor, const SimOptions& opts = {}) const;

@@ -509,3 +509,19 @@ TEST(Simulator, CullingChangesNothingOnManySmallObjects) {
     EXPECT_EQ(culled.image.intensity, brute.image.intensity) << name;
   }
 }
+
+TEST(Simulator, ScenesBuiltInCodeAreValidated) {
+  Scene s = flatTargetScene(3.0);
+  SceneObject box;
+  box.type = ShapeType::Box;
+  box.id = 1;  // overlaps the plane's label 1
+  box.size_m = Eigen::Vector3d(1, 1, 1);
+  box.T_world_object.translation() = Eigen::Vector3d(0, 0, 2);
+  s.objects.push_back(box);
+  const ScannerModel m(small("segcomp-perceptron", 8));
+  EXPECT_THROW(simulate(s, m), ConfigError);
+  s.objects.back().id = 2;
+  EXPECT_NO_THROW(simulate(s, m));
+  s.objects.back().size_m.x() = 0.0;
+  EXPECT_THROW(simulate(s, m), ConfigError);
+}
