@@ -1,4 +1,5 @@
 add_library(rangenav_planning
-  CSpace.cpp Wavefront.cpp Execution.cpp)
+  CSpace.cpp Wavefront.cpp Execution.cpp
+  Robot.cpp World.cpp Navigation.cpp NavigationSuite.cpp)
 add_library(rangenav::planning ALIAS rangenav_planning)
-target_link_libraries(rangenav_planning PUBLIC rangenav::mapping Eigen3::Eigen PRIVATE rangenav_warnings)
+target_link_libraries(rangenav_planning PUBLIC rangenav::mapping rangenav::sim rangenav::calibration Eigen3::Eigen PRIVATE rangenav_warnings)

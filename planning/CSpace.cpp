@@ -12,6 +12,7 @@ namespace rangenav {
 namespace {
 
 constexpr std::int32_t kInf = std::numeric_limits<std::int32_t>::max() / 4;
+constexpr int kMaxBlindCells = 200;
 
 /// Scratch buffers of one classification, kept per thread so that repeated classifications
 /// (and incremental updates) do not pay for fresh pages every time.
@@ -146,7 +147,7 @@ void buildLineTable(Workspace& ws, int R, double blind2, int stride) {
   ws.table_blind2 = blind2;
 }
 
-void validate(const CSpaceConfig& c) {
+void validate(const CSpaceConfig& c, double res) {
   if (!(c.robot_radius_m > 0.0) || !std::isfinite(c.robot_radius_m))
     throw ConfigError("CSpace: robot_radius_m must be positive, got " + std::to_string(c.robot_radius_m));
   if (!(c.blind_radius_m >= 0.0) || !std::isfinite(c.blind_radius_m))
@@ -154,6 +155,11 @@ void validate(const CSpaceConfig& c) {
   if (!(c.clearance_cap_m >= c.robot_radius_m) || !std::isfinite(c.clearance_cap_m))
     throw ConfigError("CSpace: clearance_cap_m must be finite and >= robot_radius_m, got " +
                       std::to_string(c.clearance_cap_m));
+  // The visibility line table holds every offset within R_blind: bound its size.
+  if (c.blind_radius_m / res > kMaxBlindCells || c.clearance_cap_m / res > kMaxBlindCells)
+    throw ConfigError("CSpace: blind_radius_m and clearance_cap_m may span at most " + std::to_string(kMaxBlindCells) +
+                      " cells, got " + std::to_string(c.blind_radius_m / res) + " and " +
+                      std::to_string(c.clearance_cap_m / res) + " cells");
 }
 
 /// Radii in cells and the window margin.
@@ -282,8 +288,8 @@ void classifyWindow(const Grid2D& grid, CSpace& cs, const CellBox& area) {
     }
   }
 
-  // Frontier cells bucketed in 8 x 8 tiles (CSR) for the disc queries.
-  constexpr int T = 8;
+  // Frontier cells bucketed in 16 x 16 tiles (CSR) for the disc queries.
+  constexpr int T = 16;
   const int tx_n = (ww + T - 1) / T, ty_n = (wh + T - 1) / T;
   ws.tile_start.assign(static_cast<std::size_t>(tx_n) * ty_n + 1, 0);
   for (int r = 0; r < wh; ++r)
@@ -398,11 +404,11 @@ const char* toString(ConfigClass c) {
 }
 
 CSpace classifyCSpace(const Grid2D& grid, const CSpaceConfig& config) {
-  validate(config);
   if (grid.width <= 0 || grid.height <= 0 || grid.cells.size() != static_cast<std::size_t>(grid.width) * grid.height)
     throw ConfigError("CSpace: the grid is empty or its cell count disagrees with width x height");
   if (grid.width > 32767 || grid.height > 32767) throw ConfigError("CSpace: grid wider or taller than 32767 cells");
   if (!(grid.resolution_m > 0.0)) throw ConfigError("CSpace: grid resolution_m must be positive");
+  validate(config, grid.resolution_m);
   CSpace cs;
   cs.config = config;
   cs.width = grid.width;

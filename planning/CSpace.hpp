@@ -23,6 +23,12 @@
 ///   cell is a frontier cell (an Unknown cell with an Empty 8-neighbour); only frontier cells
 ///   within R_blind need a line test. Visibility is symmetric.
 /// - cells outside the grid are neither obstacles nor unknown (give maps a border if that matters).
+///
+/// Cost: three linear passes (two exact EDTs, a bounded 4-connected search from the frontier
+/// through Empty cells) plus line tests for the cells within R_blind of a frontier. The search
+/// bounds the tests: a visible frontier cell is joined to the centre by an Empty staircase of
+/// |dx| + |dy| steps, so frontier cells nearer (in |dx| + |dy|) than the search distance, and all
+/// frontier cells of centres farther than sqrt(2) R_blind, are skipped without changing the result.
 #include <Eigen/Core>
 
 #include <cstdint>
@@ -83,7 +89,8 @@ struct CSpace {
 };
 
 /// Classifies every cell of `grid`. Throws ConfigError on a non-positive radius, cap < radius,
-/// or an empty grid.
+/// R_blind or the cap wider than 200 cells, or an empty grid. Scratch memory (about 40 bytes per
+/// cell of the largest grid seen) is kept per thread for the next call.
 CSpace classifyCSpace(const Grid2D& grid, const CSpaceConfig& config);
 
 /// Recomputes `cspace` after the cells in `changed` (inclusive box) of `grid` changed; `grid` is

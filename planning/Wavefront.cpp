@@ -188,7 +188,7 @@ void computeNavigationFunction(const CSpace& cs, Eigen::Vector2i goal, const Wav
           factor += cfg.clearance_weight * std::max(0.0, 1.0 - cs.clearance_m[i] / cfg.preferred_clearance_m);
         if (cs.classes[i] != ConfigClass::VisionSafe) factor += cfg.vision_weight;
         const double sc = std::round(kUnits * factor), dc = std::round(kUnits * std::sqrt(2.0) * factor);
-        if (dc > 1e8) throw ConfigError("wavefront: weights too large (a step would cost more than 1e5 cells)");
+        if (factor > 100.0) throw ConfigError("wavefront: 1 + clearance_weight + vision_weight must be <= 100");
         nf.step_cost[pi] = static_cast<std::uint32_t>(sc);
         nf.diag_cost[pi] = static_cast<std::uint32_t>(dc);
         max_cost = std::max(max_cost, nf.diag_cost[pi]);

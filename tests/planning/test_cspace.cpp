@@ -267,6 +267,8 @@ TEST(CSpace, BadConfigurationIsRejected) {
   cfg.blind_radius_m = -1.0;
   EXPECT_THROW(classifyCSpace(g, cfg), ConfigError);
   EXPECT_THROW(classifyCSpace(Grid2D(), CSpaceConfig{}), ConfigError);
+  cfg.blind_radius_m = 20.1;  // 201 cells: the line table would be too large
+  EXPECT_THROW(classifyCSpace(g, cfg), ConfigError);
   CSpace cs = classifyCSpace(g, CSpaceConfig{});
   EXPECT_THROW(updateCSpace(cs, Grid2D(11, 10, 0.1), CellBox{0, 0, 1, 1}), InputError);
 }
