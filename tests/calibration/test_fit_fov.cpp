@@ -156,3 +156,25 @@ TEST(CalibrateFov, DegenerateAndBadTargetsAreRefused) {
   EXPECT_THROW(calibrateFov(t, s), InputError);
   EXPECT_THROW(targetAngles(Eigen::Vector3d(1, 1, 0), s), InputError);
 }
+
+TEST(CalibrateFov, EveryProfileAndModelIsRecoveredExactlyWithoutNoise) {
+  // The 'pixels' angle-step convention (segcomp-perceptron) and the two spherical models.
+  for (const std::string& name : profileNames())
+    for (ModelKind kind : {ModelKind::Mirror, ModelKind::Orthogonal, ModelKind::AzimuthElevation}) {
+      ScannerParams truth = profile(name);
+      truth.model = kind;
+      truth.h_offset = deg2rad(2.5);
+      truth.v_offset = deg2rad(-1.5);
+      std::mt19937 rng(21);
+      const std::vector<FovTarget> targets = makeTargets(ScannerModel(truth), noNoise(), rng);
+      ScannerParams start = truth;
+      start.h_fov *= 0.97;
+      start.v_fov *= 1.02;
+      start.h_offset = start.v_offset = 0.0;
+      const FovResult r = calibrateFov(targets, start);
+      EXPECT_NEAR(r.h_fov, truth.h_fov, 1e-12) << name << " " << toString(kind);
+      EXPECT_NEAR(r.v_fov, truth.v_fov, 1e-12) << name << " " << toString(kind);
+      EXPECT_NEAR(r.h_offset, truth.h_offset, 1e-12) << name << " " << toString(kind);
+      EXPECT_NEAR(r.v_offset, truth.v_offset, 1e-12) << name << " " << toString(kind);
+    }
+}
