@@ -9,8 +9,8 @@
 ///   1. R += N(0, noise_m)                          (std::mt19937_64 seeded with `seed`; for every
 ///                                                    pixel in row-major order one normal draw when
 ///                                                    noise_m > 0, then one uniform when dropout > 0,
-///                                                    so results depend on the seed and the options
-///                                                    only, never on the scene or `threads`)
+///                                                    so the stream depends on the seed and options
+///                                                    only, not on the scene or `threads`)
 ///   2. R < r0*delta                 -> invalid      (standoff_pixels)
 ///   3. r = round(R/delta - r0)                      (integer range units, before any wrap)
 ///   4. r > 2^bits - 1               -> r mod 2^bits (wrapped: valid but wrong; wrapped_pixels)
