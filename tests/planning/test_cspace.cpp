@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <iterator>
 #include <set>
 
 #include "core/Error.hpp"
@@ -302,6 +304,17 @@ TEST(CSpace, SafeMapImageHasFourLevelsTopDown) {
   std::set<int> levels(img.pixels.begin(), img.pixels.end());
   EXPECT_EQ(levels.size(), 4u);
   writeSafeMap(dir + "/safe.ppm", cs);
+  {
+    std::ifstream in(dir + "/safe.ppm", std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::string header = "P6\n10 7\n255\n";
+    ASSERT_EQ(bytes.size(), header.size() + 10 * 7 * 3);
+    EXPECT_EQ(bytes.substr(0, header.size()), header);
+    // Top-left pixel: unknown (grey); bottom-left: collision (red).
+    EXPECT_EQ(static_cast<unsigned char>(bytes[header.size()]), 128);
+    EXPECT_EQ(static_cast<unsigned char>(bytes[header.size() + 6 * 10 * 3]), 200);
+    EXPECT_EQ(static_cast<unsigned char>(bytes[header.size() + 6 * 10 * 3 + 1]), 30);
+  }
   EXPECT_THROW(writeSafeMap(dir + "/safe.png", cs), InputError);
   std::remove((dir + "/safe.pgm").c_str());
   std::remove((dir + "/safe.ppm").c_str());
