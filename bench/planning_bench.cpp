@@ -121,9 +121,9 @@ void BM_NF1Wavefront1024(benchmark::State& state) {
   for (auto _ : state) {
     computeNavigationFunction(cs, goal, wc, nf);
     benchmark::DoNotOptimize(nf.potential.data());
-    reached = static_cast<std::size_t>(std::count_if(nf.potential.begin(), nf.potential.end(),  // padded
-                                                     [](NavigationFunction::Potential p) { return p != NavigationFunction::kUnreached; }));
   }
+  reached = static_cast<std::size_t>(std::count_if(nf.potential.begin(), nf.potential.end(),  // padded
+                                                   [](NavigationFunction::Potential p) { return p != NavigationFunction::kUnreached; }));
   state.counters["reached_cells"] = static_cast<double>(reached);
 }
 BENCHMARK(BM_NF1Wavefront1024)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);

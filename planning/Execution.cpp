@@ -56,6 +56,16 @@ TemporaryGoal chooseTemporaryGoal(const Grid2D& grid, const CSpace& cs, const Te
     hi = hi.cwiseMax(u);
   }
   centroid /= static_cast<double>(q.unknown.size());
+  // Only cells with an Empty 8-neighbour can be directly visible (the cell before the target on
+  // the line is Empty), so the others need no line test.
+  std::vector<Eigen::Vector2i> targets;
+  for (const auto& u : q.unknown) {
+    bool touches_empty = false;
+    for (int dy = -1; dy <= 1 && !touches_empty; ++dy)
+      for (int dx = -1; dx <= 1 && !touches_empty; ++dx)
+        touches_empty = (dx || dy) && grid.inside(u.x() + dx, u.y() + dy) && grid.at(u.x() + dx, u.y() + dy) == Cell::Empty;
+    if (touches_empty) targets.push_back(u);
+  }
   std::unordered_set<long long> on_path;
   for (const auto& p : q.path) on_path.insert(static_cast<long long>(p.y()) * cs.width + p.x());
 
@@ -69,7 +79,7 @@ TemporaryGoal chooseTemporaryGoal(const Grid2D& grid, const CSpace& cs, const Te
     for (int col = std::max(0, lo.x() - m); col <= std::min(cs.width - 1, hi.x() + m); ++col) {
       if (!cs.visionSafe(col, row) || on_path.count(static_cast<long long>(row) * cs.width + col)) continue;
       int seen = 0;
-      for (const auto& u : q.unknown) {
+      for (const auto& u : targets) {
         const double d2 = std::pow(u.x() - col, 2) + std::pow(u.y() - row, 2);
         if (d2 <= blind2 || d2 > range2) continue;
         if (directlyVisible(grid, Eigen::Vector2i(col, row), u)) ++seen;

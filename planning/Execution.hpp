@@ -41,7 +41,7 @@ struct TemporaryGoal {
   bool found = false;
   Eigen::Vector2i cell{0, 0};   ///< chosen temporary goal (col, row)
   double angle_rad = 0.0;       ///< [rad] triangulation angle at the unknown between robot and goal
-  int visible_unknown = 0;      ///< number of query unknown cells directly visible from the goal in range
+  int visible_unknown = 0;      ///< number of query cells directly visible from the goal in range
 };
 
 /// The temporary-goal chooser (Fig. 7): among vision-safe cells not on the path from which at

@@ -166,7 +166,8 @@ void computeNavigationFunction(const CSpace& cs, Eigen::Vector2i goal, const Wav
   nf.config = cfg;
   const int w = cs.width, h = cs.height;
   const std::size_t np = static_cast<std::size_t>(w + 2) * static_cast<std::size_t>(h + 2);
-  nf.potential.assign(np, NavigationFunction::kUnreached);
+  nf.potential.resize(np);
+  std::fill(nf.potential.begin(), nf.potential.end(), NavigationFunction::kUnreached);
   nf.passable.assign(np, 0);
   for (int row = 0; row < h; ++row) {
     const std::size_t o = cs.index(0, row), po = nf.paddedIndex(0, row);

@@ -177,9 +177,27 @@ TEST(Execution, TemporaryGoalHasTheWidestTriangulation) {
   EXPECT_NEAR(t.angle_rad, M_PI - std::atan(3.0), 1e-9);
   EXPECT_EQ(t.cell, b2.cell);
   EXPECT_NEAR(t.angle_rad, b2.angle_rad, 1e-9);
+  // A whole unknown region (a 5 x 3 block around (10,7)): only its border can be seen; the
+  // chooser agrees with the brute force that tests every cell of the region.
+  Grid2D g3 = drawGrid(rows, 1.0);
+  q.unknown.clear();
+  for (int y = 6; y <= 8; ++y)
+    for (int x = 8; x <= 12; ++x) {
+      g3.at(x, y) = Cell::Unknown;
+      q.unknown.emplace_back(x, y);
+    }
+  const CSpace cs3 = classifyCSpace(g3, cfg);
+  q.robot = {10, 2};
+  q.path.clear();
+  const TemporaryGoal t3 = chooseTemporaryGoal(g3, cs3, q), b3 = bruteTemporaryGoal(g3, cs3, q);
+  ASSERT_TRUE(t3.found);
+  EXPECT_EQ(t3.cell, b3.cell);
+  EXPECT_EQ(t3.visible_unknown, b3.visible_unknown);
+  EXPECT_NEAR(t3.angle_rad, b3.angle_rad, 1e-9);
+  EXPECT_GT(t3.cell.y(), 8);  // across the region from the robot
   // Nothing to image: not found.
   q.unknown.clear();
-  EXPECT_FALSE(chooseTemporaryGoal(g, cs2, q).found);
+  EXPECT_FALSE(chooseTemporaryGoal(g3, cs3, q).found);
 }
 
 TEST(Execution, TemporaryGoalOnTheCornerScenario) {
