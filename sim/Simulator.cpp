@@ -79,10 +79,13 @@ Simulator::Simulator(const ScannerModel& model) : model_(model) {
   // (the largest at the tile's corners) so that it also covers the sub-pixel rays, which lie
   // within half a pixel in row and column (at most 0.71 pitch) of a pixel ray.
   auto rayAt = [&](int r, int c) -> const PixelRay& { return rays_[static_cast<std::size_t>(r) * cols + c]; };
-  auto pitchAt = [&](int r, int c) {
+  // Angular pitch [rad] and exit-point pitch [m] between a pixel and its neighbours.
+  auto pitchAt = [&](int r, int c, double& angle, double& shift) {
     const int rn = r + 1 < rows ? r + 1 : r - 1, cn = c + 1 < cols ? c + 1 : c - 1;
-    return std::max(angleBetween(rayAt(r, c).direction, rayAt(rn, c).direction),
-                    angleBetween(rayAt(r, c).direction, rayAt(r, cn).direction));
+    angle = std::max(angle, std::max(angleBetween(rayAt(r, c).direction, rayAt(rn, c).direction),
+                                     angleBetween(rayAt(r, c).direction, rayAt(r, cn).direction)));
+    shift = std::max(shift, std::max((rayAt(r, c).origin - rayAt(rn, c).origin).norm(),
+                                     (rayAt(r, c).origin - rayAt(r, cn).origin).norm()));
   };
   for (int r0 = 0; r0 < rows; r0 += kTile) {
     for (int c0 = 0; c0 < cols; c0 += kTile) {
@@ -108,12 +111,13 @@ Simulator::Simulator(const ScannerModel& model) : model_(model) {
           t.apex_radius = std::max(t.apex_radius, (rayAt(r, c).origin - t.apex).norm());
         }
       }
-      double pitch = 0.0;
+      double pitch = 0.0, shift = 0.0;
       for (int r : {t.row0, t.row1 - 1})
-        for (int c : {t.col0, t.col1 - 1}) pitch = std::max(pitch, pitchAt(r, c));
-      // Sub-pixel ray origins move less than a pixel's worth of p_n: allow the same margin.
+        for (int c : {t.col0, t.col1 - 1}) pitchAt(r, c, pitch, shift);
+      // The sub-pixel rays' directions are within 0.71 pitch of a pixel ray's, and their exit
+      // points within 0.71 shift of its exit point: one full pitch / shift covers both with slack.
       t.half_angle += pitch + 1e-9;
-      t.apex_radius = 1.5 * t.apex_radius + 1e-9;
+      t.apex_radius += shift + 1e-9;
       tiles_.push_back(t);
     }
   }
