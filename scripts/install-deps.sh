@@ -4,7 +4,7 @@
 set -euo pipefail
 PKGS=(build-essential cmake pkg-config libpcl-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev
       libgtest-dev libbenchmark-dev liboctomap-dev libtbb-dev libspdlog-dev libeigen3-dev
-      xvfb xauth parallel)
+      xvfb xauth parallel ccache)
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
