@@ -99,39 +99,46 @@ void wavefrontUniform(NavigationFunction& nf, std::size_t goal) {
     if (!pass[i]) pot[i] = NavigationFunction::kUnreached;
 }
 
-/// Weighted wavefront: Dial's bucket queue with a power-of-two ring of buckets.
+/// Weighted wavefront: a bucket queue with buckets as wide as the cheapest step (1000 units,
+/// every factor is >= 1; Dinitz's rule). Relaxing a node of bucket k gives keys in bucket k + 1
+/// or later, so every node of bucket k is final when the bucket is reached and the order inside
+/// a bucket does not matter: exact, and one ring slot per 1000 units instead of per unit.
 void wavefrontWeighted(NavigationFunction& nf, std::size_t goal, std::uint32_t max_cost) {
   using P = NavigationFunction::Potential;
+  constexpr std::uint64_t kWidth = static_cast<std::uint64_t>(kUnits);
   const Offsets off(nf.stride);
   P* pot = nf.potential.data();
   const std::uint8_t* pass = nf.passable.data();
-  std::size_t nb = 1;
-  while (nb <= max_cost) nb <<= 1;
+  std::size_t nb = 2;
+  while (nb < max_cost / kWidth + 2) nb <<= 1;
   const std::uint64_t mask = nb - 1;
-  thread_local std::vector<std::vector<std::uint32_t>> buckets;
+  thread_local std::vector<std::vector<std::uint64_t>> buckets;  // key << 32 | node
   if (buckets.size() < nb) buckets.resize(nb);
   for (auto& b : buckets) b.clear();
   pot[goal] = 0;
-  buckets[0].push_back(static_cast<std::uint32_t>(goal));
+  buckets[0].push_back(goal);
   std::size_t pending = 1;
-  for (std::uint64_t cur = 0; pending > 0; ++cur) {
-    auto& bucket = buckets[static_cast<std::size_t>(cur & mask)];
+  for (std::uint64_t k = 0; pending > 0; ++k) {
+    auto& bucket = buckets[static_cast<std::size_t>(k & mask)];
     while (!bucket.empty()) {
-      const std::size_t b = bucket.back();
+      const std::uint64_t e = bucket.back();
       bucket.pop_back();
       --pending;
-      if (pot[b] != cur) continue;  // stale
+      const std::uint64_t key = e >> 32;
+      const std::size_t b = static_cast<std::uint32_t>(e);
+      if (pot[b] != key) continue;  // stale
       const std::uint64_t into_straight = nf.step_cost[b], into_diag = nf.diag_cost[b];
-      for (int k = 0; k < 8; ++k) {
-        const bool diag = k >= 4;
-        const std::size_t a = b + (diag ? off.diag[k - 4] : off.straight[k]);
+      for (int j = 0; j < 8; ++j) {
+        const bool diag = j >= 4;
+        const std::size_t a = b + (diag ? off.diag[j - 4] : off.straight[j]);
         if (!pass[a]) continue;
-        if (diag && (!pass[b + off.side_a[k - 4]] || !pass[b + off.side_b[k - 4]])) continue;
-        const std::uint64_t nd = cur + (diag ? into_diag : into_straight);
+        if (diag && (!pass[b + off.side_a[j - 4]] || !pass[b + off.side_b[j - 4]])) continue;
+        const std::uint64_t nd = key + (diag ? into_diag : into_straight);
         if (nd < pot[a]) {
-          if (nd >= NavigationFunction::kUnreached) throw Error("wavefront: potential overflows 32 bits (weights too large for this map)");
+          if (nd >= NavigationFunction::kUnreached)
+            throw Error("wavefront: potential overflows 32 bits (weights too large for this map)");
           pot[a] = static_cast<P>(nd);
-          buckets[static_cast<std::size_t>(nd & mask)].push_back(static_cast<std::uint32_t>(a));
+          buckets[static_cast<std::size_t>((nd / kWidth) & mask)].push_back((nd << 32) | a);
           ++pending;
         }
       }

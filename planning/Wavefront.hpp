@@ -12,7 +12,8 @@
 ///   diagonal step sqrt 2, in integer units of 1/1000 cell: 1000 and 1414), computed exactly with
 ///   two FIFO queues (one per step kind: each receives keys in increasing order, so popping the
 ///   smaller head is Dijkstra in linear time); it is the octile shortest-path distance to the
-///   goal. With weights, Dial's bucket queue (exact for integer costs).
+///   goal. With weights, a bucket queue with buckets one straight step wide (exact: every step
+///   costs at least that much).
 /// - Path extraction: steepest descent from the start, each step to the neighbour minimising
 ///   potential(nb) + cost(cell -> nb), which strictly decreases the potential down to the goal.
 #include <Eigen/Core>

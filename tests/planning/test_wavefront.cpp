@@ -207,6 +207,84 @@ TEST(Wavefront, WeightsMatchWeightedDijkstraAndKeepClearOfWalls) {
   EXPECT_NEAR(weighted.cost / cs.resolution_m, r0, 1e-3 * r0);
 }
 
+namespace {
+
+/// Independent integer Dijkstra (binary heap) with each step cost rounded as documented in
+/// Wavefront.hpp: round(1000 f) straight, round(1000 sqrt(2) f) diagonal, f the factor of the
+/// cell entered. Returns potentials in units (-1: unreachable).
+std::vector<long long> integerDijkstra(const CSpace& cs, Eigen::Vector2i goal, const WavefrontConfig& wc) {
+  const int w = cs.width, h = cs.height;
+  auto idx = [w](int x, int y) { return static_cast<std::size_t>(y) * w + x; };
+  auto ok = [&](int x, int y) { return x >= 0 && y >= 0 && x < w && y < h && cs.plannable[idx(x, y)]; };
+  auto factor = [&](int x, int y) {
+    const std::size_t i = idx(x, y);
+    double f = 1.0;
+    if (wc.clearance_weight > 0.0) f += wc.clearance_weight * std::max(0.0, 1.0 - cs.clearance_m[i] / wc.preferred_clearance_m);
+    if (cs.classes[i] != ConfigClass::VisionSafe) f += wc.vision_weight;
+    return f;
+  };
+  std::vector<long long> d(cs.classes.size(), -1);
+  using Item = std::pair<long long, std::size_t>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> open;
+  if (!ok(goal.x(), goal.y())) return d;
+  d[idx(goal.x(), goal.y())] = 0;
+  open.push({0, idx(goal.x(), goal.y())});
+  while (!open.empty()) {
+    const auto [dist, b] = open.top();
+    open.pop();
+    if (dist != d[b]) continue;
+    const int bx = static_cast<int>(b % w), by = static_cast<int>(b / w);
+    const double f = factor(bx, by);
+    const long long cs1 = std::llround(1000.0 * f), cs2 = std::llround(1000.0 * std::sqrt(2.0) * f);
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        if (!dx && !dy) continue;
+        const int ax = bx + dx, ay = by + dy;
+        if (!ok(ax, ay) || (dx && dy && (!ok(ax, by) || !ok(bx, ay)))) continue;
+        const long long nd = dist + ((dx && dy) ? cs2 : cs1);
+        long long& da = d[idx(ax, ay)];
+        if (da < 0 || nd < da) {
+          da = nd;
+          open.push({nd, idx(ax, ay)});
+        }
+      }
+  }
+  return d;
+}
+
+}  // namespace
+
+TEST(Wavefront, WeightedPotentialsEqualIntegerDijkstraExactly) {
+  std::mt19937 rng(41);
+  std::uniform_real_distribution<double> uw(0.0, 6.0);
+  for (int trial = 0; trial < 16; ++trial) {
+    const Grid2D g = randomGrid(rng, 30 + trial % 4, 24, 0.12, 0.03, 2, 0.1);
+    CSpaceConfig cfg;
+    cfg.robot_radius_m = 0.1;
+    cfg.blind_radius_m = 0.5;
+    cfg.clearance_cap_m = 0.5;
+    const CSpace cs = classifyCSpace(g, cfg);
+    WavefrontConfig wc;
+    wc.clearance_weight = trial % 4 == 3 ? 0.0 : uw(rng);
+    wc.preferred_clearance_m = 0.4;
+    wc.vision_weight = trial % 4 == 2 ? 0.0 : uw(rng);
+    if (trial == 0) wc.clearance_weight = wc.vision_weight = 0.0;  // the uniform two-queue path
+    Eigen::Vector2i goal(trial % 7 + 3, 12);
+    while (!cs.plannable[cs.index(goal.x(), goal.y())]) goal.x() += 1;
+    const NavigationFunction nf = computeNavigationFunction(cs, goal, wc);
+    const std::vector<long long> ref = integerDijkstra(cs, goal, wc);
+    for (int y = 0; y < cs.height; ++y)
+      for (int x = 0; x < cs.width; ++x) {
+        const long long r = ref[cs.index(x, y)];
+        if (r < 0) {
+          ASSERT_FALSE(nf.reached(x, y)) << "trial " << trial;
+        } else {
+          ASSERT_EQ(static_cast<long long>(nf.potentialAt(x, y)), r) << "trial " << trial << " cell " << x << "," << y;
+        }
+      }
+  }
+}
+
 TEST(Wavefront, UnknownAllowedForPlanningOnly) {
   const Grid2D g = drawGrid({
                                 "##########",
