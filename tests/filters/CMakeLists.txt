@@ -1,3 +1,8 @@
 rangenav_add_test(test_filters
   SOURCES test_plane_extraction.cpp test_plane_accuracy.cpp
   LIBS rangenav::filters rangenav::sim rangenav::calibration)
+rangenav_add_test(test_cloud_filters
+  SOURCES test_cloud_filters.cpp
+  LIBS rangenav::filters pcl_common pcl_filters)
+target_include_directories(test_cloud_filters SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(test_cloud_filters PRIVATE ${PCL_DEFINITIONS})

@@ -1,0 +1,110 @@
+#include "pipeline/Registry.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <sstream>
+
+#include "core/Error.hpp"
+#include "pipeline/Stages.hpp"
+
+namespace rangenav {
+
+const std::vector<StageEntry>& stageRegistry() {
+  // One line per stage. writers.snapshot, mapping.* and planning.* go here when they land.
+  static const std::vector<StageEntry> registry = {
+      {"readers.range", &stages::makeRangeReader},
+      {"readers.pcd", &stages::makePcdReader},
+      {"filters.median", &stages::makeMedian},
+      {"filters.range_gate", &stages::makeRangeGate},
+      {"filters.project", &stages::makeProject},
+      {"filters.voxel", &stages::makeVoxel},
+      {"filters.outliers", &stages::makeOutliers},
+      {"filters.crop", &stages::makeCrop},
+      {"filters.transform", &stages::makeTransform},
+      {"filters.planes", &stages::makePlanes},
+      {"writers.pcd", &stages::makePcdWriter},
+      {"writers.summary", &stages::makeSummaryWriter},
+  };
+  return registry;
+}
+
+bool isStageType(const std::string& type) {
+  for (const auto& e : stageRegistry())
+    if (e.type == type) return true;
+  return false;
+}
+
+std::unique_ptr<Stage> createStage(const std::string& type) {
+  std::string known;
+  for (const auto& e : stageRegistry()) {
+    if (e.type == type) {
+      auto s = e.make();
+      s->setTag(type);
+      return s;
+    }
+    known += (known.empty() ? "" : ", ") + e.type;
+  }
+  throw ConfigError("unknown stage type '" + type + "' (known: " + known + ")");
+}
+
+std::vector<StageDescription> describeStages() {
+  std::vector<StageDescription> out;
+  for (const auto& e : stageRegistry()) {
+    auto s = e.make();
+    ParamSet ps("stage '" + e.type + "' (" + e.type + ")", "");
+    s->declare(ps);
+    out.push_back(StageDescription{s->info(), ps.specs()});
+  }
+  return out;
+}
+
+namespace {
+nlohmann::json typedDefault(const ParamSpec& p) {
+  switch (p.type) {
+    case ParamType::Int: return std::stoll(p.default_text);
+    case ParamType::Double:
+      if (p.default_text == "inf" || p.default_text == "-inf") return p.default_text;
+      return std::stod(p.default_text);
+    case ParamType::Bool: return p.default_text == "true";
+    case ParamType::String: return p.default_text;
+    case ParamType::Numbers: return nlohmann::json::parse(p.default_text);
+  }
+  return nullptr;
+}
+}  // namespace
+
+std::string stagesJson() {
+  nlohmann::json all = nlohmann::json::array();
+  for (const auto& d : describeStages()) {
+    nlohmann::json params = nlohmann::json::array();
+    for (const auto& p : d.params) {
+      nlohmann::json j = {{"name", p.name}, {"type", toString(p.type)}, {"unit", p.unit},
+                          {"default", typedDefault(p)}, {"help", p.help}};
+      if (p.type == ParamType::Numbers) j["count"] = p.count;
+      params.push_back(std::move(j));
+    }
+    all.push_back({{"type", d.info.type},
+                   {"description", d.info.description},
+                   {"inputs", {{"min", d.info.min_inputs}, {"max", d.info.max_inputs}}},
+                   {"params", std::move(params)}});
+  }
+  return all.dump(2);
+}
+
+std::string stagesTable() {
+  std::ostringstream s;
+  for (const auto& d : describeStages()) {
+    s << d.info.type << "  -  " << d.info.description << "\n";
+    for (const auto& p : d.params) {
+      std::string type = toString(p.type);
+      if (p.type == ParamType::Numbers && p.count) type += "[" + std::to_string(p.count) + "]";
+      const std::string unit = p.unit.empty() ? "" : " [" + p.unit + "]";
+      const std::string def = p.default_text.empty() ? "\"\"" : p.default_text;
+      s << "    " << p.name << " (" << type << unit << ", default " << def << "): " << p.help << "\n";
+    }
+    s << "\n";
+  }
+  return s.str();
+}
+
+}  // namespace rangenav

@@ -1,0 +1,144 @@
+/// \file stages_readers.cpp
+/// readers.range (any range-image format, detected by content) and readers.pcd (PCD in every
+/// encoding and point type PCL writes, and PLY).
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+
+#include "calibration/ModelConfig.hpp"
+#include "core/Error.hpp"
+#include "filters/CloudFileIO.hpp"
+#include "filters/CloudFilters.hpp"
+#include "io/CloudIO.hpp"
+#include "io/RangeIO.hpp"
+#include "pipeline/StageUtil.hpp"
+#include "pipeline/Stages.hpp"
+
+namespace rangenav::stages {
+
+// ---- shared helpers ---------------------------------------------------------------------------
+
+const RangeImage& requireImage(const PipelineData& in) {
+  if (!in.image) throw InputError("needs a range image, but its input carries " + std::string(in.cloud ? "a cloud only" : "no data"));
+  return *in.image;
+}
+
+const OrganizedCloud& requireCloud(const PipelineData& in) {
+  if (!in.cloud)
+    throw InputError("needs a cloud, but its input carries " +
+                     std::string(in.image ? "a range image only (add filters.project before it)" : "no data"));
+  return *in.cloud;
+}
+
+ScannerParams resolveModel(const std::string& model, const std::string& as, const PipelineData& in) {
+  ScannerParams p;
+  if (!model.empty()) p = loadModel(model);
+  else if (in.model) p = *in.model;
+  else throw InputError("needs a scanner model: set its 'model' parameter or readers.range's 'model'");
+  if (!as.empty()) p.model = modelKindFromString(as, "as");
+  return p;
+}
+
+void checkModelParams(const ParamSet& ps, const std::string& model, const std::string& as) {
+  if (!model.empty()) {
+    try {
+      (void)loadModel(model);
+    } catch (const InputError& e) {
+      throw ConfigError(ps.error("model", std::string("expected a model file or profile (") + e.what() + ")"));
+    }
+  }
+  if (!as.empty()) {
+    try {
+      (void)modelKindFromString(as, "as");
+    } catch (const InputError&) {
+      throw ConfigError(ps.error("as", "expected mirror, orthogonal or azimuth-elevation, got '" + as + "'"));
+    }
+  }
+}
+
+namespace {
+
+// ---- readers.range ----------------------------------------------------------------------------
+
+class RangeReader final : public Stage {
+public:
+  StageInfo info() const override {
+    return {"readers.range", "Reads a raw range image (USF .range/.usf, PCD with a range field, PGM), detected by content", 0, 0};
+  }
+  void declare(ParamSet& ps) override {
+    ps.add("filename", filename_, "", "range image to read (INPUT on the command line replaces it)");
+    ps.add("invalid_value", invalid_, "0", "raw value meaning 'no return' in integer formats [range units], or 'none'");
+    ps.add("model", model_, "", "scanner model attached to the image (model YAML file or built-in profile); '' = none");
+    ps.add("as", as_, "", "override the model kind: mirror | orthogonal | azimuth-elevation");
+  }
+  void configure(const ParamSet& ps) override {
+    if (invalid_ == "none") {
+      options_.invalid_value.reset();
+    } else {
+      char* end = nullptr;
+      const double v = std::strtod(invalid_.c_str(), &end);
+      if (invalid_.empty() || end != invalid_.c_str() + invalid_.size() || !std::isfinite(v))
+        throw ConfigError(ps.error("invalid_value", "expected a number or 'none', got '" + invalid_ + "'"));
+      options_.invalid_value = v;
+    }
+    checkModelParams(ps, model_, as_);
+    if (!as_.empty() && model_.empty()) throw ConfigError(ps.error("as", "needs 'model'"));
+  }
+  DataPtr process(const std::vector<DataPtr>&, StageContext&) override {
+    auto out = std::make_shared<PipelineData>();
+    out->source = filename_;
+    out->image = readRangeImage(filename_, options_);
+    if (!model_.empty()) {
+      ScannerParams p = loadModel(model_);
+      if (!as_.empty()) p.model = modelKindFromString(as_, "as");
+      out->model = p;
+    }
+    out->results[tag()] = {{"file", filename_}, {"rows", out->image->rows}, {"cols", out->image->cols},
+                           {"valid_pixels", out->image->validCount()}};
+    return out;
+  }
+  std::string* inputFilename() override { return &filename_; }
+
+private:
+  std::string filename_, invalid_, model_, as_;
+  RangeReadOptions options_;
+};
+
+// ---- readers.pcd ------------------------------------------------------------------------------
+
+class PcdReader final : public Stage {
+public:
+  StageInfo info() const override {
+    return {"readers.pcd",
+            "Reads a point cloud: PCD (ascii, binary, binary_compressed; organized or not; XYZ, XYZI, XYZRGB(A), "
+            "normals: keeps x, y, z and intensity or NaN) or PLY, detected by content",
+            0, 0};
+  }
+  void declare(ParamSet& ps) override { ps.add("filename", filename_, "", "cloud to read (INPUT on the command line replaces it)"); }
+  DataPtr process(const std::vector<DataPtr>&, StageContext&) override {
+    requireRegularFile(filename_);
+    std::string head(8, '\0');
+    {
+      std::ifstream f(filename_, std::ios::binary);
+      f.read(&head[0], static_cast<std::streamsize>(head.size()));
+      head.resize(static_cast<std::size_t>(f.gcount()));
+    }
+    auto out = std::make_shared<PipelineData>();
+    out->source = filename_;
+    out->cloud = looksLikePly(head) ? readPlyCloud(filename_) : readCloudPcd(filename_);
+    out->results[tag()] = {{"file", filename_}, {"points", out->cloud->size()}, {"finite_points", out->cloud->validCount()},
+                           {"organized", isOrganized(*out->cloud)}, {"rows", out->cloud->rows}, {"cols", out->cloud->cols}};
+    return out;
+  }
+  std::string* inputFilename() override { return &filename_; }
+
+private:
+  std::string filename_;
+};
+
+}  // namespace
+
+std::unique_ptr<Stage> makeRangeReader() { return std::make_unique<RangeReader>(); }
+std::unique_ptr<Stage> makePcdReader() { return std::make_unique<PcdReader>(); }
+
+}  // namespace rangenav::stages
