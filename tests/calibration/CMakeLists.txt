@@ -4,3 +4,6 @@ rangenav_add_test(test_calibration_model
 rangenav_add_test(test_calibration_fit
   SOURCES test_fit_range.cpp test_fit_fov.cpp test_fit_refine.cpp test_fit_montecarlo.cpp
   LIBS rangenav::calibration)
+rangenav_add_test(test_targets
+  SOURCES test_targets.cpp
+  LIBS rangenav::calibration rangenav::sim)
