@@ -174,7 +174,6 @@ void computeNavigationFunction(const CSpace& cs, Eigen::Vector2i goal, const Wav
   const int w = cs.width, h = cs.height;
   const std::size_t np = static_cast<std::size_t>(w + 2) * static_cast<std::size_t>(h + 2);
   nf.potential.resize(np);
-  std::fill(nf.potential.begin(), nf.potential.end(), NavigationFunction::kUnreached);
   nf.passable.assign(np, 0);
   for (int row = 0; row < h; ++row) {
     const std::size_t o = cs.index(0, row), po = nf.paddedIndex(0, row);
@@ -203,9 +202,11 @@ void computeNavigationFunction(const CSpace& cs, Eigen::Vector2i goal, const Wav
       }
   }
   const std::size_t gi = nf.paddedIndex(goal.x(), goal.y());
-  if (!nf.passable[gi]) return;
-  // The FIFO keys hold 32 bits: a potential is at most (cells - 1) diagonal steps.
   const bool keys_fit = static_cast<double>(np) * kDiagUnits < 4.0e9;
+  if (!nf.passable[gi] || !uniform || !keys_fit)  // the uniform sweep initialises the potentials itself
+    std::fill(nf.potential.begin(), nf.potential.end(), NavigationFunction::kUnreached);
+  if (!nf.passable[gi]) return;
+  // The FIFO keys hold 32 bits: a potential is at most (cells - 1) diagonal steps (keys_fit).
   if (uniform && keys_fit) {
     wavefrontUniform(nf, gi);
   } else {

@@ -285,6 +285,28 @@ TEST(Wavefront, WeightedPotentialsEqualIntegerDijkstraExactly) {
   }
 }
 
+TEST(Wavefront, ReusedNavigationFunctionEqualsAFreshOne) {
+  std::mt19937 rng(5);
+  const CSpace cs = randomCSpace(rng, 40, 30, 0.15);
+  NavigationFunction reused;
+  WavefrontConfig weighted;
+  weighted.vision_weight = 2.0;
+  const WavefrontConfig plain;
+  const Eigen::Vector2i goals[] = {{3, 3}, {30, 20}, {12, 25}, {20, 5}};
+  for (int k = 0; k < 8; ++k) {
+    Eigen::Vector2i goal = goals[k % 4];
+    if (k == 5) {  // a blocked goal reaches nothing, whatever the buffer held before
+      for (int i = 0; i < 40 * 30; ++i)
+        if (!cs.plannable[static_cast<std::size_t>(i)]) goal = Eigen::Vector2i(i % 40, i / 40);
+    }
+    const WavefrontConfig& wc = k % 2 ? weighted : plain;
+    computeNavigationFunction(cs, goal, wc, reused);
+    const NavigationFunction fresh = computeNavigationFunction(cs, goal, wc);
+    ASSERT_TRUE(reused.potential == fresh.potential) << k;
+    ASSERT_TRUE(reused.step_cost == fresh.step_cost) << k;
+  }
+}
+
 TEST(Wavefront, UnknownAllowedForPlanningOnly) {
   const Grid2D g = drawGrid({
                                 "##########",
