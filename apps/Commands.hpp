@@ -14,6 +14,9 @@ void addSimulateCommand(CLI::App& app);
 void addConvertCommand(CLI::App& app);
 void addInfoCommand(CLI::App& app);
 void addDemoCommand(CLI::App& app);
+void addCalibrateCommand(CLI::App& app);
+void addSimulateCalibrationCommand(CLI::App& app);
+void addReportCommand(CLI::App& app);
 
 /// Parses "none" or a number for --invalid-value; "" keeps the default (0).
 std::optional<double> parseInvalidValue(const std::string& text);

@@ -15,6 +15,9 @@ int main(int argc, char** argv) {
   rangenav::cli::addConvertCommand(app);
   rangenav::cli::addInfoCommand(app);
   rangenav::cli::addDemoCommand(app);
+  rangenav::cli::addCalibrateCommand(app);
+  rangenav::cli::addSimulateCalibrationCommand(app);
+  rangenav::cli::addReportCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

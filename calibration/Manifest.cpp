@@ -160,7 +160,7 @@ CalibrationManifest parseCalibrationManifest(const std::string& text, const std:
   const YAML::Node top = loadTop(text, path);
   const StrictMap m(top, path, "calibration manifest",
                     {"model", "images", "targets", "window_px", "pixel_sigma_px", "survey_sigma_m", "range_sigma_m",
-                     "plane_distance_sigma_m", "samples_per_plane"});
+                     "plane_distance_sigma_m", "samples_per_plane", "range_report", "hold"});
   CalibrationManifest out;
   out.path = path;
   out.model = resolveModel(path, m.string("model"));
@@ -169,6 +169,22 @@ CalibrationManifest parseCalibrationManifest(const std::string& text, const std:
     out.targets = resolveRelativeTo(path, m.string("targets"));
     out.targets_place = m.place("targets");
   }
+  if (m.has("hold")) {
+    const YAML::Node h = m.get("hold");
+    if (!h.IsSequence()) throw ConfigError(m.place("hold") + ": expected a list of parameter names (H, V, H0, V0, r0, delta, h2, h1, theta, l)");
+    for (std::size_t i = 0; i < h.size(); ++i) {
+      bool found = false;
+      for (RefineParam p : allRefineParams())
+        if (h[i].IsScalar() && toString(p) == h[i].Scalar()) {
+          if (std::find(out.hold.begin(), out.hold.end(), p) == out.hold.end()) out.hold.push_back(p);
+          found = true;
+        }
+      if (!found)
+        throw ConfigError(placeOf(path, h[i]) + ": hold: unknown parameter '" + (h[i].IsScalar() ? h[i].Scalar() : "?") +
+                          "' (expected H, V, H0, V0, r0, delta, h2, h1, theta or l)");
+    }
+  }
+  if (m.has("range_report")) out.range_report = resolveRelativeTo(path, m.string("range_report"));
   out.window_px = m.integer("window_px", 7, 1);
   if (out.window_px % 2 == 0) throw ConfigError(m.place("window_px") + ": expected an odd window size");
   out.pixel_sigma_px = m.positive("pixel_sigma_px", out.pixel_sigma_px);

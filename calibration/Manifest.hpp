@@ -18,6 +18,9 @@
 ///     range_sigma_m: 0.002              # optional, refine: range noise sigma [m]
 ///     plane_distance_sigma_m: 0.001     # optional, refine: sigma of a measured z_m [m]
 ///     samples_per_plane: 300            # optional, refine: pixels used per plane image
+///     hold: [h1, theta]                 # optional, refine: parameters held at the model's values
+///     range_report: range.json          # optional, refine: the `calibrate range --report` of these
+///                                       # images; z_m is used only for images it accepted
 ///
 /// Targets CSV: a header naming the columns (any order) id, x_m, y_m, z_m, row, col and the
 /// optional range_units; one target per line; empty lines and lines starting with '#' are skipped.
@@ -46,6 +49,7 @@
 #include <vector>
 
 #include "calibration/FovCalibration.hpp"
+#include "calibration/Refinement.hpp"
 #include "calibration/ScannerModel.hpp"
 
 namespace rangenav {
@@ -71,6 +75,8 @@ struct CalibrationManifest {
   double range_sigma_m = 0.002;         ///< [m]
   double plane_distance_sigma_m = 0.001;  ///< [m]
   int samples_per_plane = 300;          ///< [pixels]
+  std::string range_report;             ///< resolved; "" when not given
+  std::vector<RefineParam> hold;        ///< refine: parameters the user holds fixed
 };
 
 /// Parses manifest text; `path` names the file in messages and anchors relative paths.

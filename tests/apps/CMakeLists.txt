@@ -3,3 +3,9 @@ rangenav_add_test(test_cli
   LIBS rangenav::core nlohmann_json::nlohmann_json)
 target_compile_definitions(test_cli PRIVATE RANGENAV_CLI="$<TARGET_FILE:rangenav>")
 add_dependencies(test_cli rangenav)
+
+rangenav_add_test(test_calibrate_cli
+  SOURCES test_calibrate_cli.cpp
+  LIBS rangenav::calibration nlohmann_json::nlohmann_json)
+target_compile_definitions(test_calibrate_cli PRIVATE RANGENAV_CLI="$<TARGET_FILE:rangenav>")
+add_dependencies(test_calibrate_cli rangenav)

@@ -7,3 +7,9 @@ rangenav_add_test(test_calibration_fit
 rangenav_add_test(test_targets
   SOURCES test_targets.cpp
   LIBS rangenav::calibration rangenav::sim)
+rangenav_add_test(test_calibration_manifest
+  SOURCES test_manifest.cpp
+  LIBS rangenav::calibration)
+rangenav_add_test(test_calibration_report
+  SOURCES test_report.cpp
+  LIBS rangenav::calibration nlohmann_json::nlohmann_json)

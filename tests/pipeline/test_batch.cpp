@@ -1,0 +1,314 @@
+// Batch runs (library): sharding, glob expansion, checksums, parallel == sequential, per-input
+// failures, resume, merging manifests. The CLI tests are in test_batch_cli.cpp.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <signal.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <dirent.h>
+#include <fcntl.h>
+#include <fstream>
+#include <map>
+#include <random>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "core/Cloud.hpp"
+#include "core/Error.hpp"
+#include "io/CloudIO.hpp"
+#include "pipeline/Batch.hpp"
+#include "tests/pipeline/test_batch_util.hpp"
+
+namespace rangenav {
+namespace {
+
+using namespace batchtest;
+
+
+// ---- pieces ------------------------------------------------------------------------------------
+
+TEST(Batch, Fnv1a64MatchesPublishedVectors) {
+  // Test vectors of the FNV reference (Fowler, Noll, Vo): 64-bit FNV-1a.
+  EXPECT_EQ(fnv1a64(""), "cbf29ce484222325");
+  EXPECT_EQ(fnv1a64("a"), "af63dc4c8601ec8c");
+  EXPECT_EQ(fnv1a64("foobar"), "85944171f73967e8");
+  const std::string d = tmpDir("fnv");
+  std::string big(200000, '\0');
+  for (std::size_t i = 0; i < big.size(); ++i) big[i] = static_cast<char>((i * 131) % 251);
+  writeText(d + "/f", big);  // longer than the 64 KiB read buffer
+  EXPECT_EQ(fnv1a64File(d + "/f"), fnv1a64(big));
+  EXPECT_THROW(fnv1a64File(d + "/missing"), IoError);
+}
+
+TEST(Batch, ParsesShardsFromTheCommandLineAndTheEnvironment) {
+  EXPECT_EQ(parseShard("0/4").index, 0);
+  EXPECT_EQ(parseShard("3/4").count, 4);
+  for (const char* bad : {"4/4", "1/0", "-1/4", "1", "a/4", "1/4x", "/4", ""}) EXPECT_THROW(parseShard(bad), InputError) << bad;
+
+  std::map<std::string, std::string> env;
+  const auto get = [&env](const char* k) -> const char* {
+    const auto it = env.find(k);
+    return it == env.end() ? nullptr : it->second.c_str();
+  };
+  EXPECT_THROW(shardFromEnvironment(4, get), InputError);  // nothing set
+  env = {{"JOB_COMPLETION_INDEX", "2"}};
+  EXPECT_EQ(shardFromEnvironment(4, get).index, 2);
+  EXPECT_THROW(shardFromEnvironment(2, get), InputError);  // index 2 of 2
+  env = {{"SLURM_ARRAY_TASK_ID", "6"}, {"SLURM_ARRAY_TASK_MIN", "5"}, {"SLURM_ARRAY_TASK_COUNT", "4"}};
+  const Shard s = shardFromEnvironment(4, get);
+  EXPECT_EQ(s.index, 1);
+  EXPECT_EQ(s.count, 4);
+  EXPECT_THROW(shardFromEnvironment(3, get), InputError);  // the array has 4 tasks
+  env = {{"SLURM_ARRAY_TASK_ID", "3"}};
+  EXPECT_EQ(shardFromEnvironment(4, get).index, 3);
+  EXPECT_THROW(shardFromEnvironment(0, get), InputError);
+}
+
+TEST(Batch, ShardsPartitionTheSortedInputs) {
+  std::vector<std::string> inputs;
+  for (int i = 0; i < 37; ++i) inputs.push_back("f" + std::to_string(i * 7919 % 1000) + ".pcd");
+  std::sort(inputs.begin(), inputs.end());
+  std::multiset<std::string> all;
+  for (int k = 0; k < 4; ++k) {
+    const auto part = selectShard(inputs, {k, 4});
+    EXPECT_EQ(part, selectShard(inputs, {k, 4}));  // deterministic
+    EXPECT_GE(part.size(), 9u);
+    EXPECT_LE(part.size(), 10u);
+    all.insert(part.begin(), part.end());
+  }
+  EXPECT_EQ(all.size(), inputs.size());                                           // no input twice
+  EXPECT_EQ(std::set<std::string>(all.begin(), all.end()), std::set<std::string>(inputs.begin(), inputs.end()));  // none missing
+  EXPECT_EQ(selectShard(inputs, {0, 1}), inputs);
+  EXPECT_TRUE(selectShard({"a"}, {3, 4}).empty());
+  EXPECT_EQ(manifestFileName({0, 1}), "batch-manifest.json");
+  EXPECT_EQ(manifestFileName({2, 4}), "batch-manifest.shard-2-of-4.json");
+}
+
+TEST(Batch, ExpandsGlobsSortedWithoutDuplicates) {
+  const std::string d = tmpDir("glob");
+  for (const char* f : {"b.pcd", "a.pcd", "C.pcd", "x.txt"}) writeText(d + "/" + f, "x");
+  EXPECT_EQ(std::system(("mkdir -p '" + d + "/dir.pcd'").c_str()), 0);  // directories are not inputs
+  const auto got = expandInputs({d + "/*.pcd", d + "/a.pcd"});
+  EXPECT_EQ(got, (std::vector<std::string>{d + "/C.pcd", d + "/a.pcd", d + "/b.pcd"}));
+  EXPECT_THROW(expandInputs({d + "/*.ply"}), InputError);
+  EXPECT_THROW(expandInputs({d + "/missing.pcd"}), InputError);
+}
+
+// ---- runs ----------------------------------------------------------------------------------------
+
+TEST(Batch, ParallelRunEqualsSequentialRun) {
+  const std::string d = tmpDir("par");
+  const std::string in = makeInputs(d, 12);
+  const Pipeline p = cropPipeline(d);
+  BatchOptions o;
+  o.inputs = expandInputs({in + "/*.pcd"});
+  o.out_dir = d + "/seq";
+  std::size_t calls = 0;
+  o.progress = [&calls](const BatchProgress& pr) {
+    ++calls;
+    EXPECT_EQ(pr.done, calls);
+    EXPECT_EQ(pr.total, 12u);
+  };
+  const BatchResult seq = runBatch(p, o);
+  EXPECT_EQ(calls, 12u);
+  o.out_dir = d + "/par";
+  o.threads = 3;
+  o.progress = nullptr;
+  const BatchResult par = runBatch(p, o);
+  ASSERT_EQ(seq.ok, 12u);
+  ASSERT_EQ(par.ok, 12u);
+  for (int i = 0; i < 12; ++i) {
+    char name[32];
+    std::snprintf(name, sizeof name, "c%03d_crop.pcd", i);
+    const std::string a = slurp(d + "/seq/" + name), b = slurp(d + "/par/" + name);
+    ASSERT_FALSE(a.empty()) << name;
+    EXPECT_EQ(a, b) << name;
+    // Independent check of the crop: the points of the input inside the box.
+    const OrganizedCloud src = readCloudPcd(o.inputs[static_cast<std::size_t>(i)]);
+    std::size_t inside = 0;
+    for (const auto& q : src.points)
+      inside += std::isfinite(q.x) && q.x >= -1 && q.x <= 1 && q.y >= -1 && q.y <= 1 && q.z >= 0 && q.z <= 3;
+    EXPECT_EQ(readCloudPcd(d + "/par/" + name).validCount(), inside) << name;
+  }
+  // Same file names in both directories (outputs, summaries, records; the manifest).
+  EXPECT_EQ(listDir(d + "/seq"), listDir(d + "/par"));
+  EXPECT_EQ(listDir(d + "/par").size(), 12u * 3 + 1);
+  const auto m = readJson(d + "/par/batch-manifest.json");
+  EXPECT_EQ(m["kind"], "rangenav.batch-manifest");
+  EXPECT_EQ(m["threads"], 3);
+  ASSERT_EQ(m["inputs"].size(), 12u);
+  for (std::size_t i = 0; i < 12; ++i) {
+    EXPECT_EQ(m["inputs"][i]["input"], o.inputs[i]);  // sorted order, whatever finished first
+    EXPECT_EQ(m["inputs"][i]["status"], "ok");
+    ASSERT_EQ(m["inputs"][i]["outputs"].size(), 2u);
+    for (const auto& out : m["inputs"][i]["outputs"]) EXPECT_EQ(out["fnv1a64"], fnv1a64(slurp(out["path"].get<std::string>())));
+    EXPECT_EQ(m["inputs"][i]["stages"].size(), 4u);
+  }
+  EXPECT_EQ(m["stage_totals"].size(), 4u);
+  EXPECT_EQ(m["stage_totals"][1]["tag"], "crop");
+}
+
+TEST(Batch, AFailingInputIsReportedAndTheOthersSucceed) {
+  const std::string d = tmpDir("fail");
+  const std::string in = makeInputs(d, 6);
+  writeText(in + "/c003.pcd", "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 9\nHEIGHT 9\n"
+                              "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 81\nDATA binary\nshort");  // header lies about the size
+  writeText(in + "/c004.pcd", "junk\n");
+  BatchOptions o;
+  o.inputs = expandInputs({in + "/*.pcd"});
+  o.out_dir = d + "/out";
+  o.threads = 2;
+  const BatchResult r = runBatch(cropPipeline(d), o);
+  EXPECT_EQ(r.ok, 4u);
+  EXPECT_EQ(r.failed, 2u);
+  const auto m = readJson(r.manifest);
+  EXPECT_EQ(m["counts"]["failed"], 2);
+  for (std::size_t i = 0; i < 6; ++i) {
+    const auto& rec = m["inputs"][i];
+    const bool bad = i == 3 || i == 4;
+    EXPECT_EQ(rec["status"], bad ? "failed" : "ok") << i;
+    if (bad) {
+      EXPECT_NE(rec["error"].get<std::string>().find(o.inputs[i]), std::string::npos) << rec["error"];
+      EXPECT_TRUE(rec["outputs"].empty());
+      EXPECT_FALSE(exists(d + "/out/c00" + std::to_string(i) + "_crop.pcd"));
+    } else {
+      EXPECT_TRUE(exists(d + "/out/c00" + std::to_string(i) + "_crop.pcd"));
+    }
+  }
+  // The per-input record says the same.
+  const auto rec = readJson(d + "/out/c004.batch.json");
+  EXPECT_EQ(rec["kind"], "rangenav.batch-input");
+  EXPECT_EQ(rec["status"], "failed");
+  EXPECT_FALSE(rec["error"].get<std::string>().empty());
+}
+
+TEST(Batch, ResumeSkipsVerifiedInputsAndRerunsTheRest) {
+  const std::string d = tmpDir("resume");
+  const std::string in = makeInputs(d, 5);
+  const Pipeline p = cropPipeline(d);
+  BatchOptions o;
+  o.inputs = expandInputs({in + "/*.pcd"});
+  o.out_dir = d + "/out";
+  ASSERT_EQ(runBatch(p, o).ok, 5u);
+  const std::string good = slurp(d + "/out/c001_crop.pcd");
+
+  // Damage: same size, other bytes (c001); record removed (c002); input changed (c003);
+  // a stale temporary of a dead process beside c000's output.
+  std::string bad = good;
+  bad[bad.size() / 2] = static_cast<char>(bad[bad.size() / 2] ^ 0x5a);
+  writeText(d + "/out/c001_crop.pcd", bad);
+  std::remove((d + "/out/c002.batch.json").c_str());
+  writeCloudPcd(in + "/c003.pcd", randomCloud(999, 16, 16));
+  pid_t child = ::fork();
+  if (child == 0) ::_exit(0);
+  ::waitpid(child, nullptr, 0);  // a pid that no longer exists
+  const std::string stale = d + "/out/c000_crop.pcd.tmp." + std::to_string(child) + ".0";
+  const std::string staged = d + "/out/.c000_crop.pcd.tmp." + std::to_string(child) + ".1.pcd";
+  const std::string mine = d + "/out/.c000_crop.pcd.tmp." + std::to_string(::getpid()) + ".2.pcd";  // a live process's
+  writeText(stale, "partial");
+  writeText(staged, "partial");
+  writeText(mine, "partial");
+
+  o.resume = true;
+  const BatchResult r = runBatch(p, o);
+  EXPECT_EQ(r.skipped, 2u);  // c000, c004
+  EXPECT_EQ(r.ok, 3u);
+  EXPECT_EQ(r.records[0].status, InputStatus::Skipped);
+  EXPECT_EQ(r.records[1].status, InputStatus::Ok);
+  EXPECT_EQ(r.records[2].status, InputStatus::Ok);
+  EXPECT_EQ(r.records[3].status, InputStatus::Ok);
+  EXPECT_EQ(r.records[4].status, InputStatus::Skipped);
+  EXPECT_EQ(r.records[0].outputs.size(), 2u);  // skipped inputs still list their outputs
+  EXPECT_EQ(slurp(d + "/out/c001_crop.pcd"), good);
+  EXPECT_FALSE(exists(stale));
+  EXPECT_FALSE(exists(staged));
+  EXPECT_TRUE(exists(mine));
+  std::remove(mine.c_str());
+  // Another pipeline (--set) verifies nothing.
+  writeText(d + "/crop2.yaml", kCropPipeline);
+  const Pipeline p2 = loadPipeline(d + "/crop.yaml", {"crop.max_m=[1, 1, 2]"});
+  EXPECT_NE(pipelineFingerprint(p2), pipelineFingerprint(p));
+  EXPECT_EQ(pipelineFingerprint(loadPipeline(d + "/crop2.yaml")), pipelineFingerprint(p));
+  const BatchResult r2 = runBatch(p2, o);
+  EXPECT_EQ(r2.ok, 5u);
+  EXPECT_EQ(r2.skipped, 0u);
+}
+
+TEST(Batch, OutputClashesAreRejectedBeforeAnythingRuns) {
+  const std::string d = tmpDir("clash");
+  makeInputs(d, 2);
+  EXPECT_EQ(std::system(("mkdir -p '" + d + "/other' && cp '" + d + "/in/c000.pcd' '" + d + "/other/c000.pcd'").c_str()), 0);
+  BatchOptions o;
+  o.inputs = expandInputs({d + "/in/*.pcd", d + "/other/*.pcd"});
+  o.out_dir = d + "/out";
+  try {
+    runBatch(cropPipeline(d), o);
+    ADD_FAILURE() << "expected an InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("both write"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(exists(d + "/out/c001_crop.pcd"));
+  // A writer without {stem} writes one file for every input.
+  writeText(d + "/one.yaml", "- {type: readers.pcd}\n- {type: writers.pcd, params: {filename: all.pcd}}\n");
+  o.inputs = expandInputs({d + "/in/*.pcd"});
+  EXPECT_THROW(runBatch(loadPipeline(d + "/one.yaml"), o), InputError);
+  // Outputs onto the inputs.
+  writeText(d + "/same.yaml", "- {type: readers.pcd}\n- {type: writers.pcd, params: {filename: '{stem}.pcd'}}\n");
+  o.out_dir = d + "/in";
+  EXPECT_THROW(runBatch(loadPipeline(d + "/same.yaml"), o), InputError);
+  o.out_dir = d + "/out";
+  o.threads = 0;
+  EXPECT_THROW(runBatch(cropPipeline(d), o), InputError);
+}
+
+TEST(Batch, MergesShardManifestsAndRejectsOverlaps) {
+  const std::string d = tmpDir("merge");
+  const std::string in = makeInputs(d, 7);
+  const Pipeline p = cropPipeline(d);
+  BatchOptions o;
+  o.inputs = expandInputs({in + "/*.pcd"});
+  o.out_dir = d + "/out";
+  std::vector<std::string> manifests;
+  for (int k = 0; k < 3; ++k) {
+    o.shard = {k, 3};
+    manifests.push_back(runBatch(p, o).manifest);
+  }
+  std::vector<std::string> files = manifests;
+  files.push_back(d + "/out/c000.summary.json");  // other JSON: ignored
+  files.push_back(d + "/out/c000.batch.json");
+  const MergeResult m = mergeManifests(files, d + "/all.json");
+  EXPECT_EQ(m.manifests, 3u);
+  EXPECT_EQ(m.ignored.size(), 2u);
+  EXPECT_EQ(m.inputs, 7u);
+  EXPECT_EQ(m.ok, 7u);
+  EXPECT_TRUE(m.missing_shards.empty());
+  const auto all = readJson(d + "/all.json");
+  ASSERT_EQ(all["inputs"].size(), 7u);
+  for (std::size_t i = 0; i < 7; ++i) EXPECT_EQ(all["inputs"][i]["input"], o.inputs[i]);
+
+  // The same shard twice; an input in two manifests (an unsharded run beside the shards).
+  EXPECT_THROW(mergeManifests({manifests[0], manifests[0]}, d + "/x.json"), InputError);
+  o.shard = {0, 1};
+  o.out_dir = d + "/whole";
+  const std::string whole = runBatch(p, o).manifest;
+  EXPECT_THROW(mergeManifests({manifests[1], whole}, d + "/x.json"), InputError);
+  EXPECT_FALSE(exists(d + "/x.json"));
+  // A missing shard is reported.
+  const MergeResult part = mergeManifests({manifests[0], manifests[2]}, d + "/part.json");
+  EXPECT_EQ(part.missing_shards, std::vector<int>{1});
+  // No manifest at all; not JSON.
+  EXPECT_THROW(mergeManifests({d + "/out/c000.summary.json"}, d + "/x.json"), InputError);
+  writeText(d + "/bad.json", "{oops");
+  EXPECT_THROW(mergeManifests({manifests[0], d + "/bad.json"}, d + "/x.json"), FormatError);
+  // The output among the inputs (OUT/*.json -o OUT/all.json run twice) is left out.
+  EXPECT_EQ(mergeManifests({manifests[0], manifests[1], manifests[2], d + "/all.json"}, d + "/all.json").inputs, 7u);
+}
+
+}  // namespace
+}  // namespace rangenav
