@@ -17,6 +17,7 @@ void addDemoCommand(CLI::App& app);
 void addCalibrateCommand(CLI::App& app);
 void addSimulateCalibrationCommand(CLI::App& app);
 void addReportCommand(CLI::App& app);
+void addRenderCommand(CLI::App& app);
 
 /// Parses "none" or a number for --invalid-value; "" keeps the default (0).
 std::optional<double> parseInvalidValue(const std::string& text);

@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   rangenav::cli::addCalibrateCommand(app);
   rangenav::cli::addSimulateCalibrationCommand(app);
   rangenav::cli::addReportCommand(app);
+  rangenav::cli::addRenderCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
