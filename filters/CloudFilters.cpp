@@ -84,7 +84,8 @@ bool isOrganized(const OrganizedCloud& c) {
 }
 
 bool VoxelGridExtent::overflows() const {
-  return dx * dy * dz > static_cast<std::int64_t>(std::numeric_limits<std::int32_t>::max());
+  // 128-bit product: three 32-bit-range counts can overflow 64 bits.
+  return static_cast<__int128>(dx) * dy * dz > static_cast<__int128>(std::numeric_limits<std::int32_t>::max());
 }
 
 namespace {
@@ -101,9 +102,13 @@ VoxelGridExtent extentOf(const OrganizedCloud& c, const std::vector<std::size_t>
   }
   e.points = idx.size();
   if (idx.empty()) return e;
-  e.dx = static_cast<std::int64_t>((hi[0] - lo[0]) * inv) + 1;
-  e.dy = static_cast<std::int64_t>((hi[1] - lo[1]) * inv) + 1;
-  e.dz = static_cast<std::int64_t>((hi[2] - lo[2]) * inv) + 1;
+  // As PCL: int64((max - min) * inv) + 1, in float; clamped so that absurd extents stay defined.
+  const auto count = [](float span) {
+    return span < 4e18f ? static_cast<std::int64_t>(span) + 1 : std::int64_t{4000000000000000000};
+  };
+  e.dx = count((hi[0] - lo[0]) * inv);
+  e.dy = count((hi[1] - lo[1]) * inv);
+  e.dz = count((hi[2] - lo[2]) * inv);
   return e;
 }
 

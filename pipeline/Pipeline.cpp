@@ -238,7 +238,7 @@ struct Instance {
   std::unique_ptr<ParamSet> params;
 };
 
-std::vector<Instance> instantiate(const Pipeline& p, const RunOptions& o) {
+std::vector<Instance> instantiate(const Pipeline& p, const RunOptions& o, bool input_may_come_later) {
   std::vector<Instance> out;
   bool first_reader = true;
   for (const auto& s : p.stages) {
@@ -250,7 +250,7 @@ std::vector<Instance> instantiate(const Pipeline& p, const RunOptions& o) {
     in.params->parse(s.params);
     if (std::string* fn = in.stage->inputFilename()) {
       if (first_reader && !o.input.empty()) *fn = o.input;
-      if (fn->empty())
+      if (fn->empty() && !(first_reader && input_may_come_later))
         throw ConfigError(in.params->error("filename", first_reader ? "no file to read (set it, or give INPUT on the command line)"
                                                                     : "no file to read"));
       first_reader = false;
@@ -328,7 +328,7 @@ void makeDirs(const std::string& dir) {
 }  // namespace
 
 void validatePipeline(const Pipeline& p, const RunOptions& o) {
-  std::vector<Instance> inst = instantiate(p, o);
+  std::vector<Instance> inst = instantiate(p, o, true);
   StagedOutputs none;
   StageContext ctx(o.out_dir, stemOf(firstInput(inst)), p.file, none);
   checkOutputs(p, inst, ctx);
@@ -336,7 +336,7 @@ void validatePipeline(const Pipeline& p, const RunOptions& o) {
 
 RunResult runPipeline(const Pipeline& p, const RunOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
-  std::vector<Instance> inst = instantiate(p, o);
+  std::vector<Instance> inst = instantiate(p, o, false);
   RunResult result;
   result.input = firstInput(inst);
   StagedOutputs staged;

@@ -58,8 +58,9 @@ struct RunResult {
 };
 
 /// Creates every stage, parses and configures its parameters and checks reader and writer file
-/// names (a reader without a filename is an error unless options.input gives it; two writers
-/// writing one file is an error). Throws ConfigError; runs nothing.
+/// names (a reader other than the first without a filename is an error; the first one's may come
+/// later as RunOptions::input; two writers writing one file is an error). Throws ConfigError;
+/// runs nothing.
 void validatePipeline(const Pipeline& pipeline, const RunOptions& options = {});
 
 /// Runs the pipeline once. Re-entrant (no globals; stages are created per call), so several

@@ -2,6 +2,8 @@
 // DAG (one reader feeding two writers), validation without running, all-or-nothing outputs.
 #include <gtest/gtest.h>
 
+#include <thread>
+
 #include "io/CloudIO.hpp"
 #include "tests/pipeline/PipelineTestUtil.hpp"
 
@@ -46,8 +48,8 @@ TEST(PipelineFiles, BadFilesGiveOneLineErrorsWithFileLineStageAndKey) {
       {"no_reader.yaml", "- {type: filters.voxel}\n", {"no_reader.yaml:1", "stage 'filters.voxel'", "key 'inputs'", "reader"}},
       {"reader_input.yaml", "- {type: readers.pcd, tag: r, params: {filename: a.pcd}}\n- {type: readers.pcd, inputs: r, params: {filename: b.pcd}}\n",
        {"reader_input.yaml:2", "(readers.pcd)", "key 'inputs'", "no inputs"}},
-      {"no_filename.yaml", "- {type: readers.pcd}\n- {type: writers.pcd}\n",
-       {"no_filename.yaml:1", "stage 'readers.pcd'", "key 'filename'", "INPUT"}},
+      {"no_filename.yaml", "- {type: readers.pcd, params: {filename: a.pcd}}\n- {type: readers.pcd}\n",
+       {"no_filename.yaml:2", "stage 'readers.pcd_2'", "key 'filename'", "no file to read"}},
       {"same_output.yaml", "- {type: readers.pcd, params: {filename: a.pcd}}\n- {type: writers.pcd, params: {filename: x.pcd}}\n- {type: writers.pcd, params: {filename: x.pcd}}\n",
        {"same_output.yaml:3", "writers.pcd_2", "key 'filename'", "x.pcd"}},
       {"not_a_list.yaml", "type: readers.pcd\n", {"not_a_list.yaml", "non-empty YAML list", "stages", "type"}},
@@ -61,6 +63,18 @@ TEST(PipelineFiles, BadFilesGiveOneLineErrorsWithFileLineStageAndKey) {
     EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
     EXPECT_EQ(msg.rfind(dir + "/" + c.expect[0], 0), 0u) << msg;
     for (int k = 1; k < 4; ++k) EXPECT_NE(msg.find(c.expect[k]), std::string::npos) << msg << " lacks " << c.expect[k];
+  }
+}
+
+TEST(PipelineFiles, TheFirstReadersFileMayComeFromTheCommandLine) {
+  const Pipeline p = parsePipeline("- {type: readers.pcd}\n- {type: writers.pcd}\n", "in.yaml");
+  EXPECT_NO_THROW(validatePipeline(p));  // --validate without INPUT
+  try {
+    runPipeline(p);
+    FAIL() << "ran without a file";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("in.yaml:1: stage 'readers.pcd' (readers.pcd): key 'filename'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("INPUT"), std::string::npos) << e.what();
   }
 }
 
@@ -135,6 +149,34 @@ TEST(PipelineFiles, AFailedRunLeavesNoOutputAndNamesTheStage) {
   } catch (const FormatError& e) {
     EXPECT_NE(std::string(e.what()).find("stage 'r' (readers.pcd)"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("bad.pcd"), std::string::npos) << e.what();
+  }
+}
+
+TEST(PipelineFiles, RunPipelineIsReentrantAcrossThreads) {
+  const std::string dir = test::tmpDir("threads");
+  OrganizedCloud c;
+  c.rows = 8;
+  c.cols = 8;
+  for (int i = 0; i < 64; ++i) c.points.push_back(CloudPoint{0.05f * (i % 8), 0.05f * (i / 8), 1.0f + 0.01f * (i % 5), 1.0f});
+  for (int k = 0; k < 4; ++k) writeCloudPcd(dir + "/in" + std::to_string(k) + ".pcd", c);
+  const Pipeline p = parsePipeline("- {type: readers.pcd}\n- {type: filters.voxel, params: {leaf_m: 0.1}}\n"
+                                   "- {type: filters.outliers, params: {mean_k: 3}}\n- {type: writers.pcd}\n", "mt.yaml");
+  std::vector<std::thread> threads;
+  std::vector<std::string> errors(4);
+  for (int k = 0; k < 4; ++k)
+    threads.emplace_back([&, k] {
+      try {
+        runPipeline(p, RunOptions{dir + "/in" + std::to_string(k) + ".pcd", dir + "/out"});
+      } catch (const Error& e) {
+        errors[static_cast<std::size_t>(k)] = e.what();
+      }
+    });
+  for (auto& t : threads) t.join();
+  const std::string first = test::slurp(dir + "/out/in0.pcd");
+  ASSERT_FALSE(first.empty());
+  for (int k = 0; k < 4; ++k) {
+    EXPECT_EQ(errors[static_cast<std::size_t>(k)], "");
+    EXPECT_EQ(test::slurp(dir + "/out/in" + std::to_string(k) + ".pcd"), first) << k;
   }
 }
 
