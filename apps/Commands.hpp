@@ -14,6 +14,8 @@ void addSimulateCommand(CLI::App& app);
 void addConvertCommand(CLI::App& app);
 void addInfoCommand(CLI::App& app);
 void addDemoCommand(CLI::App& app);
+void addNavigateCommand(CLI::App& app);
+void addNavigateSuiteCommand(CLI::App& app);
 void addCalibrateCommand(CLI::App& app);
 void addSimulateCalibrationCommand(CLI::App& app);
 void addReportCommand(CLI::App& app);

@@ -15,6 +15,8 @@ int main(int argc, char** argv) {
   rangenav::cli::addConvertCommand(app);
   rangenav::cli::addInfoCommand(app);
   rangenav::cli::addDemoCommand(app);
+  rangenav::cli::addNavigateCommand(app);
+  rangenav::cli::addNavigateSuiteCommand(app);
   rangenav::cli::addCalibrateCommand(app);
   rangenav::cli::addSimulateCalibrationCommand(app);
   rangenav::cli::addReportCommand(app);

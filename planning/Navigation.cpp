@@ -315,25 +315,33 @@ private:
     return out;
   }
 
-  /// Level 1 of §3.2: image the unknown that keeps path[b+1 .. a-1] from being vision safe (the
-  /// cells within R_blind visible from them, imageable from here). True if an image was taken.
-  bool imageBlockersBetween(const std::vector<Eigen::Vector2i>& path, int b, int a) {
-    const double res = world_.truth.resolution_m;
-    const double rb = footprint_.blind_radius_m / res, rmax = robot_.fuse_range_m / res;
+  /// The unknown that keeps path[b+1 .. a-1] from being vision safe: frontier cells within
+  /// R_blind of those configurations and directly visible from them.
+  std::vector<Eigen::Vector2i> blockersBetween(const std::vector<Eigen::Vector2i>& path, int b, int a) const {
     std::unordered_set<long long> seen;
-    std::vector<double> headings;
+    std::vector<Eigen::Vector2i> out;
     for (int i = b + 1; i < a; ++i) {
       const Eigen::Vector2i p = path[static_cast<std::size_t>(i)];
       for (const auto& o : blind_disc_) {
         const Eigen::Vector2i u = p + o;
         if (!map_.inside(u.x(), u.y()) || map_.at(u.x(), u.y()) != Cell::Unknown) continue;
-        const long long key = static_cast<long long>(u.y()) * map_.width + u.x();
-        if (!seen.insert(key).second || !isFrontier(u)) continue;
-        if (!directlyVisible(map_, p, u)) continue;
-        const double d = (u - cell_).cast<double>().norm();
-        if (d <= rb || d > rmax || !directlyVisible(map_, cell_, u)) continue;
-        headings.push_back(std::atan2(u.y() - cell_.y(), u.x() - cell_.x()));
+        if (!seen.insert(static_cast<long long>(u.y()) * map_.width + u.x()).second || !isFrontier(u)) continue;
+        if (directlyVisible(map_, p, u)) out.push_back(u);
       }
+    }
+    return out;
+  }
+
+  /// Level 1 of §3.2: image the blockers of path[b+1 .. a-1] that can be imaged from here
+  /// (beyond R_blind, within the fuse range, directly visible). True if an image was taken.
+  bool imageBlockersBetween(const std::vector<Eigen::Vector2i>& blockers) {
+    const double res = world_.truth.resolution_m;
+    const double rb = footprint_.blind_radius_m / res, rmax = robot_.fuse_range_m / res;
+    std::vector<double> headings;
+    for (const auto& u : blockers) {
+      const double d = (u - cell_).cast<double>().norm();
+      if (d <= rb || d > rmax || !directlyVisible(map_, cell_, u)) continue;
+      headings.push_back(std::atan2(u.y() - cell_.y(), u.x() - cell_.x()));
     }
     std::sort(headings.begin(), headings.end());
     for (double h : headings) {
@@ -396,7 +404,9 @@ private:
     }
     // Already at (b) (or nothing before (a) is vision safe).
     if (s.move_to == 0 && !unknown_a.empty() && imageToward(centroidOf(unknown_a))) return true;
-    if (imageBlockersBetween(p.path, std::max(0, s.move_to), a)) return true;
+    const std::vector<Eigen::Vector2i> blockers = blockersBetween(p.path, std::max(0, s.move_to), a);
+    if (imageBlockersBetween(blockers)) return true;
+    if (lookAround()) return true;  // turn in place: image the ring around (R_blind, fuse range]
     if (cfg_.record_events) {
       NavigationEvent e;
       e.kind = NavigationEvent::Stuck;
@@ -406,6 +416,8 @@ private:
       res_.events.push_back(e);
     }
     if (temporaryGoal(p.path, unknown_a)) return true;
+    // Then the unknown that keeps the path between (b) and (a) from being vision safe.
+    if (temporaryGoal(p.path, blockers)) return true;
     // Widen the query to the unknown the rest of the path overlaps.
     std::vector<Eigen::Vector2i> rest;
     std::unordered_set<long long> seen;
@@ -450,6 +462,15 @@ private:
     drive(p.path, 0, to);
     image();
     return true;
+  }
+
+  /// Images the next heading (every 30 degrees) not yet imaged from here; false when all were.
+  bool lookAround() {
+    for (int k = 1; k < 12; ++k) {
+      const double yaw = yaw_ + k * kPi / 6.0;
+      if (imageToward(centre(cell_) + Eigen::Vector2d(std::cos(yaw), std::sin(yaw)))) return true;
+    }
+    return false;
   }
 
   bool farFromUnknown(const Eigen::Vector2i& c) const {
@@ -498,6 +519,7 @@ private:
     }
     if (imageToward(centre(target))) return true;
     if (imageToward(centre(p.path[1]))) return true;
+    if (lookAround()) return true;  // before giving up
     res_.stop_reason = "stuck";
     return false;
   }

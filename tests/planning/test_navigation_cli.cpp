@@ -1,0 +1,147 @@
+// `rangenav navigate` and `navigate-suite` as a user runs them.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <sys/stat.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace {
+
+struct CliRun {
+  int status = -1;
+  std::string out, err;
+};
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string tmpDir(const std::string& name) {
+  const std::string d = ::testing::TempDir() + "rangenav_navcli_" + name + "_" + std::to_string(::getpid());
+  std::system(("rm -rf '" + d + "'").c_str());
+  return d;
+}
+
+CliRun run(const std::string& args) {
+  static int n = 0;
+  const std::string base = ::testing::TempDir() + "rangenav_navcli_run_" + std::to_string(::getpid()) + "_" + std::to_string(n++);
+  const std::string cmd = std::string(RANGENAV_CLI) + " " + args + " >" + base + ".out 2>" + base + ".err";
+  const int rc = std::system(cmd.c_str());
+  CliRun r;
+  r.status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  r.out = slurp(base + ".out");
+  r.err = slurp(base + ".err");
+  std::remove((base + ".out").c_str());
+  std::remove((base + ".err").c_str());
+  return r;
+}
+
+bool exists(const std::string& p) {
+  struct stat st {};
+  return ::stat(p.c_str(), &st) == 0;
+}
+
+std::string src(const std::string& rel) { return std::string(RANGENAV_SOURCE_DIR) + "/" + rel; }
+
+}  // namespace
+
+TEST(NavigateCli, WritesResultJsonAndImages) {
+  const std::string out = tmpDir("ok");
+  const CliRun r = run("navigate --world " + src("configs/worlds/narrow-corridor.yaml") + " --planner sensor-aware --robot " +
+                       src("configs/robots/hermies.yaml") + " --out " + out);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(slurp(out + "/result.json"));
+  for (const char* k : {"reached", "collisions", "blind_moves", "path_length_m", "optimal_length_m", "images", "replans",
+                        "temporary_goals", "compute_s"})
+    EXPECT_TRUE(j.contains(k)) << k;
+  EXPECT_TRUE(j["reached"].get<bool>());
+  EXPECT_EQ(j["collisions"].get<int>(), 0);
+  EXPECT_EQ(j["blind_moves"].get<int>(), 0);
+  EXPECT_NEAR(j["optimal_length_m"].get<double>(), 7.0, 1e-9);  // 140 straight cells along y = 2.5
+  EXPECT_GE(j["path_length_m"].get<double>(), 7.0 - 1e-9);
+  for (const char* f : {"/safe_map.ppm", "/safe_map.pgm", "/trajectory.ppm"}) {
+    const std::string img = slurp(out + f);
+    ASSERT_GT(img.size(), 10u) << f;
+    EXPECT_EQ(img[0], 'P') << f;
+  }
+  std::system(("rm -rf '" + out + "'").c_str());
+}
+
+TEST(NavigateCli, StartAndGoalCellsOnAMovingAiMap) {
+  // A 12 x 8 MovingAI room (cells 0.5 m), start and goal as .scen-style cells (row from the top).
+  const std::string dir = tmpDir("mai");
+  std::system(("mkdir -p '" + dir + "'").c_str());
+  std::ofstream(dir + "/room.map") << "type octile\nheight 8\nwidth 12\nmap\n"
+                                   << "@@@@@@@@@@@@\n@..........@\n@..........@\n@..........@\n"
+                                   << "@..........@\n@..........@\n@..........@\n@@@@@@@@@@@@\n";
+  const CliRun r = run("navigate --world " + dir + "/room.map --map-cell-m 0.5 --start-cell 2,5 --goal-cell 9,2 --planner "
+                       "optimistic --out " + dir + "/out");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(slurp(dir + "/out/result.json"));
+  EXPECT_TRUE(j["goal_reachable"].get<bool>());
+  // Start cell (2, 5 from the top) has its centre at x = 1.25, y = (8 - 1 - 5 + 0.5) * 0.5 = 1.25;
+  // the robot starts on the 5 cm cell holding it.
+  const auto t0 = j["trajectory_m"].front();
+  EXPECT_NEAR(t0[0].get<double>(), 1.25, 0.026);
+  EXPECT_NEAR(t0[1].get<double>(), 1.25, 0.026);
+  // Goal cell (9, 2 from the top): x = 4.75, y = 2.75.
+  const auto t1 = j["trajectory_m"].back();
+  if (j["reached"].get<bool>()) {
+    EXPECT_NEAR(t1[0].get<double>(), 4.75, 0.026);
+    EXPECT_NEAR(t1[1].get<double>(), 2.75, 0.026);
+  }
+  // Outside the map, and inside a wall: exit 2, one line naming the option or the start.
+  const CliRun bad = run("navigate --world " + dir + "/room.map --map-cell-m 0.5 --start-cell 20,1 --goal-cell 9,2 --out " +
+                         dir + "/bad");
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_NE(bad.err.find("--start-cell"), std::string::npos) << bad.err;
+  EXPECT_FALSE(exists(dir + "/bad"));
+  const CliRun wall = run("navigate --world " + dir + "/room.map --map-cell-m 0.5 --start-cell 0,3 --goal-cell 9,2 --out " +
+                          dir + "/bad");
+  EXPECT_EQ(wall.status, 2);
+  EXPECT_NE(wall.err.find("obstacle"), std::string::npos) << wall.err;
+  EXPECT_EQ(std::count(wall.err.begin(), wall.err.end(), '\n'), 1);
+  EXPECT_FALSE(exists(dir + "/bad"));
+  std::system(("rm -rf '" + dir + "'").c_str());
+}
+
+TEST(NavigateCli, BadInputExitsTwo) {
+  const std::string out = tmpDir("bad");
+  const std::string w = src("configs/worlds/corner.yaml");
+  EXPECT_EQ(run("navigate --world " + w + " --start 30,1 --goal 6.3,5.2 --out " + out).status, 2);
+  EXPECT_EQ(run("navigate --world " + w + " --start 2.1,2.0 --goal 6.3,5.2 --out " + out).status, 2);
+  EXPECT_EQ(run("navigate --world " + w + " --start 1,a --out " + out).status, 2);
+  EXPECT_EQ(run("navigate --world " + w + " --planner greedy --out " + out).status, 2);
+  EXPECT_EQ(run("navigate --world /nonexistent.yaml --start 1,1 --goal 2,2 --out " + out).status, 2);
+  EXPECT_FALSE(exists(out));
+}
+
+TEST(NavigateCli, SuiteTable) {
+  // The three named worlds and two random ones, sensor-aware and optimistic.
+  const std::string out = tmpDir("suite");
+  const CliRun r = run("navigate-suite --worlds-dir " + src("configs/worlds") +
+                       " --random 2 --seed 11 --planners sensor-aware optimistic --out " + out);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(slurp(out + "/suite.json"));
+  ASSERT_EQ(j["summary"].size(), 2u);
+  const auto& sa = j["summary"][0];
+  EXPECT_EQ(sa["planner"], "sensor-aware");
+  EXPECT_EQ(sa["runs"].get<int>(), 5);
+  EXPECT_EQ(sa["reached"].get<int>(), sa["reachable"].get<int>());
+  EXPECT_EQ(sa["collisions"].get<int>(), 0);
+  EXPECT_EQ(sa["blind_moves"].get<int>(), 0);
+  EXPECT_GT(j["summary"][1]["blind_moves"].get<int>(), 0);
+  EXPECT_EQ(j["runs"].size(), 10u);
+  const std::string md = slurp(out + "/suite.md");
+  EXPECT_NE(md.find("| planner |"), std::string::npos);
+  EXPECT_NE(md.find("blind-zone-room"), std::string::npos);
+  std::system(("rm -rf '" + out + "'").c_str());
+}
