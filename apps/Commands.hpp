@@ -17,6 +17,8 @@ void addDemoCommand(CLI::App& app);
 void addNavigateCommand(CLI::App& app);
 void addNavigateSuiteCommand(CLI::App& app);
 void addCalibrateCommand(CLI::App& app);
+/// Adds `targets` (sub-pixel target centres) under the given `calibrate` subcommand.
+void addCalibrateTargetsCommand(CLI::App& calibrate);
 void addSimulateCalibrationCommand(CLI::App& app);
 void addReportCommand(CLI::App& app);
 void addRenderCommand(CLI::App& app);

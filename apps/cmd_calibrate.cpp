@@ -662,6 +662,7 @@ void addCalibrateCommand(CLI::App& app) {
   addRange(*c);
   addFov(*c);
   addRefine(*c);
+  addCalibrateTargetsCommand(*c);
 }
 
 void addSimulateCalibrationCommand(CLI::App& app) { addSimulateCalibration(app); }

@@ -7,6 +7,8 @@ rangenav_add_test(test_calibration_fit
 rangenav_add_test(test_targets
   SOURCES test_targets.cpp
   LIBS rangenav::calibration rangenav::sim)
+target_compile_definitions(test_targets PRIVATE RANGENAV_CLI="$<TARGET_FILE:rangenav>")
+add_dependencies(test_targets rangenav)
 rangenav_add_test(test_calibration_manifest
   SOURCES test_manifest.cpp
   LIBS rangenav::calibration)

@@ -1,6 +1,6 @@
 // Sub-pixel target refinement: exact answers on analytic Gaussian blobs, the predicted sigma
 // against the observed spread, accuracy on the simulated target board against the simulator's
-// truth (method x intensity noise), every error case and the CSV files.
+// truth (method x intensity noise), every error case, the CSV files and the CLI verb.
 // RANGENAV_TARGETS_LONG=1 runs the board measurement with 8x8 intensity supersampling and 20 noise
 // realisations per level (the table in docs/targets.md); CTest runs 4x4 and 3 realisations.
 #include <gtest/gtest.h>
@@ -395,6 +395,121 @@ TEST(TargetCsv, SurveyJoinNeedsEveryIdInBothFiles) {
   refined[0].peak = 190;
   refined[0].background = 50;
   EXPECT_EQ(refinedTargetsCsvText({refined[0]}), "id,row,col,sigma_px,peak,background\nt1,10.25,9.5,0.01,190,50\n");
+}
+
+// ---------------------------------------------------------------------------------------------
+// The CLI verb.
+
+/// The verb under test.
+const std::string kVerb = "calibrate targets";
+
+struct CliRun {
+  int status = -1;
+  std::string out, err;
+};
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+CliRun run(const std::string& args) {
+  static int n = 0;
+  const std::string base = ::testing::TempDir() + "rangenav_targets_run_" + std::to_string(::getpid()) + "_" + std::to_string(n++);
+  const int rc = std::system((std::string(RANGENAV_CLI) + " " + args + " >" + base + ".out 2>" + base + ".err").c_str());
+  CliRun r;
+  r.status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  r.out = slurp(base + ".out");
+  r.err = slurp(base + ".err");
+  std::remove((base + ".out").c_str());
+  std::remove((base + ".err").c_str());
+  return r;
+}
+
+bool exists(const std::string& p) {
+  struct stat st {};
+  return ::stat(p.c_str(), &st) == 0;
+}
+
+int lineCount(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
+
+TEST(TargetsCli, RefinesTheSimulatedBoardFromEveryImageFormat) {
+  const std::string d = ::testing::TempDir() + "rangenav_targets_cli_" + std::to_string(::getpid());
+  ASSERT_EQ(std::system(("rm -rf '" + d + "' && mkdir -p '" + d + "'").c_str()), 0);
+  const Board& b = board();
+  std::ofstream approx(d + "/approx.csv"), survey(d + "/survey.csv");
+  approx << "id,row,col\n";
+  survey << "id,x_m,y_m,z_m\n";
+  const Scene scene = loadScene("target-board");
+  for (const SceneObject& ob : scene.objects) {
+    if (ob.type != ShapeType::Disc) continue;
+    const Eigen::Vector3d p = ob.T_world_object.translation();
+    survey << "t" << ob.id << "," << p.x() << "," << p.y() << "," << p.z() << "\n";
+  }
+  for (const BoardDisc& disc : b.discs) approx << disc.id << "," << std::lround(disc.row + 1) << "," << std::lround(disc.col - 1) << "\n";
+  approx.close();
+  survey.close();
+  for (const std::string ext : {"range", "pcd", "pgm"}) {
+    const std::string img = d + "/board." + ext;
+    const CliRun s = run("simulate --scene target-board --supersample 2 --noise-m 0.002 -o " + img);
+    ASSERT_EQ(s.status, 0) << s.err;
+    const CliRun t = run(kVerb + " --image " + img + " --approx " + d + "/approx.csv -o " + d + "/T_" + ext + ".csv");
+    ASSERT_EQ(t.status, 0) << t.err;
+    EXPECT_NE(t.out.find("calibrate targets: 35 targets (centroid"), std::string::npos) << t.out;
+    // id,row,col,sigma_px,peak,background: every centre within 0.1 px of the truth per axis.
+    std::istringstream in(slurp(d + "/T_" + ext + ".csv"));
+    std::string line;
+    std::getline(in, line);
+    EXPECT_EQ(line, "id,row,col,sigma_px,peak,background");
+    int n = 0;
+    while (std::getline(in, line)) {
+      std::replace(line.begin(), line.end(), ',', ' ');
+      std::istringstream f(line);
+      std::string id;
+      double row, col, sigma, peak, bg;
+      ASSERT_TRUE(static_cast<bool>(f >> id >> row >> col >> sigma >> peak >> bg)) << line;
+      EXPECT_NEAR(row, b.discs[static_cast<std::size_t>(n)].row, 0.1) << ext << " " << id;
+      EXPECT_NEAR(col, b.discs[static_cast<std::size_t>(n)].col, 0.1) << ext << " " << id;
+      EXPECT_GT(peak, 100);
+      EXPECT_NEAR(bg, 255 * 0.2, 8);  // 0.2 x cos(incidence)
+      ++n;
+    }
+    EXPECT_EQ(n, 35);
+  }
+  // With the survey: the targets file of `calibrate fov`, in the order of approx.csv.
+  const CliRun j = run(kVerb + " --image " + d + "/board.range --approx " + d + "/approx.csv --survey " + d +
+                       "/survey.csv --method gaussian -o " + d + "/T.csv");
+  ASSERT_EQ(j.status, 0) << j.err;
+  const TargetsCsv t = loadTargetsCsv(d + "/T.csv");
+  ASSERT_EQ(t.targets.size(), 35u);
+  EXPECT_EQ(t.targets[0].id, b.discs[0].id);
+  EXPECT_NEAR(t.targets[0].row, b.discs[0].row, 0.1);
+  EXPECT_NEAR(t.targets[0].position_m.z(), 4.999, 1e-9);
+  // Errors: exit 2, one line naming the file, no output left behind.
+  std::ofstream(d + "/short_survey.csv") << "id,x_m,y_m,z_m\nt101,0,0,5\n";
+  const CliRun e1 = run(kVerb + " --image " + d + "/board.range --approx " + d + "/approx.csv --survey " + d +
+                        "/short_survey.csv -o " + d + "/bad1.csv");
+  EXPECT_EQ(e1.status, 2);
+  EXPECT_EQ(lineCount(e1.err), 1) << e1.err;
+  EXPECT_NE(e1.err.find("approx.csv:3: target 't102' is not in the survey"), std::string::npos) << e1.err;
+  EXPECT_FALSE(exists(d + "/bad1.csv"));
+  std::ofstream(d + "/edge.csv") << "id,row,col\nt1,3,200\n";
+  const CliRun e2 = run(kVerb + " --image " + d + "/board.range --approx " + d + "/edge.csv -o " + d + "/bad2.csv");
+  EXPECT_EQ(e2.status, 2);
+  EXPECT_NE(e2.err.find("edge.csv:2: target 't1': target too close to the image border"), std::string::npos) << e2.err;
+  EXPECT_FALSE(exists(d + "/bad2.csv"));
+  const CliRun e3 = run(kVerb + " --image " + d + "/board.range --approx " + d + "/approx.csv --method ellipse -o " +
+                        d + "/bad3.csv");
+  EXPECT_EQ(e3.status, 2);
+  EXPECT_NE(e3.err.find("--method: unknown target method 'ellipse'"), std::string::npos) << e3.err;
+  EXPECT_FALSE(exists(d + "/bad3.csv"));
+  std::remove((d + "/board.intensity.pgm").c_str());
+  const CliRun e4 = run(kVerb + " --image " + d + "/board.pgm --approx " + d + "/approx.csv -o " + d + "/bad4.csv");
+  EXPECT_EQ(e4.status, 2);
+  EXPECT_NE(e4.err.find("board.pgm: a PGM range image has no intensity channel"), std::string::npos) << e4.err;
+  std::system(("rm -rf '" + d + "'").c_str());
 }
 
 }  // namespace

@@ -1,0 +1,122 @@
+// calibrate targets: sub-pixel target centres from the intensity image (the paper's future work, §2.3.2).
+#include <algorithm>
+#include <cstdio>
+#include <memory>
+
+#include "apps/Commands.hpp"
+#include "calibration/Manifest.hpp"
+#include "calibration/TargetRefinement.hpp"
+#include "core/AtomicFile.hpp"
+#include "core/Error.hpp"
+#include "io/RangeIO.hpp"
+
+namespace rangenav::cli {
+
+namespace {
+
+bool endsWith(const std::string& s, const std::string& tail) {
+  return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
+}
+
+std::string stemOf(const std::string& path) {
+  const auto dot = path.find_last_of('.');
+  const auto slash = path.find_last_of('/');
+  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return path;
+  return path.substr(0, dot);
+}
+
+/// The intensity channel of a range image: USF words (upper bits), the PCD `intensity` field,
+/// or for PGM the companion `<stem>.intensity.pgm` (or that file itself).
+IntensityImage loadIntensity(const std::string& path) {
+  requireRegularFile(path);
+  IntensityImage out;
+  if (detectRangeFormat(path) == RangeFormat::Pgm) {
+    std::string file = path;
+    if (!endsWith(path, ".intensity.pgm")) {
+      file = stemOf(path) + ".intensity.pgm";
+      try {
+        requireRegularFile(file);
+      } catch (const InputError&) {
+        throw InputError(path + ": a PGM range image has no intensity channel; expected it beside it in " + file);
+      }
+    }
+    const RangeImage range = readRangeImage(path);
+    const RangeImage inten = readRangeImage(file, RangeReadOptions{std::nullopt});
+    if (inten.rows != range.rows || inten.cols != range.cols)
+      throw InputError(file + ": intensity image of " + std::to_string(inten.rows) + "x" + std::to_string(inten.cols) +
+                       " pixels beside a " + std::to_string(range.rows) + "x" + std::to_string(range.cols) +
+                       " range image " + path);
+    out.rows = inten.rows;
+    out.cols = inten.cols;
+    out.value = inten.range;
+    return out;
+  }
+  const RangeImage img = readRangeImage(path);
+  if (!img.hasIntensity())
+    throw InputError(path + ": the image has no intensity channel (expected a PCD `intensity` field or USF words)");
+  out.rows = img.rows;
+  out.cols = img.cols;
+  out.value = img.intensity;
+  return out;
+}
+
+}  // namespace
+
+void addCalibrateTargetsCommand(CLI::App& calibrate) {
+  struct Opts {
+    std::string image, approx, out, survey, method = toString(TargetRefineOptions{}.method);
+    int window_px = TargetRefineOptions{}.window_px;
+    double saturation = TargetRefineOptions{}.saturation_level;
+  };
+  auto o = std::make_shared<Opts>();
+  CLI::App* c = calibrate.add_subcommand(
+      "targets", "Sub-pixel target centres from the intensity image (the targets file `calibrate fov` reads)");
+  c->add_option("--image", o->image, "Range image with intensity: .range (USF), .pcd (intensity field), .pgm (+ .intensity.pgm)")
+      ->required();
+  c->add_option("--approx", o->approx, "Approximate pixel positions CSV: id,row,col (within ~2 px)")->required();
+  c->add_option("-o,--output", o->out,
+                "Output CSV: id,x_m,y_m,z_m,row,col with --survey, else id,row,col,sigma_px,peak,background")
+      ->required();
+  c->add_option("--survey", o->survey, "Surveyed positions CSV: id,x_m,y_m,z_m (scanner frame); joined by id");
+  c->add_option("--method", o->method, "centroid | gaussian")->capture_default_str();
+  c->add_option("--window-px", o->window_px, "Side of the square window around each target [px], odd")
+      ->capture_default_str();
+  c->add_option("--saturation", o->saturation, "Intensity at or above which a pixel is saturated")->capture_default_str();
+  c->callback([o] {
+    TargetRefineOptions opts;
+    opts.method = targetMethodFromString(o->method, "--method");
+    opts.window_px = o->window_px;
+    opts.saturation_level = o->saturation;
+    try {
+      validate(opts);
+    } catch (const ConfigError& e) {
+      throw InputError(std::string("--window-px/--saturation: ") + e.what());
+    }
+    const std::vector<ApproxTarget> approx = parseApproxCsv(readFile(o->approx), o->approx);
+    std::vector<SurveyPoint> survey;
+    if (!o->survey.empty()) survey = parseSurveyCsv(readFile(o->survey), o->survey);
+    const IntensityImage image = loadIntensity(o->image);
+    const std::vector<RefinedTarget> refined = refineTargets(image, approx, opts, o->approx);
+    std::string text;
+    if (!o->survey.empty())
+      text = targetsCsvText(joinWithSurvey(refined, approx, o->approx, survey, o->survey), false);
+    else
+      text = refinedTargetsCsvText(refined);
+    writeFileAtomically(o->out, text);
+    double worst = 0, shift = 0;
+    std::string worst_id;
+    for (const RefinedTarget& t : refined) {
+      if (t.sigma_px >= worst) {
+        worst = t.sigma_px;
+        worst_id = t.id;
+      }
+      shift = std::max(shift, t.shift_px);
+    }
+    std::printf("calibrate targets: %zu targets (%s, %d px window), largest sigma %.4f px (%s), largest shift from the "
+                "approximate position %.2f px -> %s\n",
+                refined.size(), toString(opts.method).c_str(), opts.window_px, worst, worst_id.c_str(), shift,
+                o->out.c_str());
+  });
+}
+
+}  // namespace rangenav::cli
