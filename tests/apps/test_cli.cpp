@@ -1,8 +1,6 @@
 // The rangenav command line as a user runs it: exit codes, one-line errors, no leftovers.
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
-#include <sys/stat.h>
-#include <sys/wait.h>
 
 #include <cmath>
 #include <cstdio>
@@ -11,44 +9,11 @@
 #include <sstream>
 #include <string>
 
+#include "tests/support/CliTest.hpp"
+
+using namespace rangenav::testsupport;
+
 namespace {
-
-struct CliRun {
-  int status = -1;
-  std::string out, err;
-};
-
-std::string tmpDir(const std::string& name) {
-  const std::string d = ::testing::TempDir() + "rangenav_cli_" + name + "_" + std::to_string(::getpid());
-  std::system(("rm -rf '" + d + "' && mkdir -p '" + d + "'").c_str());
-  return d;
-}
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-CliRun run(const std::string& args) {
-  static int n = 0;
-  const std::string base = ::testing::TempDir() + "rangenav_cli_run_" + std::to_string(::getpid()) + "_" + std::to_string(n++);
-  const std::string cmd = std::string(RANGENAV_CLI) + " " + args + " >" + base + ".out 2>" + base + ".err";
-  const int rc = std::system(cmd.c_str());
-  CliRun r;
-  r.status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-  r.out = slurp(base + ".out");
-  r.err = slurp(base + ".err");
-  std::remove((base + ".out").c_str());
-  std::remove((base + ".err").c_str());
-  return r;
-}
-
-bool exists(const std::string& p) {
-  struct stat st {};
-  return ::stat(p.c_str(), &st) == 0;
-}
 
 int countEntries(const std::string& dir) {
   int n = 0;
@@ -60,15 +25,9 @@ int countEntries(const std::string& dir) {
   return n;
 }
 
-int lines(const std::string& s) {
-  int n = 0;
-  for (char c : s) n += c == '\n';
-  return n;
-}
-
 void expectOneLineError(const CliRun& r, const std::string& must_contain) {
   EXPECT_EQ(r.status, 2) << r.err;
-  EXPECT_EQ(lines(r.err), 1) << r.err;
+  EXPECT_EQ(lineCount(r.err), 1) << r.err;
   EXPECT_NE(r.err.find(must_contain), std::string::npos) << r.err;
 }
 
@@ -76,29 +35,29 @@ void expectOneLineError(const CliRun& r, const std::string& must_contain) {
 
 TEST(Cli, HelpForEveryVerb) {
   for (const char* verb : {"", "simulate", "convert", "info", "demo"}) {
-    const CliRun r = run(std::string(verb) + " --help");
+    const CliRun r = runCli(std::string(verb) + " --help");
     EXPECT_EQ(r.status, 0) << verb;
     EXPECT_NE(r.out.find("Usage"), std::string::npos) << verb << r.out;
   }
 }
 
 TEST(Cli, NoVerbOrUnknownOptionIsBadUsage) {
-  EXPECT_EQ(run("").status, 2);
-  EXPECT_EQ(run("frobnicate").status, 2);
-  const CliRun r = run("info --bogus x");
+  EXPECT_EQ(runCli("").status, 2);
+  EXPECT_EQ(runCli("frobnicate").status, 2);
+  const CliRun r = runCli("info --bogus x");
   EXPECT_EQ(r.status, 2);
-  EXPECT_EQ(lines(r.err), 1) << r.err;
+  EXPECT_EQ(lineCount(r.err), 1) << r.err;
 }
 
 TEST(Cli, SimulateConvertInfoRoundTrip) {
-  const std::string d = tmpDir("sim");
+  const std::string d = freshDir("cli_sim");
   for (const char* ext : {"range", "pcd", "pgm"}) {
     const std::string img = d + "/flat." + ext;
-    CliRun r = run("simulate --scene flat-target:3.0 --model segcomp-perceptron -o " + img + " --truth " + d + "/flat_" +
+    CliRun r = runCli("simulate --scene flat-target:3.0 --model segcomp-perceptron -o " + img + " --truth " + d + "/flat_" +
                 ext + ".truth.pcd --noise-m 0.002 --seed 3");
     ASSERT_EQ(r.status, 0) << r.err;
     ASSERT_TRUE(exists(img));
-    r = run("info " + img);
+    r = runCli("info " + img);
     ASSERT_EQ(r.status, 0) << r.err;
     const auto j = nlohmann::json::parse(r.out);
     EXPECT_EQ(j["kind"], "range image");
@@ -110,9 +69,9 @@ TEST(Cli, SimulateConvertInfoRoundTrip) {
     EXPECT_GT(j["range_min"].get<double>(), 600);
     EXPECT_LT(j["range_max"].get<double>(), 1100);
     const std::string cloud = d + "/flat_" + ext + ".pcd";
-    r = run("convert --model segcomp-perceptron " + img + " -o " + cloud + " --encoding binary");
+    r = runCli("convert --model segcomp-perceptron " + img + " -o " + cloud + " --encoding binary");
     ASSERT_EQ(r.status, 0) << r.err;
-    r = run("info " + cloud);
+    r = runCli("info " + cloud);
     ASSERT_EQ(r.status, 0) << r.err;
     const auto c = nlohmann::json::parse(r.out);
     EXPECT_EQ(c["kind"], "cloud");
@@ -123,35 +82,35 @@ TEST(Cli, SimulateConvertInfoRoundTrip) {
 }
 
 TEST(Cli, BadInputIsOneLineExitTwoAndLeavesNothing) {
-  const std::string d = tmpDir("bad");
+  const std::string d = freshDir("cli_bad");
   // unknown model key
   { std::ofstream(d + "/m.yaml") << "profile: segcomp-perceptron\nh_fov: 3\n"; }
-  expectOneLineError(run("simulate --scene flat-target --model " + d + "/m.yaml -o " + d + "/x.range"), "h_fov");
+  expectOneLineError(runCli("simulate --scene flat-target --model " + d + "/m.yaml -o " + d + "/x.range"), "h_fov");
   // out-of-range value
   { std::ofstream(d + "/m2.yaml") << "profile: segcomp-perceptron\nrange_unit_m: -1\n"; }
-  expectOneLineError(run("simulate --scene flat-target --model " + d + "/m2.yaml -o " + d + "/x.range"), "range_unit_m");
+  expectOneLineError(runCli("simulate --scene flat-target --model " + d + "/m2.yaml -o " + d + "/x.range"), "range_unit_m");
   // unknown output extension
-  expectOneLineError(run("simulate --scene flat-target -o " + d + "/x.jpg"), "x.jpg");
+  expectOneLineError(runCli("simulate --scene flat-target -o " + d + "/x.jpg"), "x.jpg");
   // bad scene file
   { std::ofstream(d + "/s.yaml") << "name: s\nobjects:\n  - {type: teapot, id: 1}\n"; }
-  expectOneLineError(run("simulate --scene " + d + "/s.yaml -o " + d + "/x.range"), "s.yaml");
+  expectOneLineError(runCli("simulate --scene " + d + "/s.yaml -o " + d + "/x.range"), "s.yaml");
   // missing input, a directory, an empty file, garbage
-  expectOneLineError(run("convert --model segcomp-perceptron " + d + "/none.range -o " + d + "/x.pcd"), "none.range");
-  expectOneLineError(run("convert --model segcomp-perceptron " + d + " -o " + d + "/x.pcd"), d);
+  expectOneLineError(runCli("convert --model segcomp-perceptron " + d + "/none.range -o " + d + "/x.pcd"), "none.range");
+  expectOneLineError(runCli("convert --model segcomp-perceptron " + d + " -o " + d + "/x.pcd"), d);
   { std::ofstream(d + "/empty.range"); }
-  expectOneLineError(run("convert --model segcomp-perceptron " + d + "/empty.range -o " + d + "/x.pcd"), "empty.range");
+  expectOneLineError(runCli("convert --model segcomp-perceptron " + d + "/empty.range -o " + d + "/x.pcd"), "empty.range");
   { std::ofstream(d + "/junk.pcd") << "this is not a point cloud\n"; }
-  expectOneLineError(run("info " + d + "/junk.pcd"), "junk.pcd");
+  expectOneLineError(runCli("info " + d + "/junk.pcd"), "junk.pcd");
   // image of the wrong size for the model
   { std::ofstream(d + "/small.yaml") << "profile: segcomp-perceptron\nrows: 100\ncols: 120\n"; }
-  ASSERT_EQ(run("simulate --scene flat-target --model " + d + "/small.yaml -o " + d + "/small.range").status, 0);
-  expectOneLineError(run("convert --model segcomp-perceptron " + d + "/small.range -o " + d + "/x.pcd"), "small.range");
+  ASSERT_EQ(runCli("simulate --scene flat-target --model " + d + "/small.yaml -o " + d + "/small.range").status, 0);
+  expectOneLineError(runCli("convert --model segcomp-perceptron " + d + "/small.range -o " + d + "/x.pcd"), "small.range");
   // bad encoding, bad --as, unknown profile
-  expectOneLineError(run("convert --model segcomp-perceptron " + d + "/small.range -o " + d + "/x.pcd --encoding zip"), "zip");
-  expectOneLineError(run("convert --model segcomp-perceptron --as pinhole " + d + "/small.range -o " + d + "/x.pcd"), "pinhole");
-  expectOneLineError(run("convert --model nosuchprofile " + d + "/small.range -o " + d + "/x.pcd"), "nosuchprofile");
+  expectOneLineError(runCli("convert --model segcomp-perceptron " + d + "/small.range -o " + d + "/x.pcd --encoding zip"), "zip");
+  expectOneLineError(runCli("convert --model segcomp-perceptron --as pinhole " + d + "/small.range -o " + d + "/x.pcd"), "pinhole");
+  expectOneLineError(runCli("convert --model nosuchprofile " + d + "/small.range -o " + d + "/x.pcd"), "nosuchprofile");
   // output into a directory that does not exist
-  expectOneLineError(run("simulate --scene flat-target -o " + d + "/no/such/dir/x.range"), "x.range");
+  expectOneLineError(runCli("simulate --scene flat-target -o " + d + "/no/such/dir/x.range"), "x.range");
   // Nothing was written but the inputs made above: no x.*, no temporaries.
   EXPECT_FALSE(exists(d + "/x.range"));
   EXPECT_FALSE(exists(d + "/x.pcd"));
@@ -159,8 +118,8 @@ TEST(Cli, BadInputIsOneLineExitTwoAndLeavesNothing) {
 }
 
 TEST(Cli, DemoWritesItsOutputsAndFindsTheRoom) {
-  const std::string d = tmpDir("demo");
-  const CliRun r = run("demo --out " + d + "/out");
+  const std::string d = freshDir("cli_demo");
+  const CliRun r = runCli("demo --out " + d + "/out");
   ASSERT_EQ(r.status, 0) << r.err;
   for (const char* f : {"room.range", "room.pcd", "room.truth.pcd", "summary.json"}) EXPECT_TRUE(exists(d + "/out/" + f)) << f;
   const auto j = nlohmann::json::parse(slurp(d + "/out/summary.json"));
