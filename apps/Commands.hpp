@@ -22,6 +22,8 @@ void addCalibrateTargetsCommand(CLI::App& calibrate);
 void addSimulateCalibrationCommand(CLI::App& app);
 void addReportCommand(CLI::App& app);
 void addRenderCommand(CLI::App& app);
+void addStagesCommand(CLI::App& app);
+void addRunCommand(CLI::App& app);
 
 /// Parses "none" or a number for --invalid-value; "" keeps the default (0).
 std::optional<double> parseInvalidValue(const std::string& text);

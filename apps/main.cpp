@@ -21,6 +21,8 @@ int main(int argc, char** argv) {
   rangenav::cli::addSimulateCalibrationCommand(app);
   rangenav::cli::addReportCommand(app);
   rangenav::cli::addRenderCommand(app);
+  rangenav::cli::addStagesCommand(app);
+  rangenav::cli::addRunCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -6,6 +6,11 @@ rangenav_add_test(test_readers_pcd
   LIBS rangenav::pipeline pcl_common pcl_io)
 target_include_directories(test_readers_pcd SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(test_readers_pcd PRIVATE ${PCL_DEFINITIONS})
+rangenav_add_test(test_pipeline_cli
+  SOURCES test_pipeline_cli.cpp
+  LIBS rangenav::core rangenav::io rangenav::sim rangenav::calibration nlohmann_json::nlohmann_json)
+target_compile_definitions(test_pipeline_cli PRIVATE RANGENAV_CLI="$<TARGET_FILE:rangenav>")
+add_dependencies(test_pipeline_cli rangenav)
 rangenav_add_test(test_batch
   SOURCES test_batch.cpp
   LIBS rangenav::pipeline rangenav::io nlohmann_json::nlohmann_json)

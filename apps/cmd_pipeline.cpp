@@ -1,0 +1,53 @@
+// stages and run: the pipeline verbs.
+#include <iostream>
+
+#include "apps/Commands.hpp"
+#include "core/Error.hpp"
+#include "pipeline/Pipeline.hpp"
+#include "pipeline/Registry.hpp"
+
+namespace rangenav::cli {
+
+void addStagesCommand(CLI::App& app) {
+  auto json = std::make_shared<bool>(false);
+  CLI::App* c = app.add_subcommand("stages", "List every pipeline stage with its parameters (name, type, unit, default, help)");
+  c->add_flag("--json", *json, "Print the list as JSON");
+  c->callback([json]() { std::cout << (*json ? stagesJson() + "\n" : stagesTable()); });
+}
+
+void addRunCommand(CLI::App& app) {
+  struct Opts {
+    std::string pipeline, out = ".";
+    std::vector<std::string> inputs, sets;
+    bool validate = false;
+  };
+  auto o = std::make_shared<Opts>();
+  CLI::App* c = app.add_subcommand("run", "Run a pipeline file (YAML list of stages; see docs/pipeline.md)");
+  c->add_option("pipeline", o->pipeline, "Pipeline YAML file")->required();
+  c->add_option("inputs", o->inputs, "Input files: each replaces the first reader's filename, one run per input");
+  c->add_option("--out", o->out, "Directory for writer outputs with relative names")->capture_default_str();
+  c->add_option("--set", o->sets, "Override a parameter: TAG.PARAM=VALUE (VALUE in YAML: 7, true, [0, 0, 1])");
+  c->add_flag("--validate", o->validate, "Check the pipeline (stages, parameters, inputs, file names) without running it");
+  c->callback([o]() {
+    const Pipeline p = loadPipeline(o->pipeline, o->sets);
+    std::vector<std::string> inputs = o->inputs;
+    if (inputs.empty()) inputs.push_back("");
+    for (const auto& input : inputs) {
+      RunOptions ro;
+      ro.input = input;
+      ro.out_dir = o->out;
+      if (o->validate) {
+        validatePipeline(p, ro);
+        std::cout << o->pipeline << ": valid (" << p.stages.size() << " stages" << (input.empty() ? "" : ", input " + input)
+                  << ")\n";
+        continue;
+      }
+      const RunResult r = runPipeline(p, ro);
+      std::cout << "ran " << o->pipeline << " on " << r.input << ": " << r.stages.size() << " stages in " << r.seconds << " s";
+      for (const auto& f : r.outputs) std::cout << (&f == &r.outputs.front() ? " -> " : ", ") << f;
+      std::cout << "\n";
+    }
+  });
+}
+
+}  // namespace rangenav::cli
