@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
@@ -14,6 +15,7 @@
 #include "mapping/MapIO.hpp"
 #include "planning/Navigation.hpp"
 #include "planning/NavigationSuite.hpp"
+#include "viz/Render.hpp"
 
 namespace rangenav::cli {
 
@@ -95,6 +97,7 @@ void addNavigateCommand(CLI::App& app) {
     std::string world, start, goal, start_cell, goal_cell, planner = "sensor-aware", robot, out;
     double cell_m = 0.05, map_cell_m = 0.25, wall_height_m = 1.5, start_yaw_deg = NAN;
     std::uint64_t seed = 1;
+    bool png = false;
   };
   auto o = std::make_shared<Opts>();
   CLI::App* c = app.add_subcommand("navigate", "Closed-loop navigation with the simulated range camera in a world");
@@ -111,6 +114,7 @@ void addNavigateCommand(CLI::App& app) {
   c->add_option("--wall-height-m", o->wall_height_m, "Height of walls extruded from a map [m]")->capture_default_str();
   c->add_option("--seed", o->seed, "Camera noise seed")->capture_default_str();
   c->add_option("--out", o->out, "Output folder: result.json, safe_map.ppm, safe_map.pgm, trajectory.ppm")->required();
+  c->add_flag("--png", o->png, "Also render safe_map.png and trajectory.png (rangenav::viz, VTK offscreen; needs Xvfb)");
   c->callback([o]() {
     const PlannerKind planner = plannerFromString(o->planner, "--planner");
     const RobotConfig robot = robotFrom(o->robot);
@@ -149,6 +153,20 @@ void addNavigateCommand(CLI::App& app) {
     writeSafeMap(outs.stage(dir + "safe_map.ppm"), r.cspace);
     writeSafeMap(outs.stage(dir + "safe_map.pgm"), r.cspace);
     writeTrajectoryPpm(outs.stage(dir + "trajectory.ppm"), world, r);
+    if (o->png) {
+      std::vector<std::array<double, 2>> path;
+      for (const auto& cell : r.trajectory) {
+        const Eigen::Vector2d p = world.truth.cellCentre(cell.x(), cell.y());
+        path.push_back({p.x(), p.y()});
+      }
+      std::vector<std::uint8_t> levels(r.cspace.classes.size());
+      for (std::size_t i = 0; i < levels.size(); ++i) levels[i] = static_cast<std::uint8_t>(r.cspace.classes[i]);
+      viz::MapRenderOptions mo;
+      mo.title = o->planner + " on " + world.name + ": final safe map";
+      viz::renderSafeMap(r.map, levels, path, mo, outs.stage(dir + "safe_map.png"));
+      mo.title = o->planner + " on " + world.name + ": trajectory over the true map";
+      viz::renderGrid(world.truth, path, mo, outs.stage(dir + "trajectory.png"));
+    }
     outs.commit();
     std::cout << o->planner << " on " << world.name << ": " << (r.reached ? "reached" : "not reached") << " ("
               << r.stop_reason << "), collisions " << r.collisions << ", blind moves " << r.blind_moves << ", path "

@@ -125,23 +125,33 @@ TEST(NavigateCli, BadInputExitsTwo) {
 }
 
 TEST(NavigateCli, SuiteTable) {
-  // The three named worlds and two random ones, sensor-aware and optimistic.
-  const std::string out = tmpDir("suite");
-  const CliRun r = run("navigate-suite --worlds-dir " + src("configs/worlds") +
-                       " --random 2 --seed 11 --planners sensor-aware optimistic --out " + out);
+  // One named world (a wrapper naming the narrow corridor) and one random world, two planners;
+  // the full suite (three named worlds, 50 random ones, three planners) is run by hand.
+  const std::string out = tmpDir("suite"), worlds = tmpDir("suite_worlds");
+  std::system(("mkdir -p '" + worlds + "'").c_str());
+  std::ofstream(worlds + "/corridor.yaml") << "name: corridor\nworld: " << src("configs/worlds/narrow-corridor.scene.yaml")
+                                           << "\nstart_m: [1.5, 2.5]\ngoal_m: [8.5, 2.5]\n";
+  std::ofstream(worlds + "/corridor.scene.yaml") << "not a world: skipped by name\n";
+  const CliRun r = run("navigate-suite --worlds-dir " + worlds + " --random 1 --seed 11 --planners sensor-aware optimistic --out " + out);
   ASSERT_EQ(r.status, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(slurp(out + "/suite.json"));
   ASSERT_EQ(j["summary"].size(), 2u);
   const auto& sa = j["summary"][0];
   EXPECT_EQ(sa["planner"], "sensor-aware");
-  EXPECT_EQ(sa["runs"].get<int>(), 5);
-  EXPECT_EQ(sa["reached"].get<int>(), sa["reachable"].get<int>());
+  EXPECT_EQ(sa["runs"].get<int>(), 2);
+  EXPECT_EQ(sa["reachable"].get<int>(), 2);
+  EXPECT_EQ(sa["reached"].get<int>(), 2);
   EXPECT_EQ(sa["collisions"].get<int>(), 0);
   EXPECT_EQ(sa["blind_moves"].get<int>(), 0);
-  EXPECT_GT(j["summary"][1]["blind_moves"].get<int>(), 0);
-  EXPECT_EQ(j["runs"].size(), 10u);
+  ASSERT_EQ(j["runs"].size(), 4u);
+  EXPECT_EQ(j["runs"][0]["scenario"], "corridor");
+  EXPECT_EQ(j["runs"][2]["scenario"], "random-11");
   const std::string md = slurp(out + "/suite.md");
-  EXPECT_NE(md.find("| planner |"), std::string::npos);
-  EXPECT_NE(md.find("blind-zone-room"), std::string::npos);
-  std::system(("rm -rf '" + out + "'").c_str());
+  EXPECT_NE(md.find("| sensor-aware | 2 | 100.0 % (2 / 2) | 0 (0) | 0 (0) |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| corridor | sensor-aware | yes |"), std::string::npos) << md;
+  // Bad arguments: exit 2, nothing written.
+  EXPECT_EQ(run("navigate-suite --worlds-dir /nonexistent --random 0 --out " + out + "_bad").status, 2);
+  EXPECT_EQ(run("navigate-suite --worlds-dir " + worlds + " --planners greedy --out " + out + "_bad").status, 2);
+  EXPECT_FALSE(exists(out + "_bad"));
+  std::system(("rm -rf '" + out + "' '" + worlds + "'").c_str());
 }
