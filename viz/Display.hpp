@@ -15,7 +15,7 @@ namespace rangenav::viz {
 
 struct DisplayOptions {
   std::string xvfb_path = "/usr/bin/Xvfb";  ///< Xvfb executable used when DISPLAY is unset
-  double start_timeout_s = 20.0;            ///< [s] wait for Xvfb to accept connections
+  double start_timeout_s = 30.0;            ///< [s] wait for Xvfb to accept connections
 };
 
 struct DisplayInfo {

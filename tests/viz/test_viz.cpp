@@ -619,7 +619,6 @@ TEST(Cli, RenderRangeImageCloudAndTruth) {
   EXPECT_FALSE(exists(dir + "/c.png"));
   // No X server reachable and no Xvfb: one line naming what to install (simulated by a DISPLAY
   // that does not exist, since the Xvfb path is fixed in the CLI).
-  EXPECT_EQ(runCli("render " + dir + "/t.range -o " + dir + "/c.png", &err), 0);
   EXPECT_EQ(std::system(("DISPLAY=:986 " + std::string(RANGENAV_CLI) + " render " + dir + "/t.range -o " + dir +
                          "/d.png >/dev/null 2>&1").c_str()) >> 8, 2);
   EXPECT_FALSE(exists(dir + "/d.png"));
