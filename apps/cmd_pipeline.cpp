@@ -26,9 +26,12 @@ void addRunCommand(CLI::App& app) {
   c->add_option("pipeline", o->pipeline, "Pipeline YAML file")->required();
   c->add_option("inputs", o->inputs, "Input files: each replaces the first reader's filename, one run per input");
   c->add_option("--out", o->out, "Directory for writer outputs with relative names")->capture_default_str();
-  c->add_option("--set", o->sets, "Override a parameter: TAG.PARAM=VALUE (VALUE in YAML: 7, true, [0, 0, 1])");
+  c->add_option("--set", o->sets, "Override a parameter: TAG.PARAM=VALUE (VALUE in YAML: 7, true, [0, 0, 1]); repeat for more")
+      ->allow_extra_args(false);
   c->add_flag("--validate", o->validate, "Check the pipeline (stages, parameters, inputs, file names) without running it");
-  c->callback([o]() {
+  auto batch = addBatchOptions(*c);  // --inputs, -j, --resume, --shard, --shards (apps/cmd_batch.cpp)
+  c->callback([o, batch]() {
+    if (batch->active()) return runBatchCommand(*batch, o->pipeline, o->sets, o->inputs, o->out, o->validate);
     const Pipeline p = loadPipeline(o->pipeline, o->sets);
     std::vector<std::string> inputs = o->inputs;
     if (inputs.empty()) inputs.push_back("");

@@ -109,7 +109,7 @@ TEST(PipelineCli, RunTakesInputOutAndSetAndLeavesNothingOnFailure) {
   CliRun r = run("run --validate " + d + "/p.yaml " + d + "/scan.pcd");
   EXPECT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.out.find("valid"), std::string::npos);
-  r = run("run " + d + "/p.yaml " + d + "/scan.pcd --out " + d + "/o --set crop.max_m=[1,10,10]");
+  r = run("run --set crop.max_m=[1,10,10] --set crop.negative=false " + d + "/p.yaml " + d + "/scan.pcd --out " + d + "/o");
   ASSERT_EQ(r.status, 0) << r.err;
   const auto out = rangenav::readCloudPcd(d + "/o/scan_crop.pcd");
   EXPECT_EQ(out.rows, 3);
