@@ -264,7 +264,15 @@ World worldFromMap(const Grid2D& map, WorldSource source, const WorldOptions& op
   return w;
 }
 
-World loadWorld(const std::string& path, const WorldOptions& opts_in) {
+namespace {
+World loadWorldAt(const std::string& path, const WorldOptions& opts_in, int depth);
+}
+
+World loadWorld(const std::string& path, const WorldOptions& opts_in) { return loadWorldAt(path, opts_in, 0); }
+
+namespace {
+World loadWorldAt(const std::string& path, const WorldOptions& opts_in, int depth) {
+  if (depth > 8) throw ConfigError(path + ": world files nest more than 8 deep (a cycle of 'world' keys?)");
   const std::string text = readFile(path);
   const auto slash = path.find_last_of('/');
   const std::string dir = slash == std::string::npos ? "." : path.substr(0, slash);
@@ -310,8 +318,7 @@ World loadWorld(const std::string& path, const WorldOptions& opts_in) {
     m.accept("description");
     m.finish();
     if (inner == path) throw ConfigError(m.place("world") + ": a world file cannot name itself");
-    World w = loadWorld(inner, opts);
-    if (w.source == WorldSource::Scene || w.name.empty()) w.name = name;
+    World w = loadWorldAt(inner, opts, depth + 1);
     w.name = name;
     w.start_m = start;
     w.goal_m = goal;
@@ -331,6 +338,7 @@ World loadWorld(const std::string& path, const WorldOptions& opts_in) {
   throw FormatError(path + ": not a world: expected a world YAML (key 'world'), a scene YAML (key 'objects'), a ROS "
                     "map YAML (key 'image') or a MovingAI .map file ('type ...' first)");
 }
+}  // namespace
 
 World randomWorld(std::uint64_t seed, const RandomWorldConfig& cfg, const WorldOptions& opts) {
   checkOptions(opts, "random world");

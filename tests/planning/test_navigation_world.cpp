@@ -296,6 +296,12 @@ TEST(World, WorldYamlWrapperAndErrors) {
   expectConfigError([&] { loadWorld(wrap, o); }, "start_m");
   writeText(wrap, "just: a map\n");
   EXPECT_THROW(loadWorld(wrap, o), FormatError);
+  // Two wrappers naming each other.
+  const std::string other = tmpPath("w2.yaml");
+  writeText(wrap, "world: " + other + "\n");
+  writeText(other, "world: " + wrap + "\n");
+  expectConfigError([&] { loadWorld(wrap, o); }, "nest");
+  std::remove(other.c_str());
   std::remove(wrap.c_str());
 }
 
