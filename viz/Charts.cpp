@@ -93,6 +93,7 @@ void plotChart(const ChartSpec& spec, const std::string& png_path) {
   if (!any) throw InputError(what + ": no series has a finite point to draw");
 
   std::lock_guard<std::mutex> lock(detail::renderMutex());
+  const detail::ThirdPartyLeakScope mesa_leaks;
   ChartWindow cw(spec.width, spec.height, spec.title, spec.x_label, spec.y_label);
   std::vector<vtkSmartPointer<vtkTable>> tables;  // alive until rendered
   for (std::size_t k = 0; k < spec.series.size(); ++k) {
@@ -138,6 +139,7 @@ void plotHistogram(const std::string& title, const std::string& x_label, const s
   }
 
   std::lock_guard<std::mutex> lock(detail::renderMutex());
+  const detail::ThirdPartyLeakScope mesa_leaks;
   ChartWindow cw(width, height, title, x_label, "count");
   auto table = xyTable(centre, count, "count");
   vtkPlot* bars = cw.chart->AddPlot(vtkChart::BAR);
@@ -169,6 +171,7 @@ void plotImageMap(const std::vector<double>& values, int rows, int cols, const s
   }
 
   std::lock_guard<std::mutex> lock(detail::renderMutex());
+  const detail::ThirdPartyLeakScope mesa_leaks;
   auto window = detail::makeOffscreenWindow(width, height);
   vtkNew<vtkRenderer> renderer;
   renderer->SetBackground(1, 1, 1);

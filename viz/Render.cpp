@@ -256,6 +256,7 @@ void addSafeLegend(vtkRenderer* renderer, int width, int height) {
 void renderMap(const Grid2D& g, const std::vector<std::array<double, 2>>& path_m, const MapRenderOptions& o,
                const std::string& png_path, const std::function<Rgb8(std::size_t)>& colourOf, bool legend) {
   std::lock_guard<std::mutex> lock(detail::renderMutex());
+  const detail::ThirdPartyLeakScope mesa_leaks;
   auto window = detail::makeOffscreenWindow(o.width, o.height);
   vtkNew<vtkRenderer> renderer;
   double bg[3];
@@ -395,6 +396,7 @@ void renderCloud(const OrganizedCloud& cloud, const RenderOptions& o, const std:
   mapper->ScalarVisibilityOn();
 
   std::lock_guard<std::mutex> lock(detail::renderMutex());
+  const detail::ThirdPartyLeakScope mesa_leaks;
   auto window = detail::makeOffscreenWindow(o.width, o.height);
   vtkNew<vtkRenderer> renderer;
   double bg[3];

@@ -9,12 +9,35 @@
 #include <mutex>
 #include <string>
 
+#if defined(__SANITIZE_ADDRESS__)
+#include <sanitizer/lsan_interface.h>
+#endif
+
 #include "viz/Render.hpp"
 
 namespace rangenav::viz::detail {
 
 /// One VTK window at a time in this process.
 std::mutex& renderMutex();
+
+/// Under AddressSanitizer: LeakSanitizer ignores allocations made in this thread while it lives.
+/// Mesa's GL driver (dlopen'ed by VTK, unloaded at exit) leaks a few small blocks per process
+/// that LSan reports from an "<unknown module>", where no suppression file can name them.
+/// Without ASan it does nothing.
+struct ThirdPartyLeakScope {
+  ThirdPartyLeakScope() {
+#if defined(__SANITIZE_ADDRESS__)
+    __lsan_disable();
+#endif
+  }
+  ~ThirdPartyLeakScope() {
+#if defined(__SANITIZE_ADDRESS__)
+    __lsan_enable();
+#endif
+  }
+  ThirdPartyLeakScope(const ThirdPartyLeakScope&) = delete;
+  ThirdPartyLeakScope& operator=(const ThirdPartyLeakScope&) = delete;
+};
 
 /// Throws InputError unless 16 <= width, height <= 8192 (`what` names the caller).
 void checkImageSize(int width, int height, const std::string& what);
