@@ -24,6 +24,9 @@ const std::vector<StageEntry>& stageRegistry() {
       {"filters.planes", &stages::makePlanes},
       {"writers.pcd", &stages::makePcdWriter},
       {"writers.summary", &stages::makeSummaryWriter},
+      {"mapping.occupancy", &stages::makeOccupancy},
+      {"planning.plan", &stages::makePlan},
+      {"writers.grid", &stages::makeGridWriter},
   };
   return registry;
 }

@@ -17,9 +17,12 @@
 #include "core/Cloud.hpp"
 #include "core/RangeImage.hpp"
 #include "filters/PlaneExtraction.hpp"
+#include "mapping/Grid2D.hpp"
 #include "pipeline/Params.hpp"
 
 namespace rangenav {
+
+struct CSpace;  // planning/CSpace.hpp
 
 /// What one stage hands to the next. Clouds from range images stay organized (rows x cols, NaN
 /// holes) through every stage that can keep that; voxel output is unorganized (rows = 1).
@@ -30,6 +33,9 @@ struct PipelineData {
   std::optional<OrganizedCloud> cloud;     ///< [m], in `frame`
   std::string frame = "sensor";            ///< "sensor", or "world" after filters.transform
   std::vector<ExtractedPlane> planes;      ///< planes of `cloud` (filters.planes), largest first
+  std::optional<Grid2D> grid;              ///< 2-D occupancy grid, world frame (mapping.occupancy)
+  std::shared_ptr<const CSpace> cspace;    ///< classified configuration space of `grid` (planning.plan)
+  std::vector<Eigen::Vector2i> path;       ///< planned path, cells (col, row) of `grid`, start to goal (planning.plan)
   nlohmann::json results = nlohmann::json::object();  ///< named results by stage tag (for writers.summary)
 
   std::size_t pointCount() const;          ///< finite cloud points, else valid image pixels
