@@ -5,8 +5,10 @@
 /// line on stderr and exit status 2 (bad input) or 1 (anything else).
 #include <CLI/CLI.hpp>
 
+#include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace rangenav::cli {
 
@@ -24,6 +26,24 @@ void addReportCommand(CLI::App& app);
 void addRenderCommand(CLI::App& app);
 void addStagesCommand(CLI::App& app);
 void addRunCommand(CLI::App& app);
+/// `batch` (the same as `run` with --inputs) and `merge-manifests` (apps/cmd_batch.cpp).
+void addBatchCommand(CLI::App& app);
+void addMergeManifestsCommand(CLI::App& app);
+
+/// Batch options of `run` (--inputs, -j, --resume, --shard, --shards), added by addBatchOptions.
+struct BatchCliOptions {
+  std::vector<std::string> patterns;  ///< --inputs: files or glob patterns
+  int jobs = 1;                       ///< -j: inputs run in parallel
+  bool resume = false;
+  std::string shard;                  ///< --shard I/N
+  int shards = 0;                     ///< --shards N (index from the environment)
+  CLI::App* run = nullptr;
+  bool active() const;                ///< batch mode: --inputs or another batch option given
+};
+std::shared_ptr<BatchCliOptions> addBatchOptions(CLI::App& run);
+/// Batch mode of `run` (apps/cmd_batch.cpp): exits with status 1 when an input failed.
+void runBatchCommand(const BatchCliOptions& batch, const std::string& pipeline, const std::vector<std::string>& sets,
+                     const std::vector<std::string>& positional, const std::string& out, bool validate);
 
 /// Parses "none" or a number for --invalid-value; "" keeps the default (0).
 std::optional<double> parseInvalidValue(const std::string& text);

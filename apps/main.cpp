@@ -23,6 +23,8 @@ int main(int argc, char** argv) {
   rangenav::cli::addRenderCommand(app);
   rangenav::cli::addStagesCommand(app);
   rangenav::cli::addRunCommand(app);
+  rangenav::cli::addBatchCommand(app);
+  rangenav::cli::addMergeManifestsCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -12,5 +12,7 @@ rangenav_add_test(test_pipeline_cli
 target_compile_definitions(test_pipeline_cli PRIVATE RANGENAV_CLI="$<TARGET_FILE:rangenav>")
 add_dependencies(test_pipeline_cli rangenav)
 rangenav_add_test(test_batch
-  SOURCES test_batch.cpp
+  SOURCES test_batch.cpp test_batch_cli.cpp
   LIBS rangenav::pipeline rangenav::io nlohmann_json::nlohmann_json)
+target_compile_definitions(test_batch PRIVATE RANGENAV_CLI="$<TARGET_FILE:rangenav>")
+add_dependencies(test_batch rangenav)
