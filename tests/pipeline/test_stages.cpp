@@ -31,7 +31,8 @@ const float kNaN = std::numeric_limits<float>::quiet_NaN();
 TEST(Stages, EveryRegisteredStageIsCreatedByName) {
   const std::vector<std::string> expected = {"readers.range",   "readers.pcd",      "filters.median",  "filters.range_gate",
                                              "filters.project", "filters.voxel",    "filters.outliers", "filters.crop",
-                                             "filters.transform", "filters.planes", "writers.pcd",     "writers.summary"};
+                                             "filters.transform", "filters.planes", "writers.pcd",     "writers.summary",
+                                             "mapping.occupancy", "planning.plan", "writers.grid"};
   ASSERT_EQ(stageRegistry().size(), expected.size());
   for (const auto& type : expected) {
     auto s = createStage(type);
