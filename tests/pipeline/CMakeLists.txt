@@ -16,3 +16,6 @@ rangenav_add_test(test_batch
   LIBS rangenav::pipeline rangenav::io nlohmann_json::nlohmann_json)
 target_compile_definitions(test_batch PRIVATE RANGENAV_CLI="$<TARGET_FILE:rangenav>")
 add_dependencies(test_batch rangenav)
+rangenav_add_test(test_stages_mapping
+  SOURCES test_stages_mapping.cpp
+  LIBS rangenav::pipeline rangenav::io rangenav::sim rangenav::calibration rangenav::mapping rangenav::planning)
