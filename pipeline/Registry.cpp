@@ -10,7 +10,7 @@
 namespace rangenav {
 
 const std::vector<StageEntry>& stageRegistry() {
-  // One line per stage. writers.snapshot, mapping.* and planning.* go here when they land.
+  // One line per stage.
   static const std::vector<StageEntry> registry = {
       {"readers.range", &stages::makeRangeReader},
       {"readers.pcd", &stages::makePcdReader},
@@ -24,6 +24,7 @@ const std::vector<StageEntry>& stageRegistry() {
       {"filters.planes", &stages::makePlanes},
       {"writers.pcd", &stages::makePcdWriter},
       {"writers.summary", &stages::makeSummaryWriter},
+      {"writers.snapshot", &stages::makeSnapshotWriter},
       {"mapping.occupancy", &stages::makeOccupancy},
       {"planning.plan", &stages::makePlan},
       {"writers.grid", &stages::makeGridWriter},

@@ -20,6 +20,7 @@ std::unique_ptr<Stage> makeTransform();        ///< filters.transform
 std::unique_ptr<Stage> makePlanes();           ///< filters.planes
 std::unique_ptr<Stage> makePcdWriter();        ///< writers.pcd
 std::unique_ptr<Stage> makeSummaryWriter();    ///< writers.summary
+std::unique_ptr<Stage> makeSnapshotWriter();   ///< writers.snapshot
 std::unique_ptr<Stage> makeOccupancy();        ///< mapping.occupancy
 std::unique_ptr<Stage> makePlan();             ///< planning.plan
 std::unique_ptr<Stage> makeGridWriter();       ///< writers.grid

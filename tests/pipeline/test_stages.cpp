@@ -32,7 +32,7 @@ TEST(Stages, EveryRegisteredStageIsCreatedByName) {
   const std::vector<std::string> expected = {"readers.range",   "readers.pcd",      "filters.median",  "filters.range_gate",
                                              "filters.project", "filters.voxel",    "filters.outliers", "filters.crop",
                                              "filters.transform", "filters.planes", "writers.pcd",     "writers.summary",
-                                             "mapping.occupancy", "planning.plan", "writers.grid"};
+                                             "mapping.occupancy", "planning.plan", "writers.grid", "writers.snapshot"};
   ASSERT_EQ(stageRegistry().size(), expected.size());
   for (const auto& type : expected) {
     auto s = createStage(type);
@@ -80,6 +80,9 @@ TEST(Stages, BadParametersAreRejectedWithFileLineStageAndKey) {
       {"filters.planes", "{angular_threshold_deg: 95}", "angular_threshold_deg", "(0, 90)"},
       {"writers.pcd", "{encoding: zip}", "encoding", "ascii, binary or binary_compressed"},
       {"writers.summary", "{filename: ''}", "filename", "file name"},
+      {"writers.snapshot", "{color: plaid}", "color", "height, intensity, label or residual"},
+      {"writers.snapshot", "{view: under}", "view", "front, top, iso or sensor"},
+      {"writers.snapshot", "{width: 3}", "width", "16 to 8192"},
   };
   for (const auto& c : cases) {
     const std::string msg = configError(c.type, c.params);
@@ -468,6 +471,49 @@ TEST(Stages, WritersPcdAndSummaryWriteWhatTheyWereGiven) {
   EXPECT_EQ(j["cloud"]["finite_points"].get<std::size_t>(), c.validCount());
   EXPECT_TRUE(j["cloud"]["organized"].get<bool>());
   EXPECT_EQ(j["results"]["readers.pcd"]["points"].get<std::size_t>(), c.size());
+}
+
+/// Width and height of a PNG from its IHDR chunk (bytes 16-23, big-endian).
+std::pair<int, int> pngSize(const std::string& bytes) {
+  if (bytes.size() < 24 || bytes.compare(1, 3, "PNG") != 0) return {0, 0};
+  auto be32 = [&](std::size_t o) {
+    return (int(std::uint8_t(bytes[o])) << 24) | (int(std::uint8_t(bytes[o + 1])) << 16) |
+           (int(std::uint8_t(bytes[o + 2])) << 8) | int(std::uint8_t(bytes[o + 3]));
+  };
+  return {be32(16), be32(20)};
+}
+
+TEST(Stages, WritersSnapshotWritesPngsOfTheSizeAsked) {
+  const std::string dir = test::tmpDir("snapshot");
+  OrganizedCloud c;  // two planes side by side, 40 x 60
+  c.rows = 40;
+  c.cols = 60;
+  for (int r = 0; r < c.rows; ++r)
+    for (int q = 0; q < c.cols; ++q) {
+      const float x = 0.05f * (q - 30), y = 0.05f * (r - 20);
+      c.points.push_back(CloudPoint{x, y, q < 30 ? 3.0f + 0.2f * x : 3.0f - 0.5f * x, 1.0f});
+    }
+  writeCloudPcd(dir + "/in.pcd", c, PcdEncoding::Binary);
+  test::writeText(dir + "/p.yaml",
+                  "- {type: readers.pcd, params: {filename: " + dir + "/in.pcd}}\n"
+                  "- {type: writers.snapshot, params: {filename: '{stem}_h.png', width: 320, height: 200, view: front}}\n"
+                  "- {type: filters.planes, params: {method: ransac, min_points: 100}}\n"
+                  "- {type: writers.snapshot, tag: labels, params: {filename: '{stem}_l.png', color: label, width: 64, height: 48}}\n");
+  const RunResult r = runPipeline(loadPipeline(dir + "/p.yaml"), RunOptions{"", dir + "/out"});
+  ASSERT_EQ(r.outputs.size(), 2u);
+  EXPECT_EQ(pngSize(test::slurp(dir + "/out/in_h.png")), std::make_pair(320, 200));
+  EXPECT_EQ(pngSize(test::slurp(dir + "/out/in_l.png")), std::make_pair(64, 48));
+  // Colouring by label without planes upstream is an error naming the stage, and nothing is written.
+  test::writeText(dir + "/q.yaml",
+                  "- {type: readers.pcd, params: {filename: " + dir + "/in.pcd}}\n"
+                  "- {type: writers.snapshot, params: {filename: x.png, color: label}}\n");
+  try {
+    runPipeline(loadPipeline(dir + "/q.yaml"), RunOptions{"", dir + "/out2"});
+    ADD_FAILURE() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("writers.snapshot"), std::string::npos) << e.what();
+  }
+  EXPECT_TRUE(test::slurp(dir + "/out2/x.png").empty());
 }
 
 }  // namespace
