@@ -1,7 +1,7 @@
 # Raw range image -> 7x7 median -> range gate -> organized calibrated cloud -> planes -> summary.
 #   rangenav run configs/pipelines/range-planes.yaml scan.range --out out
 # writes out/<stem>.pcd (the cloud) and out/<stem>.summary.json (timings, plane table, angles).
-# A snapshot writer (writers.snapshot) can be added beside the summary once it exists.
+# configs/pipelines/range-planes-snapshot.yaml adds PNG snapshots (writers.snapshot).
 - type: readers.range
   tag: read
   params:

@@ -34,6 +34,29 @@ TEST(Examples, RangeImageMedianProjectPlanesSummary) {
   EXPECT_EQ(j["results"]["gate"]["wrap_suspect_pixels"].get<std::size_t>(), 0u);
 }
 
+TEST(Examples, RangeImagePlanesSummaryAndSnapshots) {
+  const std::string dir = test::tmpDir("ex_snap");
+  SimOptions o;
+  o.noise_m = 0.002;
+  const SimResult sim = simulate(loadScene("calibration-room"), ScannerModel(profile("perceptron5000-paper")), o);
+  writeRangeImage(dir + "/room.range", sim.image);
+  const RunResult r =
+      runPipeline(loadPipeline(kExamples + "range-planes-snapshot.yaml"), RunOptions{dir + "/room.range", dir + "/out"});
+  ASSERT_EQ(r.outputs.size(), 3u);
+  for (const char* f : {"/out/room.planes.png", "/out/room.residual.png"}) {
+    const std::string png = test::slurp(dir + f);
+    ASSERT_GT(png.size(), 24u) << f;
+    EXPECT_EQ(png.compare(1, 3, "PNG"), 0) << f;
+    // IHDR: width and height, big-endian, at bytes 16 and 20.
+    auto be32 = [&](std::size_t at) {
+      return (int(std::uint8_t(png[at])) << 24) | (int(std::uint8_t(png[at + 1])) << 16) |
+             (int(std::uint8_t(png[at + 2])) << 8) | int(std::uint8_t(png[at + 3]));
+    };
+    EXPECT_EQ(be32(16), 800) << f;
+    EXPECT_EQ(be32(20), 600) << f;
+  }
+}
+
 TEST(Examples, PcdVoxelOutliersPcd) {
   const std::string dir = test::tmpDir("ex_pcd");
   const SimResult sim = simulate(loadScene("calibration-room"), ScannerModel(profile("perceptron5000-paper")), SimOptions{});
