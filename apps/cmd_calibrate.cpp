@@ -28,6 +28,7 @@
 #include "io/RangeIO.hpp"
 #include "sim/Scene.hpp"
 #include "sim/Simulator.hpp"
+#include "viz/Charts.hpp"
 
 namespace rangenav::cli {
 
@@ -85,9 +86,31 @@ void printParameters(const ScannerParams& p, const std::map<std::string, double>
   }
 }
 
-void makeDir(const std::string& d) {
-  if (::mkdir(d.c_str(), 0755) != 0 && errno != EEXIST) throw IoError(d + ": cannot create directory");
+/// Creates a directory (true) unless it exists (false).
+bool makeDir(const std::string& d) {
+  if (::mkdir(d.c_str(), 0755) == 0) return true;
+  if (errno != EEXIST) throw IoError(d + ": cannot create directory");
+  return false;
 }
+
+/// Directories a command created; removed again (if still empty) unless keep() was called, so a
+/// failed command leaves nothing behind.
+class CreatedDirs {
+public:
+  CreatedDirs() = default;
+  CreatedDirs(const CreatedDirs&) = delete;
+  CreatedDirs& operator=(const CreatedDirs&) = delete;
+  void make(const std::string& d) {
+    if (makeDir(d)) dirs_.push_back(d);
+  }
+  void keep() { dirs_.clear(); }
+  ~CreatedDirs() {
+    for (auto it = dirs_.rbegin(); it != dirs_.rend(); ++it) ::rmdir(it->c_str());
+  }
+
+private:
+  std::vector<std::string> dirs_;
+};
 
 // ---------------------------------------------------------------------------------------------
 // calibrate range
@@ -439,9 +462,10 @@ void addSimulateCalibration(CLI::App& app) {
     const int blunder_distance = nd / 3;           // every image of it: the tape read 8 cm short
     const int bumped_distance = (2 * nd) / 3;      // its image 'c': the board was bumped 15 cm back
     const int tilted_distance = 1;                 // its image 'd': tilted 20 deg about an off-centre axis
-    StagedOutputs outs;
     const std::string dir = o->out;
-    for (const std::string& d : {dir, dir + "/planes", dir + "/targets", dir + "/validation"}) makeDir(d);
+    CreatedDirs created;  // declared before outs: the staged files go first, then the folders
+    for (const std::string& d : {dir, dir + "/planes", dir + "/targets", dir + "/validation"}) created.make(d);
+    StagedOutputs outs;
     std::ostringstream range_yaml, refine_yaml;
     range_yaml << "# Range calibration (paper 2.3.1) of the simulated data set; alternates with the FOV step\n"
                << "# because `targets` is given. Planted outliers: every image at z index " << blunder_distance + 1
@@ -560,6 +584,7 @@ void addSimulateCalibration(CLI::App& app) {
     saveModelFile(truth, outs.stage(dir + "/truth.yaml"));
     if (start_is_file) saveModelFile(start_params, outs.stage(dir + "/start.yaml"));
     outs.commit();
+    created.keep();
     std::printf("simulate-calibration: %d plane distances %.2f-%.2f m x 4 images, %zu targets, 2 validation scenes -> %s\n",
                 nd, z_first, z_last, targets.size(), dir.c_str());
     std::printf("  next: rangenav calibrate range --manifest %s/range.yaml -o %s/range-model.yaml --report %s/range.json\n",
@@ -569,6 +594,91 @@ void addSimulateCalibration(CLI::App& app) {
 
 // ---------------------------------------------------------------------------------------------
 // report
+
+/// The report's PNG plots (viz/ headless VTK charts), staged in `dir`; returns their names.
+std::vector<std::string> reportPlots(const ReportInputs& in, const std::string& dir, StagedOutputs& outs) {
+  std::vector<std::string> names;
+  auto stage = [&](const std::string& name) {
+    names.push_back(name);
+    return outs.stage(dir + "/" + name);
+  };
+  if (!in.range_json.empty()) {
+    const nlohmann::json r = nlohmann::json::parse(in.range_json);
+    const nlohmann::json& f = r.at("fit");
+    viz::Series inl{"inlier distances", {}, {}, true}, outl{"outliers (LMedS)", {}, {}, true}, line{"fit", {}, {}, false},
+        res{"residual", {}, {}, true};
+    double zmin = std::numeric_limits<double>::infinity(), zmax = -zmin;
+    for (const nlohmann::json& t : f.at("table")) {
+      const double z = t.at("distance_m").get<double>(), u = t.at("range_units").get<double>();
+      viz::Series& dst = t.at("inlier").get<bool>() ? inl : outl;
+      dst.x.push_back(z);
+      dst.y.push_back(u);
+      res.x.push_back(z);
+      res.y.push_back(t.at("residual_units").get<double>());
+      zmin = std::min(zmin, z);
+      zmax = std::max(zmax, z);
+    }
+    const double delta = f.at("range_unit_m").get<double>(), r0 = f.at("standoff_units").get<double>();
+    line.x = {zmin, zmax};
+    line.y = {zmin / delta - r0, zmax / delta - r0};
+    viz::ChartSpec c;
+    c.title = "Range vs distance at the centre-FOV pixel";
+    c.x_label = "plane distance z [m]";
+    c.y_label = "range [range units]";
+    c.series = {line, inl};
+    if (!outl.x.empty()) c.series.push_back(outl);
+    viz::plotChart(c, stage("range_fit.png"));
+    viz::ChartSpec rc;
+    rc.title = "Range-fit residuals (outliers included)";
+    rc.x_label = "plane distance z [m]";
+    rc.y_label = "residual [range units]";
+    rc.series = {res};
+    viz::plotChart(rc, stage("range_residuals.png"));
+  }
+  if (!in.targets.empty()) {
+    viz::Series s{"target residual", {}, {}, true};
+    for (std::size_t i = 0; i < in.targets.size(); ++i) {
+      s.x.push_back(static_cast<double>(i + 1));
+      s.y.push_back(in.targets[i].residual_px);
+    }
+    viz::ChartSpec c;
+    c.title = "Target residuals under the model, worst first";
+    c.x_label = "rank";
+    c.y_label = "residual [px]";
+    c.series = {s};
+    viz::plotChart(c, stage("targets.png"));
+  }
+  if (!in.planes.empty()) {
+    const int rows = in.model.rows, cols = in.model.cols;
+    std::map<std::string, std::pair<std::vector<double>, std::vector<double>>> maps;
+    std::vector<double> all_m, all_o;
+    for (const PlaneCheck& p : in.planes) {
+      auto& m = maps[p.image];
+      if (m.first.empty()) {
+        m.first.assign(static_cast<std::size_t>(rows) * cols, std::numeric_limits<double>::quiet_NaN());
+        m.second = m.first;
+      }
+      for (std::size_t k = 0; k < p.indices.size(); ++k) {
+        m.first[p.indices[k]] = p.residuals_mirror_m[k] * 1e3;
+        m.second[p.indices[k]] = p.residuals_orthogonal_m[k] * 1e3;
+        all_m.push_back(p.residuals_mirror_m[k] * 1e3);
+        all_o.push_back(p.residuals_orthogonal_m[k] * 1e3);
+      }
+    }
+    for (const auto& m : maps) {
+      const std::string stem = m.first.substr(0, m.first.find_last_of('.'));
+      viz::plotImageMap(m.second.first, rows, cols, "Plane residuals, calibrated mirror model: " + m.first, "residual [mm]",
+                        stage(stem + "_residuals_mirror.png"));
+      viz::plotImageMap(m.second.second, rows, cols, "Plane residuals, orthogonal model: " + m.first, "residual [mm]",
+                        stage(stem + "_residuals_orthogonal.png"));
+    }
+    viz::plotHistogram("Plane residuals, calibrated mirror model", "residual [mm]", all_m, 80,
+                       stage("plane_residuals_mirror.png"));
+    viz::plotHistogram("Plane residuals, orthogonal model", "residual [mm]", all_o, 80,
+                       stage("plane_residuals_orthogonal.png"));
+  }
+  return names;
+}
 
 void addReport(CLI::App& app) {
   struct Opts {
@@ -636,12 +746,15 @@ void addReport(CLI::App& app) {
         in.angles.push_back(checkAngle(in.planes[ia->second], in.planes[ib->second], a.known_deg));
       }
     }
-    const std::string json = qualityReportJson(in);
-    makeDir(o->out);
+    CreatedDirs created;
+    created.make(o->out);
     StagedOutputs outs;
+    in.plots = reportPlots(in, o->out, outs);
+    const std::string json = qualityReportJson(in);
     writeFileAtomically(outs.stage(o->out + "/report.json"), json);
     writeFileAtomically(outs.stage(o->out + "/report.html"), qualityReportHtml(json));
     outs.commit();
+    created.keep();
     double sm = 0, so = 0;
     for (const PlaneCheck& p : in.planes) sm += p.rms_mirror_m, so += p.rms_orthogonal_m;
     const std::size_t n = std::max<std::size_t>(1, in.planes.size());

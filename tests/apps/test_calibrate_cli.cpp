@@ -227,6 +227,13 @@ static void checkReportHasTheFiguresAndTheOrthogonalModelWarpsPlanes() {
   const std::string html = slurp(dir_ + "/report/report.html");
   EXPECT_NE(html.find("<table"), std::string::npos);
   EXPECT_NE(html.find("orthogonal"), std::string::npos);
+  // PNG plots: range fit, residuals, targets, a residual map per image and model, histograms.
+  ASSERT_GE(j["plots"].size(), 9u);
+  for (const json& p : j["plots"]) {
+    const std::string name = p.get<std::string>();
+    EXPECT_GT(slurp(dir_ + "/report/" + name).size(), 1000u) << name;
+    EXPECT_NE(html.find("<img src=\"" + name + "\""), std::string::npos) << name;
+  }
 }
 
 TEST(CalibrationRun, SimulateCalibrateRefineReport) {
@@ -373,4 +380,9 @@ TEST_F(BadData, SimulateCalibrationRefusesAnExistingDataSetAndBadOptions) {
   expectOneLineError(run("simulate-calibration --truth perceptron5000-paper -o " + d + "/new --distances 5"),
                      {"--distances"});
   EXPECT_FALSE(exists(d + "/new"));
+  // A camera that sees too few targets fails after the plane images were simulated: nothing stays.
+  spit(d + "/narrow.yaml", "profile: perceptron5000-paper\nh_fov_deg: 4\nv_fov_deg: 4\n");
+  expectOneLineError(run("simulate-calibration --truth " + d + "/narrow.yaml -o " + d + "/narrow"),
+                     {"narrow.yaml", "fewer than 6 targets"});
+  EXPECT_FALSE(exists(d + "/narrow"));
 }
