@@ -10,53 +10,20 @@
 #include <sstream>
 #include <string>
 
+#include "tests/support/CliTest.hpp"
+
+using namespace rangenav::testsupport;
+
 namespace {
 
-struct CliRun {
-  int status = -1;
-  std::string out, err;
-};
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::string tmpDir(const std::string& name) {
-  const std::string d = ::testing::TempDir() + "rangenav_navcli_" + name + "_" + std::to_string(::getpid());
-  std::system(("rm -rf '" + d + "'").c_str());
-  return d;
-}
-
-CliRun run(const std::string& args) {
-  static int n = 0;
-  const std::string base = ::testing::TempDir() + "rangenav_navcli_run_" + std::to_string(::getpid()) + "_" + std::to_string(n++);
-  const std::string cmd = std::string(RANGENAV_CLI) + " " + args + " >" + base + ".out 2>" + base + ".err";
-  const int rc = std::system(cmd.c_str());
-  CliRun r;
-  r.status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-  r.out = slurp(base + ".out");
-  r.err = slurp(base + ".err");
-  std::remove((base + ".out").c_str());
-  std::remove((base + ".err").c_str());
-  return r;
-}
-
-bool exists(const std::string& p) {
-  struct stat st {};
-  return ::stat(p.c_str(), &st) == 0;
-}
-
-std::string src(const std::string& rel) { return std::string(RANGENAV_SOURCE_DIR) + "/" + rel; }
+std::string tmpDir(const std::string& name) { return freshDir("navcli_" + name, /*create=*/false); }
 
 }  // namespace
 
 TEST(NavigateCli, WritesResultJsonAndImages) {
   const std::string out = tmpDir("ok");
-  const CliRun r = run("navigate --world " + src("configs/worlds/narrow-corridor.yaml") + " --planner sensor-aware --robot " +
-                       src("configs/robots/hermies.yaml") + " --out " + out);
+  const CliRun r = runCli("navigate --world " + sourcePath("configs/worlds/narrow-corridor.yaml") + " --planner sensor-aware --robot " +
+                       sourcePath("configs/robots/hermies.yaml") + " --out " + out);
   ASSERT_EQ(r.status, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(slurp(out + "/result.json"));
   for (const char* k : {"reached", "collisions", "blind_moves", "path_length_m", "optimal_length_m", "images", "replans",
@@ -82,7 +49,7 @@ TEST(NavigateCli, StartAndGoalCellsOnAMovingAiMap) {
   std::ofstream(dir + "/room.map") << "type octile\nheight 8\nwidth 12\nmap\n"
                                    << "@@@@@@@@@@@@\n@..........@\n@..........@\n@..........@\n"
                                    << "@..........@\n@..........@\n@..........@\n@@@@@@@@@@@@\n";
-  const CliRun r = run("navigate --world " + dir + "/room.map --map-cell-m 0.5 --start-cell 2,5 --goal-cell 9,2 --planner "
+  const CliRun r = runCli("navigate --world " + dir + "/room.map --map-cell-m 0.5 --start-cell 2,5 --goal-cell 9,2 --planner "
                        "optimistic --out " + dir + "/out");
   ASSERT_EQ(r.status, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(slurp(dir + "/out/result.json"));
@@ -99,12 +66,12 @@ TEST(NavigateCli, StartAndGoalCellsOnAMovingAiMap) {
     EXPECT_NEAR(t1[1].get<double>(), 2.75, 0.026);
   }
   // Outside the map, and inside a wall: exit 2, one line naming the option or the start.
-  const CliRun bad = run("navigate --world " + dir + "/room.map --map-cell-m 0.5 --start-cell 20,1 --goal-cell 9,2 --out " +
+  const CliRun bad = runCli("navigate --world " + dir + "/room.map --map-cell-m 0.5 --start-cell 20,1 --goal-cell 9,2 --out " +
                          dir + "/bad");
   EXPECT_EQ(bad.status, 2);
   EXPECT_NE(bad.err.find("--start-cell"), std::string::npos) << bad.err;
   EXPECT_FALSE(exists(dir + "/bad"));
-  const CliRun wall = run("navigate --world " + dir + "/room.map --map-cell-m 0.5 --start-cell 0,3 --goal-cell 9,2 --out " +
+  const CliRun wall = runCli("navigate --world " + dir + "/room.map --map-cell-m 0.5 --start-cell 0,3 --goal-cell 9,2 --out " +
                           dir + "/bad");
   EXPECT_EQ(wall.status, 2);
   EXPECT_NE(wall.err.find("obstacle"), std::string::npos) << wall.err;
@@ -115,12 +82,12 @@ TEST(NavigateCli, StartAndGoalCellsOnAMovingAiMap) {
 
 TEST(NavigateCli, BadInputExitsTwo) {
   const std::string out = tmpDir("bad");
-  const std::string w = src("configs/worlds/corner.yaml");
-  EXPECT_EQ(run("navigate --world " + w + " --start 30,1 --goal 6.3,5.2 --out " + out).status, 2);
-  EXPECT_EQ(run("navigate --world " + w + " --start 2.1,2.0 --goal 6.3,5.2 --out " + out).status, 2);
-  EXPECT_EQ(run("navigate --world " + w + " --start 1,a --out " + out).status, 2);
-  EXPECT_EQ(run("navigate --world " + w + " --planner greedy --out " + out).status, 2);
-  EXPECT_EQ(run("navigate --world /nonexistent.yaml --start 1,1 --goal 2,2 --out " + out).status, 2);
+  const std::string w = sourcePath("configs/worlds/corner.yaml");
+  EXPECT_EQ(runCli("navigate --world " + w + " --start 30,1 --goal 6.3,5.2 --out " + out).status, 2);
+  EXPECT_EQ(runCli("navigate --world " + w + " --start 2.1,2.0 --goal 6.3,5.2 --out " + out).status, 2);
+  EXPECT_EQ(runCli("navigate --world " + w + " --start 1,a --out " + out).status, 2);
+  EXPECT_EQ(runCli("navigate --world " + w + " --planner greedy --out " + out).status, 2);
+  EXPECT_EQ(runCli("navigate --world /nonexistent.yaml --start 1,1 --goal 2,2 --out " + out).status, 2);
   EXPECT_FALSE(exists(out));
 }
 
@@ -129,10 +96,10 @@ TEST(NavigateCli, SuiteTable) {
   // the full suite (three named worlds, 50 random ones, three planners) is run by hand.
   const std::string out = tmpDir("suite"), worlds = tmpDir("suite_worlds");
   std::system(("mkdir -p '" + worlds + "'").c_str());
-  std::ofstream(worlds + "/corridor.yaml") << "name: corridor\nworld: " << src("configs/worlds/narrow-corridor.scene.yaml")
+  std::ofstream(worlds + "/corridor.yaml") << "name: corridor\nworld: " << sourcePath("configs/worlds/narrow-corridor.scene.yaml")
                                            << "\nstart_m: [1.5, 2.5]\ngoal_m: [8.5, 2.5]\n";
   std::ofstream(worlds + "/corridor.scene.yaml") << "not a world: skipped by name\n";
-  const CliRun r = run("navigate-suite --worlds-dir " + worlds + " --random 1 --seed 11 --planners sensor-aware optimistic --out " + out);
+  const CliRun r = runCli("navigate-suite --worlds-dir " + worlds + " --random 1 --seed 11 --planners sensor-aware optimistic --out " + out);
   ASSERT_EQ(r.status, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(slurp(out + "/suite.json"));
   ASSERT_EQ(j["summary"].size(), 2u);
@@ -150,8 +117,8 @@ TEST(NavigateCli, SuiteTable) {
   EXPECT_NE(md.find("| sensor-aware | 2 | 100.0 % (2 / 2) | 0 (0) | 0 (0) |"), std::string::npos) << md;
   EXPECT_NE(md.find("| corridor | sensor-aware | yes |"), std::string::npos) << md;
   // Bad arguments: exit 2, nothing written.
-  EXPECT_EQ(run("navigate-suite --worlds-dir /nonexistent --random 0 --out " + out + "_bad").status, 2);
-  EXPECT_EQ(run("navigate-suite --worlds-dir " + worlds + " --planners greedy --out " + out + "_bad").status, 2);
+  EXPECT_EQ(runCli("navigate-suite --worlds-dir /nonexistent --random 0 --out " + out + "_bad").status, 2);
+  EXPECT_EQ(runCli("navigate-suite --worlds-dir " + worlds + " --planners greedy --out " + out + "_bad").status, 2);
   EXPECT_FALSE(exists(out + "_bad"));
   std::system(("rm -rf '" + out + "' '" + worlds + "'").c_str());
 }
