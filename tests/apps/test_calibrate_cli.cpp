@@ -20,49 +20,19 @@
 #include "calibration/ModelConfig.hpp"
 #include "core/Geometry.hpp"
 
+#include "tests/support/CliTest.hpp"
+
 using namespace rangenav;
 using nlohmann::json;
 
 namespace {
 
-struct CliRun {
-  int status = -1;
-  std::string out, err;
-};
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-void spit(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
-
-bool exists(const std::string& p) {
-  struct stat st {};
-  return ::stat(p.c_str(), &st) == 0;
-}
-
-CliRun run(const std::string& args) {
-  static int n = 0;
-  const std::string base = ::testing::TempDir() + "rangenav_calcli_run_" + std::to_string(::getpid()) + "_" + std::to_string(n++);
-  const std::string cmd = std::string(RANGENAV_CLI) + " " + args + " >" + base + ".out 2>" + base + ".err";
-  const int rc = std::system(cmd.c_str());
-  CliRun r;
-  r.status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-  r.out = slurp(base + ".out");
-  r.err = slurp(base + ".err");
-  std::remove((base + ".out").c_str());
-  std::remove((base + ".err").c_str());
-  return r;
-}
-
-int lines(const std::string& s) {
-  int n = 0;
-  for (char c : s) n += c == '\n';
-  return n;
-}
+using testsupport::CliRun;
+using testsupport::exists;
+using testsupport::slurp;
+CliRun run(const std::string& args) { return testsupport::runCli(args); }
+void spit(const std::string& path, const std::string& text) { testsupport::writeText(path, text); }
+int lines(const std::string& s) { return testsupport::lineCount(s); }
 
 void expectOneLineError(const CliRun& r, std::initializer_list<const char*> parts) {
   EXPECT_EQ(r.status, 2) << r.out << r.err;
