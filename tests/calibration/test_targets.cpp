@@ -26,6 +26,8 @@
 #include "sim/Scene.hpp"
 #include "sim/Simulator.hpp"
 
+#include "tests/support/CliTest.hpp"
+
 using namespace rangenav;
 
 namespace {
@@ -403,35 +405,10 @@ TEST(TargetCsv, SurveyJoinNeedsEveryIdInBothFiles) {
 /// The verb under test.
 const std::string kVerb = "calibrate targets";
 
-struct CliRun {
-  int status = -1;
-  std::string out, err;
-};
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-CliRun run(const std::string& args) {
-  static int n = 0;
-  const std::string base = ::testing::TempDir() + "rangenav_targets_run_" + std::to_string(::getpid()) + "_" + std::to_string(n++);
-  const int rc = std::system((std::string(RANGENAV_CLI) + " " + args + " >" + base + ".out 2>" + base + ".err").c_str());
-  CliRun r;
-  r.status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-  r.out = slurp(base + ".out");
-  r.err = slurp(base + ".err");
-  std::remove((base + ".out").c_str());
-  std::remove((base + ".err").c_str());
-  return r;
-}
-
-bool exists(const std::string& p) {
-  struct stat st {};
-  return ::stat(p.c_str(), &st) == 0;
-}
+using testsupport::CliRun;
+using testsupport::exists;
+using testsupport::slurp;
+CliRun run(const std::string& args) { return testsupport::runCli(args); }
 
 int lineCount(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
 
