@@ -1,6 +1,8 @@
 // Sub-pixel target centres: background-subtracted centroid and a 2-D Gaussian fit (Eigen LM).
 #include "calibration/TargetRefinement.hpp"
 
+#include "calibration/Csv.hpp"
+
 #include <Eigen/Dense>
 #include <unsupported/Eigen/NonLinearOptimization>
 
@@ -220,43 +222,15 @@ bool windowFits(const IntensityImage& im, int ir, int ic, int h) {
 // ---------------------------------------------------------------------------------------------
 // CSV.
 
-struct Field {
-  std::string text;
-  int column = 1;  // 1-based character column
-};
-
-std::vector<Field> splitLine(const std::string& line) {
-  std::vector<Field> out;
-  std::size_t start = 0;
-  while (true) {
-    const std::size_t comma = line.find(',', start);
-    const std::size_t end = comma == std::string::npos ? line.size() : comma;
-    std::size_t a = start, b = end;
-    while (a < b && (line[a] == ' ' || line[a] == '\t')) ++a;
-    while (b > a && (line[b - 1] == ' ' || line[b - 1] == '\t' || line[b - 1] == '\r')) --b;
-    out.push_back({line.substr(a, b - a), static_cast<int>(a) + 1});
-    if (comma == std::string::npos) break;
-    start = comma + 1;
-  }
-  return out;
-}
-
-bool skipLine(const std::string& line) {
-  for (char ch : line) {
-    if (ch == '#') return true;
-    if (ch != ' ' && ch != '\t' && ch != '\r') return false;
-  }
-  return true;
-}
 
 /// Rows of a CSV with exactly the header columns `names` (any order). Calls row(fields by
 /// column name, place prefix "file:line:", line) per data line.
 struct CsvRow {
-  std::map<std::string, Field> field;
+  std::map<std::string, CsvField> field;
   std::string at;  // "file:line:"
   int line = 0;
   double number(const std::string& name) const {
-    const Field& f = field.at(name);
+    const CsvField& f = field.at(name);
     const char* s = f.text.c_str();
     char* end = nullptr;
     errno = 0;
@@ -280,11 +254,11 @@ std::vector<CsvRow> readCsv(const std::string& text, const std::string& where, c
   std::map<std::string, int> seen_ids;
   while (std::getline(in, line)) {
     ++lineno;
-    if (skipLine(line)) continue;
-    const std::vector<Field> f = splitLine(line);
+    if (blankOrComment(line)) continue;
+    const std::vector<CsvField> f = splitCsvLine(line);
     const std::string prefix = where + ":" + std::to_string(lineno) + ":";
     if (order.empty()) {
-      for (const Field& h : f) {
+      for (const CsvField& h : f) {
         if (std::find(names.begin(), names.end(), h.text) == names.end())
           throw FormatError(prefix + std::to_string(h.column) + ": unknown column '" + h.text + "' (expected the header " +
                             header_text + ")");
@@ -304,7 +278,7 @@ std::vector<CsvRow> readCsv(const std::string& text, const std::string& where, c
     row.at = prefix;
     row.line = lineno;
     for (std::size_t i = 0; i < f.size(); ++i) row.field[order[i]] = f[i];
-    const Field& id = row.field.at("id");
+    const CsvField& id = row.field.at("id");
     if (id.text.empty()) throw FormatError(prefix + std::to_string(id.column) + ": column 'id': empty target id");
     if (seen_ids.count(id.text))
       throw FormatError(prefix + std::to_string(id.column) + ": target id '" + id.text + "' repeats line " +
