@@ -99,7 +99,9 @@ TEST(BatchCli, GnuParallelFourShardsGiveExactlyTheOutputsOfOneRun) {
   EXPECT_EQ(one, four);
   EXPECT_EQ(one.size(), 23u * 3);
   for (const auto& f : one) {
-    if (f.size() > 9 && f.compare(f.size() - 9, 9, "_crop.pcd") == 0) EXPECT_EQ(slurp(d + "/one/" + f), slurp(d + "/four/" + f)) << f;
+    if (f.size() > 9 && f.compare(f.size() - 9, 9, "_crop.pcd") == 0) {
+      EXPECT_EQ(slurp(d + "/one/" + f), slurp(d + "/four/" + f)) << f;
+    }
   }
   // The merged manifest lists every input once, in the unsharded run's order, all ok.
   const auto a = readJson(d + "/one/batch-manifest.json"), b = readJson(d + "/four/all.json");
