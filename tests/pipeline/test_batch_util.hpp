@@ -19,28 +19,14 @@
 #include "core/Cloud.hpp"
 #include "io/CloudIO.hpp"
 #include "pipeline/Pipeline.hpp"
+#include "tests/support/CliTest.hpp"
 
 namespace rangenav::batchtest {
 
-inline std::string tmpDir(const std::string& name) {
-  const std::string d = ::testing::TempDir() + "rangenav_batch_" + name + "_" + std::to_string(::getpid());
-  EXPECT_EQ(std::system(("rm -rf '" + d + "' && mkdir -p '" + d + "'").c_str()), 0);
-  return d;
-}
-
-inline std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-inline void writeText(const std::string& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; }
-
-inline bool exists(const std::string& path) {
-  struct stat st {};
-  return ::stat(path.c_str(), &st) == 0;
-}
+inline std::string tmpDir(const std::string& name) { return testsupport::freshDir("batch_" + name); }
+using testsupport::exists;
+using testsupport::slurp;
+using testsupport::writeText;
 
 /// File names in a directory (no . and ..).
 inline std::set<std::string> listDir(const std::string& dir) {
