@@ -22,6 +22,11 @@ option(RANGENAV_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanit
 option(RANGENAV_BUILD_BENCH "Build the Google Benchmark binary" ON)
 if(RANGENAV_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # Eigen turns off "malloc is already aligned" when __SANITIZE_ADDRESS__ is defined and then
+  # frees through its hand-made aligned allocator, which reads a header Debian's (non-ASan)
+  # libpcl never wrote: a PCL cloud allocated inside libpcl_io and freed in our code is a
+  # heap-buffer-overflow. glibc malloc on x86-64 is 16-byte aligned, so say so, as libpcl assumes.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
