@@ -25,20 +25,38 @@ RangeImage makeImage(const ScannerParams& p) {
 }
 }  // namespace
 
-static void BM_ConvertLut(benchmark::State& state) {
+static void convertLut(benchmark::State& state, ConvertKernel kernel) {
+  if (!convertKernelSupported(kernel)) {
+    state.SkipWithError("kernel not supported on this CPU");
+    return;
+  }
   const ScannerModel model(profile("perceptron5000-paper"));
   const ConversionTable lut(model);
   const RangeImage img = makeImage(model.params());
   OrganizedCloud cloud;
-  lut.convert(img, cloud);
+  lut.convert(img, cloud, kernel);
   for (auto _ : state) {
-    lut.convert(img, cloud);
+    lut.convert(img, cloud, kernel);
     benchmark::DoNotOptimize(cloud.points.data());
     benchmark::ClobberMemory();
   }
   state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(img.size()));
 }
+
+/// The lookup-table path as users get it (widest kernel the CPU supports).
+static void BM_ConvertLut(benchmark::State& state) { convertLut(state, ConvertKernel::Auto); }
 BENCHMARK(BM_ConvertLut)->Unit(benchmark::kMicrosecond);
+/// The same tables through each fixed kernel, to see what the SIMD buys.
+static void BM_ConvertLutKernel(benchmark::State& state) {
+  const ConvertKernel k = static_cast<ConvertKernel>(state.range(0));
+  state.SetLabel(toString(k));
+  convertLut(state, k);
+}
+BENCHMARK(BM_ConvertLutKernel)
+    ->Arg(static_cast<int>(ConvertKernel::Scalar))
+    ->Arg(static_cast<int>(ConvertKernel::Sse2))
+    ->Arg(static_cast<int>(ConvertKernel::Avx2))
+    ->Unit(benchmark::kMicrosecond);
 
 static void BM_ConvertNaive(benchmark::State& state) {
   const ScannerModel model(profile("perceptron5000-paper"));

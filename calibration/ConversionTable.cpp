@@ -7,6 +7,12 @@
 #include <emmintrin.h>
 #include <xmmintrin.h>
 #endif
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#define RANGENAV_CONVERT_AVX2 1
+#else
+#define RANGENAV_CONVERT_AVX2 0
+#endif
 
 #include "core/Error.hpp"
 
@@ -55,65 +61,194 @@ void checkSize(const RangeImage& image, int rows, int cols) {
 }
 }  // namespace
 
-void ConversionTable::convert(const RangeImage& image, OrganizedCloud& cloud) const {
+namespace {
+/// Everything one row's kernel needs: the image row, the per-pixel k, the column tables and the
+/// row factors. Kernels convert columns [begin, cols) and return where they stopped.
+struct RowJob {
+  const double* range;
+  const std::uint8_t* valid;
+  const double* inten;  ///< nullptr when the image has no intensity
+  const float* k;
+  const float *cdx, *cdy, *cdz, *cpz, *cpx, *cpxt;
+  float rdx, rdy, rdz, t, delta;
+  int cols;
+  float* out;  ///< four floats per pixel (x, y, z, intensity)
+};
+
+int rowScalar(const RowJob& j, int col) {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (; col < j.cols; ++col) {
+    const float r = j.valid[col] ? static_cast<float>(j.range[col]) : nan;
+    const float pz = j.cpz[col], py = pz * j.t, px = j.cpx[col] + j.cpxt[col] * j.t;
+    const float L = j.k[col] + r * j.delta;
+    j.out[4 * col + 0] = px + L * (j.cdx[col] * j.rdx);
+    j.out[4 * col + 1] = py + L * (j.cdy[col] * j.rdy);
+    j.out[4 * col + 2] = pz + L * (j.cdz[col] * j.rdz);
+    j.out[4 * col + 3] = j.inten ? static_cast<float>(j.inten[col]) : nan;
+  }
+  return col;
+}
+
+#if defined(__SSE2__)
+int rowSse2(const RowJob& j, int col) {
+  const __m128 vnan = _mm_set1_ps(std::numeric_limits<float>::quiet_NaN());
+  const __m128 vdelta = _mm_set1_ps(j.delta), vt = _mm_set1_ps(j.t);
+  const __m128 rdx = _mm_set1_ps(j.rdx), rdy = _mm_set1_ps(j.rdy), rdz = _mm_set1_ps(j.rdz);
+  for (; col + 4 <= j.cols; col += 4) {
+    __m128 r = _mm_movelh_ps(_mm_cvtpd_ps(_mm_loadu_pd(j.range + col)), _mm_cvtpd_ps(_mm_loadu_pd(j.range + col + 2)));
+    std::int32_t vbits;
+    std::memcpy(&vbits, j.valid + col, 4);
+    __m128i vi = _mm_unpacklo_epi8(_mm_cvtsi32_si128(vbits), _mm_setzero_si128());
+    vi = _mm_unpacklo_epi16(vi, _mm_setzero_si128());
+    const __m128 invalid = _mm_castsi128_ps(_mm_cmpeq_epi32(vi, _mm_setzero_si128()));
+    r = _mm_or_ps(_mm_andnot_ps(invalid, r), _mm_and_ps(invalid, vnan));
+    __m128 it = j.inten ? _mm_movelh_ps(_mm_cvtpd_ps(_mm_loadu_pd(j.inten + col)),
+                                        _mm_cvtpd_ps(_mm_loadu_pd(j.inten + col + 2)))
+                        : vnan;
+    const __m128 pz = _mm_loadu_ps(j.cpz + col);
+    const __m128 py = _mm_mul_ps(pz, vt);
+    const __m128 px = _mm_add_ps(_mm_loadu_ps(j.cpx + col), _mm_mul_ps(_mm_loadu_ps(j.cpxt + col), vt));
+    const __m128 L = _mm_add_ps(_mm_loadu_ps(j.k + col), _mm_mul_ps(r, vdelta));
+    __m128 x = _mm_add_ps(px, _mm_mul_ps(L, _mm_mul_ps(_mm_loadu_ps(j.cdx + col), rdx)));
+    __m128 y = _mm_add_ps(py, _mm_mul_ps(L, _mm_mul_ps(_mm_loadu_ps(j.cdy + col), rdy)));
+    __m128 z = _mm_add_ps(pz, _mm_mul_ps(L, _mm_mul_ps(_mm_loadu_ps(j.cdz + col), rdz)));
+    _MM_TRANSPOSE4_PS(x, y, z, it);
+    float* o = j.out + 4 * col;
+    _mm_storeu_ps(o, x);
+    _mm_storeu_ps(o + 4, y);
+    _mm_storeu_ps(o + 8, z);
+    _mm_storeu_ps(o + 12, it);
+  }
+  return col;
+}
+#endif
+
+#if RANGENAV_CONVERT_AVX2
+/// Eight pixels at a time with AVX2 and FMA. Compiled for those instructions only in this
+/// function and called only when the CPU reports them (no -march flag for the whole build).
+__attribute__((target("avx2,fma"))) int rowAvx2(const RowJob& j, int col) {
+  const __m256 vnan = _mm256_set1_ps(std::numeric_limits<float>::quiet_NaN());
+  const __m256 vdelta = _mm256_set1_ps(j.delta), vt = _mm256_set1_ps(j.t);
+  const __m256 rdx = _mm256_set1_ps(j.rdx), rdy = _mm256_set1_ps(j.rdy), rdz = _mm256_set1_ps(j.rdz);
+  for (; col + 8 <= j.cols; col += 8) {
+    __m256 r = _mm256_set_m128(_mm256_cvtpd_ps(_mm256_loadu_pd(j.range + col + 4)),
+                               _mm256_cvtpd_ps(_mm256_loadu_pd(j.range + col)));
+    std::int64_t vbits;
+    std::memcpy(&vbits, j.valid + col, 8);
+    const __m256i vi = _mm256_cvtepu8_epi32(_mm_cvtsi64_si128(vbits));
+    const __m256 invalid = _mm256_castsi256_ps(_mm256_cmpeq_epi32(vi, _mm256_setzero_si256()));
+    r = _mm256_blendv_ps(r, vnan, invalid);
+    const __m256 it = j.inten ? _mm256_set_m128(_mm256_cvtpd_ps(_mm256_loadu_pd(j.inten + col + 4)),
+                                                _mm256_cvtpd_ps(_mm256_loadu_pd(j.inten + col)))
+                              : vnan;
+    const __m256 pz = _mm256_loadu_ps(j.cpz + col);
+    const __m256 py = _mm256_mul_ps(pz, vt);
+    const __m256 px = _mm256_fmadd_ps(_mm256_loadu_ps(j.cpxt + col), vt, _mm256_loadu_ps(j.cpx + col));
+    const __m256 L = _mm256_fmadd_ps(r, vdelta, _mm256_loadu_ps(j.k + col));
+    const __m256 x = _mm256_fmadd_ps(L, _mm256_mul_ps(_mm256_loadu_ps(j.cdx + col), rdx), px);
+    const __m256 y = _mm256_fmadd_ps(L, _mm256_mul_ps(_mm256_loadu_ps(j.cdy + col), rdy), py);
+    const __m256 z = _mm256_fmadd_ps(L, _mm256_mul_ps(_mm256_loadu_ps(j.cdz + col), rdz), pz);
+    // 4 x 8 -> 8 x 4 transpose, within 128-bit lanes first, then across them.
+    const __m256 xy_lo = _mm256_unpacklo_ps(x, y), xy_hi = _mm256_unpackhi_ps(x, y);
+    const __m256 zi_lo = _mm256_unpacklo_ps(z, it), zi_hi = _mm256_unpackhi_ps(z, it);
+    const __m256 p04 = _mm256_shuffle_ps(xy_lo, zi_lo, 0x44), p15 = _mm256_shuffle_ps(xy_lo, zi_lo, 0xEE);
+    const __m256 p26 = _mm256_shuffle_ps(xy_hi, zi_hi, 0x44), p37 = _mm256_shuffle_ps(xy_hi, zi_hi, 0xEE);
+    float* o = j.out + 4 * col;
+    _mm256_storeu_ps(o, _mm256_permute2f128_ps(p04, p15, 0x20));
+    _mm256_storeu_ps(o + 8, _mm256_permute2f128_ps(p26, p37, 0x20));
+    _mm256_storeu_ps(o + 16, _mm256_permute2f128_ps(p04, p15, 0x31));
+    _mm256_storeu_ps(o + 24, _mm256_permute2f128_ps(p26, p37, 0x31));
+  }
+  return col;
+}
+#endif
+
+ConvertKernel resolve(ConvertKernel k) {
+  if (k != ConvertKernel::Auto) {
+    if (!convertKernelSupported(k))
+      throw InputError(std::string("conversion kernel '") + toString(k) + "' is not supported on this CPU or build");
+    return k;
+  }
+  if (convertKernelSupported(ConvertKernel::Avx2)) return ConvertKernel::Avx2;
+  if (convertKernelSupported(ConvertKernel::Sse2)) return ConvertKernel::Sse2;
+  return ConvertKernel::Scalar;
+}
+}  // namespace
+
+const char* toString(ConvertKernel k) {
+  switch (k) {
+    case ConvertKernel::Auto: return "auto";
+    case ConvertKernel::Scalar: return "scalar";
+    case ConvertKernel::Sse2: return "sse2";
+    case ConvertKernel::Avx2: return "avx2";
+  }
+  return "?";
+}
+
+bool convertKernelSupported(ConvertKernel k) {
+  switch (k) {
+    case ConvertKernel::Auto:
+    case ConvertKernel::Scalar: return true;
+    case ConvertKernel::Sse2:
+#if defined(__SSE2__)
+      return true;
+#else
+      return false;
+#endif
+    case ConvertKernel::Avx2:
+#if RANGENAV_CONVERT_AVX2
+      return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+#else
+      return false;
+#endif
+  }
+  return false;
+}
+
+void ConversionTable::convert(const RangeImage& image, OrganizedCloud& cloud, ConvertKernel kernel) const {
   checkSize(image, rows_, cols_);
-  const std::size_t n = image.size();
+  const ConvertKernel use = resolve(kernel);
   cloud.rows = rows_;
   cloud.cols = cols_;
-  cloud.points.resize(n);
-  const float nan = std::numeric_limits<float>::quiet_NaN();
+  cloud.points.resize(image.size());
   const bool has_intensity = image.hasIntensity();
+  RowJob j{};
+  j.cdx = col_dx_.data();
+  j.cdy = col_dy_.data();
+  j.cdz = col_dz_.data();
+  j.cpz = col_pz_.data();
+  j.cpx = col_px_.data();
+  j.cpxt = col_pxt_.data();
+  j.delta = delta_;
+  j.cols = cols_;
   for (int row = 0; row < rows_; ++row) {
-    const RowFactors rf = row_[row];
     const std::size_t base = static_cast<std::size_t>(row) * cols_;
-    const double* range = image.range.data() + base;
-    const std::uint8_t* valid = image.valid.data() + base;
-    const double* inten = has_intensity ? image.intensity.data() + base : nullptr;
-    const float* k = k_.data() + base;
-    float* out = &cloud.points[base].x;  // CloudPoint is four packed floats
+    j.range = image.range.data() + base;
+    j.valid = image.valid.data() + base;
+    j.inten = has_intensity ? image.intensity.data() + base : nullptr;
+    j.k = k_.data() + base;
+    j.out = &cloud.points[base].x;  // CloudPoint is four packed floats
+    j.rdx = row_[row].dx;
+    j.rdy = row_[row].dy;
+    j.rdz = row_[row].dz;
+    j.t = row_[row].t;
     int col = 0;
-#if defined(__SSE2__)
-    const __m128 vnan = _mm_set1_ps(nan), vdelta = _mm_set1_ps(delta_), vt = _mm_set1_ps(rf.t);
-    const __m128 rdx = _mm_set1_ps(rf.dx), rdy = _mm_set1_ps(rf.dy), rdz = _mm_set1_ps(rf.dz);
-    for (; col + 4 <= cols_; col += 4) {
-      __m128 r = _mm_movelh_ps(_mm_cvtpd_ps(_mm_loadu_pd(range + col)), _mm_cvtpd_ps(_mm_loadu_pd(range + col + 2)));
-      std::int32_t vbits;
-      std::memcpy(&vbits, valid + col, 4);
-      __m128i vi = _mm_unpacklo_epi8(_mm_cvtsi32_si128(vbits), _mm_setzero_si128());
-      vi = _mm_unpacklo_epi16(vi, _mm_setzero_si128());
-      const __m128 invalid = _mm_castsi128_ps(_mm_cmpeq_epi32(vi, _mm_setzero_si128()));
-      r = _mm_or_ps(_mm_andnot_ps(invalid, r), _mm_and_ps(invalid, vnan));
-      __m128 it = inten ? _mm_movelh_ps(_mm_cvtpd_ps(_mm_loadu_pd(inten + col)), _mm_cvtpd_ps(_mm_loadu_pd(inten + col + 2)))
-                        : vnan;
-      const __m128 pz = _mm_loadu_ps(&col_pz_[col]);
-      const __m128 py = _mm_mul_ps(pz, vt);
-      const __m128 px = _mm_add_ps(_mm_loadu_ps(&col_px_[col]), _mm_mul_ps(_mm_loadu_ps(&col_pxt_[col]), vt));
-      const __m128 L = _mm_add_ps(_mm_loadu_ps(k + col), _mm_mul_ps(r, vdelta));
-      __m128 x = _mm_add_ps(px, _mm_mul_ps(L, _mm_mul_ps(_mm_loadu_ps(&col_dx_[col]), rdx)));
-      __m128 y = _mm_add_ps(py, _mm_mul_ps(L, _mm_mul_ps(_mm_loadu_ps(&col_dy_[col]), rdy)));
-      __m128 z = _mm_add_ps(pz, _mm_mul_ps(L, _mm_mul_ps(_mm_loadu_ps(&col_dz_[col]), rdz)));
-      _MM_TRANSPOSE4_PS(x, y, z, it);
-      _mm_storeu_ps(out + 4 * col, x);
-      _mm_storeu_ps(out + 4 * col + 4, y);
-      _mm_storeu_ps(out + 4 * col + 8, z);
-      _mm_storeu_ps(out + 4 * col + 12, it);
-    }
+    switch (use) {
+#if RANGENAV_CONVERT_AVX2
+      case ConvertKernel::Avx2: col = rowAvx2(j, col); break;
 #endif
-    for (; col < cols_; ++col) {
-      const float r = valid[col] ? static_cast<float>(range[col]) : nan;
-      const float pz = col_pz_[col], py = pz * rf.t, px = col_px_[col] + col_pxt_[col] * rf.t;
-      const float L = k[col] + r * delta_;
-      out[4 * col + 0] = px + L * (col_dx_[col] * rf.dx);
-      out[4 * col + 1] = py + L * (col_dy_[col] * rf.dy);
-      out[4 * col + 2] = pz + L * (col_dz_[col] * rf.dz);
-      out[4 * col + 3] = inten ? static_cast<float>(inten[col]) : nan;
+#if defined(__SSE2__)
+      case ConvertKernel::Sse2: col = rowSse2(j, col); break;
+#endif
+      default: break;
     }
+    rowScalar(j, col);  // the remaining columns (all of them for the scalar kernel)
   }
 }
 
-OrganizedCloud ConversionTable::convert(const RangeImage& image) const {
+OrganizedCloud ConversionTable::convert(const RangeImage& image, ConvertKernel kernel) const {
   OrganizedCloud c;
-  convert(image, c);
+  convert(image, c, kernel);
   return c;
 }
 

@@ -7,7 +7,8 @@
 ///   d   = col_dir (*) row_dir                      (component-wise; all three models)
 ///   p_n = (h2*tan(a) + dz(a)*tan(a)*t(b), dz(a)*t(b), dz(a)),  t(b) = tan(theta + b/2)
 /// Only the internal path s mixes the two, so one float per pixel, k = r0*delta - s, is stored.
-/// Converting then costs about ten multiply-adds per pixel (four pixels at a time with SSE2) and
+/// Converting then costs about ten multiply-adds per pixel (eight pixels at a time with AVX2+FMA,
+/// chosen at run time, four with SSE2) and
 /// reads little more memory than a copy of the output.
 #include <vector>
 
@@ -16,6 +17,13 @@
 #include "core/RangeImage.hpp"
 
 namespace rangenav {
+
+/// Which inner loop converts a row. `Auto` picks the widest one the CPU supports (AVX2+FMA, then
+/// SSE2, then scalar); the others are for tests and benchmarks. All agree to float rounding.
+enum class ConvertKernel { Auto, Scalar, Sse2, Avx2 };
+const char* toString(ConvertKernel k);
+/// True if `k` was compiled in and the CPU running this process can execute it.
+bool convertKernelSupported(ConvertKernel k);
 
 class ConversionTable {
 public:
@@ -26,8 +34,9 @@ public:
 
   /// Converts `image` (which must be rows() x cols()) into `cloud` (resized as needed).
   /// Invalid pixels become NaN points; intensity is copied (NaN when the image has none).
-  void convert(const RangeImage& image, OrganizedCloud& cloud) const;
-  OrganizedCloud convert(const RangeImage& image) const;
+  /// Throws InputError if a kernel other than Auto is asked for and not supported.
+  void convert(const RangeImage& image, OrganizedCloud& cloud, ConvertKernel kernel = ConvertKernel::Auto) const;
+  OrganizedCloud convert(const RangeImage& image, ConvertKernel kernel = ConvertKernel::Auto) const;
 
 private:
   struct ColumnFactors {

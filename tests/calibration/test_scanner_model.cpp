@@ -166,6 +166,55 @@ TEST(ConversionTable, MatchesDirectEvaluation) {
   }
 }
 
+// Every compiled-in kernel (scalar, SSE2, AVX2+FMA when the CPU has it) against the per-pixel
+// model, on odd image widths so that each SIMD loop leaves a scalar tail, for all three models.
+TEST(ConversionTable, EveryKernelMatchesDirectEvaluationIncludingTheTail) {
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<int> ur(0, 4095);
+  int kernels_run = 0;
+  for (const ModelKind kind : {ModelKind::Mirror, ModelKind::Orthogonal, ModelKind::AzimuthElevation}) {
+    for (const int cols : {2, 7, 13, 37}) {
+      ScannerParams p = profile("perceptron5000-paper");
+      p.model = kind;
+      p.rows = 6;
+      p.cols = cols;
+      const ScannerModel m(p);
+      RangeImage img(p.rows, p.cols);
+      img.intensity.resize(img.size());
+      for (std::size_t i = 0; i < img.size(); ++i) {
+        img.range[i] = ur(rng);
+        img.valid[i] = (ur(rng) % 5) != 0;
+        img.intensity[i] = ur(rng) % 256;
+      }
+      OrganizedCloud ref;
+      convertDirect(m, img, ref);
+      const ConversionTable lut(m);
+      for (const ConvertKernel k : {ConvertKernel::Scalar, ConvertKernel::Sse2, ConvertKernel::Avx2}) {
+        if (!convertKernelSupported(k)) {
+          EXPECT_THROW(lut.convert(img, k), InputError);
+          continue;
+        }
+        ++kernels_run;
+        const OrganizedCloud c = lut.convert(img, k);
+        ASSERT_EQ(c.size(), ref.size());
+        for (std::size_t i = 0; i < c.size(); ++i) {
+          const std::string where = std::string(toString(k)) + " " + toString(kind) + " cols " +
+                                    std::to_string(cols) + " pixel " + std::to_string(i);
+          EXPECT_EQ(c.points[i].intensity, ref.points[i].intensity) << where;
+          if (!img.valid[i]) {
+            EXPECT_TRUE(std::isnan(c.points[i].x) && std::isnan(c.points[i].y) && std::isnan(c.points[i].z)) << where;
+            continue;
+          }
+          EXPECT_NEAR(c.points[i].x, ref.points[i].x, 5e-6) << where;
+          EXPECT_NEAR(c.points[i].y, ref.points[i].y, 5e-6) << where;
+          EXPECT_NEAR(c.points[i].z, ref.points[i].z, 5e-6) << where;
+        }
+      }
+    }
+  }
+  EXPECT_GE(kernels_run, 12 * 2);  // scalar and SSE2 are always there on x86-64
+}
+
 TEST(ConversionTable, RejectsWrongImageSize) {
   const ScannerModel m(profile("segcomp-perceptron"));
   const ConversionTable lut(m);
