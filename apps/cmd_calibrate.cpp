@@ -87,6 +87,22 @@ void printParameters(const ScannerParams& p, const std::map<std::string, double>
 }
 
 /// Creates a directory (true) unless it exists (false).
+/// -o/--output (the model YAML) and --report (the step's JSON report), shared by every step.
+void addStepOutputOptions(CLI::App& c, std::string& out, std::string& report, const std::string& report_help) {
+  c.add_option("-o,--output", out, "Output model YAML")->required();
+  c.add_option("--report", report, "Also write the step report (JSON): " + report_help);
+}
+
+/// Writes a step's model and, when asked, its report; both or neither (staged, then renamed).
+template <typename ReportJson>
+void writeStepOutputs(const ScannerParams& p, const std::string& out, const std::string& report, ReportJson json) {
+  StagedOutputs outs;
+  saveModelFile(p, outs.stage(out));
+  if (!report.empty()) writeFileAtomically(outs.stage(report), json());
+  outs.commit();
+  std::printf("  -> %s%s\n", out.c_str(), report.empty() ? "" : (", " + report).c_str());
+}
+
 bool makeDir(const std::string& d) {
   if (::mkdir(d.c_str(), 0755) == 0) return true;
   if (errno != EEXIST) throw IoError(d + ": cannot create directory");
@@ -124,8 +140,7 @@ void addRange(CLI::App& parent) {
       "range", "Standoff r0 and range unit delta from plane images at measured distances (paper 2.3.1); with a "
                "targets CSV in the manifest, alternates with the FOV step until both agree");
   c->add_option("--manifest", o->manifest, "Calibration manifest YAML (model, images: [{file, z_m}], targets)")->required();
-  c->add_option("-o,--output", o->out, "Output model YAML")->required();
-  c->add_option("--report", o->report, "Also write the step report (JSON): table, residuals, rounds");
+  addStepOutputOptions(*c, o->out, o->report, "table, residuals, rounds");
   c->callback([o]() {
     const CalibrationManifest m = loadCalibrationManifest(o->manifest);
     const ScannerParams start = loadModelAt(m.model, m.model_place);
@@ -181,11 +196,7 @@ void addRange(CLI::App& parent) {
                   m.images.size(), sets.size(), r.centre_row, r.centre_col, r.fit.inliers, r.fit.rms_units);
     }
     printParameters(result, sig);
-    StagedOutputs outs;
-    saveModelFile(result, outs.stage(o->out));
-    if (!o->report.empty()) writeFileAtomically(outs.stage(o->report), report);
-    outs.commit();
-    std::printf("  -> %s%s\n", o->out.c_str(), o->report.empty() ? "" : (", " + o->report).c_str());
+    writeStepOutputs(result, o->out, o->report, [&] { return report; });
   });
 }
 
@@ -201,8 +212,7 @@ void addFov(CLI::App& parent) {
   CLI::App* c = parent.add_subcommand("fov", "Field of view H, V, H0, V0 from surveyed targets (paper 2.3.2)");
   c->add_option("--model", o->model, "Model YAML file or profile (its r0, delta, h1, h2, ... are used)")->required();
   c->add_option("--targets", o->targets, "Targets CSV: id,x_m,y_m,z_m,row,col[,range_units]")->required();
-  c->add_option("-o,--output", o->out, "Output model YAML")->required();
-  c->add_option("--report", o->report, "Also write the step report (JSON): sigmas, residuals worst first");
+  addStepOutputOptions(*c, o->out, o->report, "sigmas, residuals worst first");
   c->add_flag("--once", o->once, "Compute the exact angles once, as the paper does (default: iterate to convergence)");
   c->callback([o]() {
     const ScannerParams start = loadModel(o->model);
@@ -218,11 +228,7 @@ void addFov(CLI::App& parent) {
     for (std::size_t i = 0; i < std::min<std::size_t>(3, f.residuals.size()); ++i)
       std::printf(" %s %.3f px (%.4f deg)", f.residuals[i].id.c_str(), f.residuals[i].residual_px, f.residuals[i].residual_deg);
     std::printf("\n");
-    StagedOutputs outs;
-    saveModelFile(f.params, outs.stage(o->out));
-    if (!o->report.empty()) writeFileAtomically(outs.stage(o->report), fovReportJson(f));
-    outs.commit();
-    std::printf("  -> %s%s\n", o->out.c_str(), o->report.empty() ? "" : (", " + o->report).c_str());
+    writeStepOutputs(f.params, o->out, o->report, [&] { return fovReportJson(f); });
   });
 }
 
@@ -238,8 +244,7 @@ void addRefine(CLI::App& parent) {
       "refine", "Joint nonlinear refinement of every identifiable parameter from all observations (targets with "
                 "ranges, plane images), started from the closed-form results");
   c->add_option("--manifest", o->manifest, "Calibration manifest YAML (model: the closed-form result, images, targets)")->required();
-  c->add_option("-o,--output", o->out, "Output model YAML")->required();
-  c->add_option("--report", o->report, "Also write the step report (JSON): sigmas, correlation matrix, held parameters");
+  addStepOutputOptions(*c, o->out, o->report, "sigmas, correlation matrix, held parameters");
   c->callback([o]() {
     const CalibrationManifest m = loadCalibrationManifest(o->manifest);
     const ScannerParams start = loadModelAt(m.model, m.model_place);
@@ -326,11 +331,7 @@ void addRefine(CLI::App& parent) {
       for (Eigen::Index k = 0; k < r.correlation.cols(); ++k) std::printf(" %7.3f", r.correlation(i, k));
       std::printf("\n");
     }
-    StagedOutputs outs;
-    saveModelFile(r.params, outs.stage(o->out));
-    if (!o->report.empty()) writeFileAtomically(outs.stage(o->report), refineReportJson(r));
-    outs.commit();
-    std::printf("  -> %s%s\n", o->out.c_str(), o->report.empty() ? "" : (", " + o->report).c_str());
+    writeStepOutputs(r.params, o->out, o->report, [&] { return refineReportJson(r); });
   });
 }
 

@@ -4,8 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <unsupported/Eigen/NonLinearOptimization>
 
+#include "calibration/LevenbergMarquardt.hpp"
 #include "core/Error.hpp"
 
 namespace rangenav {
@@ -212,13 +212,8 @@ struct Problem {
 };
 
 /// Functor in the form Eigen's MINPACK Levenberg-Marquardt expects.
-struct LmFunctor {
-  using Scalar = double;
-  enum { InputsAtCompileTime = Eigen::Dynamic, ValuesAtCompileTime = Eigen::Dynamic };
-  using InputType = Eigen::VectorXd;
-  using ValueType = Eigen::VectorXd;
-  using JacobianType = Eigen::MatrixXd;
-  const Problem* pb;
+struct LmFunctor : calibration_detail::DynamicLmFunctor {
+  const Problem* pb = nullptr;
   int inputs() const { return static_cast<int>(pb->nUnknowns()); }
   int values() const { return static_cast<int>(pb->m); }
   int operator()(const Eigen::VectorXd& x, Eigen::VectorXd& f) const {
@@ -425,7 +420,8 @@ RefineResult refineCalibration(const std::vector<FovTarget>& targets, const std:
     solved.free = free;
     solved.layout();
     x = startVector(solved, start, planes0);
-    LmFunctor functor{&solved};
+    LmFunctor functor;
+    functor.pb = &solved;
     Eigen::LevenbergMarquardt<LmFunctor> lm(functor);
     lm.parameters.maxfev = options.max_function_evaluations;
     lm.parameters.xtol = options.tolerance;

@@ -4,7 +4,6 @@
 #include "calibration/Csv.hpp"
 
 #include <Eigen/Dense>
-#include <unsupported/Eigen/NonLinearOptimization>
 
 #include <algorithm>
 #include <cerrno>
@@ -13,6 +12,7 @@
 #include <map>
 #include <sstream>
 
+#include "calibration/LevenbergMarquardt.hpp"
 #include "core/Error.hpp"
 
 namespace rangenav {
@@ -174,12 +174,7 @@ Centroid centroidOf(const IntensityImage& im, const Window& win, const std::stri
 
 /// Residuals B + A exp(-(dr^2 / 2 sr^2 + dc^2 / 2 sc^2)) - I over the window; x = (B, A, row,
 /// col, log sr, log sc).
-struct GaussFunctor {
-  using Scalar = double;
-  enum { InputsAtCompileTime = Eigen::Dynamic, ValuesAtCompileTime = Eigen::Dynamic };
-  using InputType = Eigen::VectorXd;
-  using ValueType = Eigen::VectorXd;
-  using JacobianType = Eigen::MatrixXd;
+struct GaussFunctor : calibration_detail::DynamicLmFunctor {
   const IntensityImage* im = nullptr;
   int r0 = 0, c0 = 0, w = 0;
   int inputs() const { return 6; }

@@ -11,7 +11,7 @@
 
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
-#include "filters/PclQuiet.hpp"
+#include "io/PclConsole.hpp"
 
 namespace rangenav {
 
@@ -46,7 +46,7 @@ bool looksLikePly(const std::string& head) {
 
 OrganizedCloud readPlyCloud(const std::string& path) {
   requireRegularFile(path);
-  filters_detail::quietPcl();
+  silencePclConsole();
   pcl::PCLPointCloud2 c;
   pcl::PLYReader reader;
   int rc = -1;

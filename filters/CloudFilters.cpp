@@ -16,16 +16,9 @@
 #include <string>
 
 #include "core/Error.hpp"
-#include "filters/PclQuiet.hpp"
+#include "io/PclConsole.hpp"
 
 namespace rangenav {
-
-namespace filters_detail {
-void quietPcl() {
-  static std::once_flag once;
-  std::call_once(once, [] { pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS); });
-}
-}  // namespace filters_detail
 
 namespace {
 
@@ -34,11 +27,9 @@ constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 bool finite(const CloudPoint& p) { return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z); }
 
 /// Dense PCL copy of the finite points; `index[i]` is the source index of PCL point i.
-pcl::PointCloud<pcl::PointXYZI>::Ptr denseCopy(const OrganizedCloud& c, std::vector<std::size_t>& index) {
+/// The points c.points[index[k]], k = 0.., as an unorganized dense PCL cloud.
+pcl::PointCloud<pcl::PointXYZI>::Ptr gather(const OrganizedCloud& c, const std::vector<std::size_t>& index) {
   pcl::PointCloud<pcl::PointXYZI>::Ptr out(new pcl::PointCloud<pcl::PointXYZI>);
-  index.clear();
-  for (std::size_t i = 0; i < c.points.size(); ++i)
-    if (finite(c.points[i])) index.push_back(i);
   out->resize(index.size());
   for (std::size_t k = 0; k < index.size(); ++k) {
     const CloudPoint& p = c.points[index[k]];
@@ -52,6 +43,13 @@ pcl::PointCloud<pcl::PointXYZI>::Ptr denseCopy(const OrganizedCloud& c, std::vec
   out->height = 1;
   out->is_dense = true;
   return out;
+}
+
+pcl::PointCloud<pcl::PointXYZI>::Ptr denseCopy(const OrganizedCloud& c, std::vector<std::size_t>& index) {
+  index.clear();
+  for (std::size_t i = 0; i < c.points.size(); ++i)
+    if (finite(c.points[i])) index.push_back(i);
+  return gather(c, index);
 }
 
 /// Keeps the points whose dense indices are in `kept` (organized: others NaN; else compacted).
@@ -151,19 +149,7 @@ struct VoxelJob {
   }
 
   void filterTile(const std::vector<std::size_t>& idx) {
-    pcl::PointCloud<pcl::PointXYZI>::Ptr tile(new pcl::PointCloud<pcl::PointXYZI>);
-    tile->resize(idx.size());
-    for (std::size_t k = 0; k < idx.size(); ++k) {
-      const CloudPoint& p = cloud.points[idx[k]];
-      pcl::PointXYZI& q = (*tile)[k];
-      q.x = p.x;
-      q.y = p.y;
-      q.z = p.z;
-      q.intensity = p.intensity;
-    }
-    tile->width = static_cast<std::uint32_t>(idx.size());
-    tile->height = 1;
-    tile->is_dense = true;
+    const pcl::PointCloud<pcl::PointXYZI>::Ptr tile = gather(cloud, idx);
     pcl::VoxelGrid<pcl::PointXYZI> grid;
     grid.setInputCloud(tile);
     grid.setLeafSize(1.0f / inv, 1.0f / inv, 1.0f / inv);
@@ -187,7 +173,7 @@ VoxelGridExtent voxelGridExtent(const OrganizedCloud& cloud, double leaf_m) {
 VoxelResult voxelDownsample(const OrganizedCloud& cloud, const VoxelOptions& o) {
   if (!(o.leaf_m > 0) || !std::isfinite(o.leaf_m)) throw ConfigError("filters.voxel: leaf_m must be > 0");
   if (o.min_points_per_voxel < 1) throw ConfigError("filters.voxel: min_points_per_voxel must be >= 1");
-  filters_detail::quietPcl();
+  silencePclConsole();
   // PCL stores the inverse leaf as a float and uses 1/that back as the leaf: do the same.
   const float inv = 1.0f / static_cast<float>(o.leaf_m);
   std::vector<std::size_t> idx;
@@ -212,7 +198,7 @@ VoxelResult voxelDownsample(const OrganizedCloud& cloud, const VoxelOptions& o) 
 FilterResult removeStatisticalOutliers(const OrganizedCloud& cloud, const OutlierOptions& o) {
   if (o.mean_k < 1) throw ConfigError("filters.outliers: mean_k must be >= 1");
   if (!(o.stddev_mult >= 0) || !std::isfinite(o.stddev_mult)) throw ConfigError("filters.outliers: stddev_mult must be >= 0");
-  filters_detail::quietPcl();
+  silencePclConsole();
   std::vector<std::size_t> index;
   const auto dense = denseCopy(cloud, index);
   if (index.size() < static_cast<std::size_t>(o.mean_k) + 2)
@@ -231,7 +217,7 @@ FilterResult cropBox(const OrganizedCloud& cloud, const CropOptions& o) {
   for (int a = 0; a < 3; ++a)
     if (!(o.min_m[a] <= o.max_m[a]))
       throw ConfigError("filters.crop: min_m must not exceed max_m (axis " + std::string(1, "xyz"[a]) + ")");
-  filters_detail::quietPcl();
+  silencePclConsole();
   std::vector<std::size_t> index;
   const auto dense = denseCopy(cloud, index);
   pcl::Indices kept;

@@ -17,7 +17,7 @@
 #include "core/Error.hpp"
 #include "core/Geometry.hpp"
 #include "filters/CloudFilters.hpp"
-#include "filters/PclQuiet.hpp"
+#include "io/PclConsole.hpp"
 
 namespace rangenav {
 
@@ -32,7 +32,7 @@ std::vector<ExtractedPlane> extractPlanesOrganized(const OrganizedCloud& cloud, 
   if (!isOrganized(cloud))
     throw InputError("organized planes: the cloud is not organized (" + std::to_string(cloud.rows) + " x " +
                      std::to_string(cloud.cols) + ")");
-  filters_detail::quietPcl();
+  silencePclConsole();
 
   pcl::PointCloud<pcl::PointXYZ>::Ptr pc(
       new pcl::PointCloud<pcl::PointXYZ>(static_cast<std::uint32_t>(cloud.cols), static_cast<std::uint32_t>(cloud.rows)));

@@ -12,7 +12,7 @@
 #include <string>
 
 #include "core/Error.hpp"
-#include "filters/PclQuiet.hpp"
+#include "io/PclConsole.hpp"
 
 namespace rangenav {
 
@@ -22,7 +22,7 @@ RangeImage medianFilter(const RangeImage& image, int k) {
   if (k == 1 || image.size() == 0) return image;
   // pcl::MedianFilter needs height > 1 to call a cloud organized.
   if (image.rows == 1) throw InputError("median: the image has a single row; a k x k median needs rows > 1");
-  filters_detail::quietPcl();
+  silencePclConsole();
   pcl::PointCloud<pcl::PointXYZ>::Ptr grid(new pcl::PointCloud<pcl::PointXYZ>(static_cast<std::uint32_t>(image.cols),
                                                                                  static_cast<std::uint32_t>(image.rows)));
   const float nan = std::numeric_limits<float>::quiet_NaN();

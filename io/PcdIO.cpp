@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <mutex>
 #include <sstream>
 #include <pcl/PCLPointCloud2.h>
 #include <pcl/console/print.h>
@@ -15,27 +16,21 @@
 #include "core/Error.hpp"
 #include "io/CloudIO.hpp"
 #include "io/Detail.hpp"
+#include "io/PclConsole.hpp"
 #include "io/RangeIO.hpp"
 
 namespace rangenav {
+
+void silencePclConsole() {
+  static std::once_flag once;
+  std::call_once(once, [] { pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS); });
+}
+
 namespace {
 
 using io_detail::num;
 using io_detail::PcdHeader;
 using io_detail::pixelName;
-
-/// Silences PCL's console for its lifetime (PCL prints errors to stderr and returns codes).
-/// PCL's verbosity is process-wide: concurrent PCL calls from other threads are silenced too.
-class PclQuiet {
-public:
-  PclQuiet() : previous_(pcl::console::getVerbosityLevel()) { pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS); }
-  ~PclQuiet() { pcl::console::setVerbosityLevel(previous_); }
-  PclQuiet(const PclQuiet&) = delete;
-  PclQuiet& operator=(const PclQuiet&) = delete;
-
-private:
-  pcl::console::VERBOSITY_LEVEL previous_;
-};
 
 std::uint8_t pclType(SampleType t) {
   switch (t) {
@@ -80,7 +75,7 @@ pcl::PCLPointCloud2 pclRead(const std::string& path, const PcdHeader& h) {
   int version = 0;
   int rc = 0;
   {
-    PclQuiet quiet;
+    silencePclConsole();
     pcl::PCDReader reader;
     rc = reader.read(path, cloud, origin, orientation, version);
   }
@@ -122,7 +117,7 @@ void pclWrite(const std::string& path, const pcl::PCLPointCloud2& cloud, PcdEnco
     case PcdEncoding::Ascii:
       writeAtomically(path, [&](const std::string& tmp) {
         {
-          PclQuiet quiet;
+          silencePclConsole();
           rc = writer.writeASCII(tmp, cloud, origin, orientation, ascii_precision);
         }
         if (rc != 0) throw fail();
@@ -131,7 +126,7 @@ void pclWrite(const std::string& path, const pcl::PCLPointCloud2& cloud, PcdEnco
     case PcdEncoding::Binary: {
       std::string bytes;
       {
-        PclQuiet quiet;
+        silencePclConsole();
         bytes = writer.generateHeaderBinary(cloud, origin, orientation);
       }
       bytes += "DATA binary\n";
@@ -142,7 +137,7 @@ void pclWrite(const std::string& path, const pcl::PCLPointCloud2& cloud, PcdEnco
     case PcdEncoding::BinaryCompressed: {
       std::ostringstream os;
       {
-        PclQuiet quiet;
+        silencePclConsole();
         rc = writer.writeBinaryCompressed(os, cloud, origin, orientation);
       }
       if (rc != 0) throw fail();

@@ -173,9 +173,7 @@ void plotImageMap(const std::vector<double>& values, int rows, int cols, const s
   std::lock_guard<std::mutex> lock(detail::renderMutex());
   const detail::ThirdPartyLeakScope mesa_leaks;
   auto window = detail::makeOffscreenWindow(width, height);
-  vtkNew<vtkRenderer> renderer;
-  renderer->SetBackground(1, 1, 1);
-  window->AddRenderer(renderer);
+  const auto renderer = detail::addRenderer(window);
   // One cell per pixel; image row 0 at the top (cell row rows-1 of the image data).
   vtkNew<vtkImageData> image;
   image->SetDimensions(cols + 1, rows + 1, 1);

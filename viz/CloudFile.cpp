@@ -10,21 +10,10 @@
 
 #include "core/Error.hpp"
 #include "io/CloudIO.hpp"
+#include "io/PclConsole.hpp"
 
 namespace rangenav::viz {
 namespace {
-
-/// Silences PCL's console while reading (libraries do not print).
-class PclQuiet {
-public:
-  PclQuiet() : previous_(pcl::console::getVerbosityLevel()) { pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS); }
-  ~PclQuiet() { pcl::console::setVerbosityLevel(previous_); }
-  PclQuiet(const PclQuiet&) = delete;
-  PclQuiet& operator=(const PclQuiet&) = delete;
-
-private:
-  pcl::console::VERBOSITY_LEVEL previous_;
-};
 
 const pcl::PCLPointField* findField(const pcl::PCLPointCloud2& c, const std::string& name) {
   for (const auto& f : c.fields)
@@ -53,7 +42,7 @@ CloudFile readCloudFile(const std::string& path) {
 
   pcl::PCLPointCloud2 c;
   {
-    PclQuiet quiet;
+    silencePclConsole();
     pcl::PCDReader reader;
     if (reader.read(path, c) != 0) throw FormatError(path + ": PCL cannot read this PCD file");
   }

@@ -258,11 +258,7 @@ void renderMap(const Grid2D& g, const std::vector<std::array<double, 2>>& path_m
   std::lock_guard<std::mutex> lock(detail::renderMutex());
   const detail::ThirdPartyLeakScope mesa_leaks;
   auto window = detail::makeOffscreenWindow(o.width, o.height);
-  vtkNew<vtkRenderer> renderer;
-  double bg[3];
-  detail::setColour(bg, kBackground);
-  renderer->SetBackground(bg);
-  window->AddRenderer(renderer);
+  const auto renderer = detail::addRenderer(window);
   addCells(renderer, g, colourOf);
   addPath(renderer, path_m, o.path_width);
   const double x1 = g.origin_m.x() + g.width * g.resolution_m, y1 = g.origin_m.y() + g.height * g.resolution_m;
@@ -398,11 +394,7 @@ void renderCloud(const OrganizedCloud& cloud, const RenderOptions& o, const std:
   std::lock_guard<std::mutex> lock(detail::renderMutex());
   const detail::ThirdPartyLeakScope mesa_leaks;
   auto window = detail::makeOffscreenWindow(o.width, o.height);
-  vtkNew<vtkRenderer> renderer;
-  double bg[3];
-  detail::setColour(bg, kBackground);
-  renderer->SetBackground(bg);
-  window->AddRenderer(renderer);
+  const auto renderer = detail::addRenderer(window);
   vtkNew<vtkActor> actor;
   actor->SetMapper(mapper);
   actor->GetProperty()->SetPointSize(o.point_size);

@@ -46,6 +46,15 @@ vtkSmartPointer<vtkRenderWindow> makeOffscreenWindow(int width, int height) {
   return window;
 }
 
+vtkSmartPointer<vtkRenderer> addRenderer(vtkRenderWindow* window) {
+  auto renderer = vtkSmartPointer<vtkRenderer>::New();
+  double bg[3];
+  setColour(bg, kBackground);
+  renderer->SetBackground(bg);
+  window->AddRenderer(renderer);
+  return renderer;
+}
+
 void writeWindowPng(vtkRenderWindow* window, const std::string& png_path) {
   window->Render();
   vtkNew<vtkWindowToImageFilter> grab;

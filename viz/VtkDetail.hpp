@@ -46,6 +46,9 @@ void checkImageSize(int width, int height, const std::string& what);
 /// colours), with the warning display of VTK turned off (libraries do not print).
 vtkSmartPointer<vtkRenderWindow> makeOffscreenWindow(int width, int height);
 
+/// A renderer with the white background (kBackground), added to `window`, which it fills.
+vtkSmartPointer<vtkRenderer> addRenderer(vtkRenderWindow* window);
+
 /// Renders `window` and writes its colour buffer as an RGB PNG to png_path, atomically. Checks
 /// that the captured image has the window's size. IoError if the PNG cannot be written.
 void writeWindowPng(vtkRenderWindow* window, const std::string& png_path);

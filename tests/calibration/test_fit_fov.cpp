@@ -14,16 +14,6 @@ using namespace rangenav::testfit;
 
 namespace {
 
-template <class E, class F>
-void expectThrowWith(F f, const std::string& text) {
-  try {
-    f();
-    ADD_FAILURE() << "no exception, expected one mentioning '" << text << "'";
-  } catch (const E& e) {
-    EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
-  }
-}
-
 std::vector<FovTarget> fewTargets(const ScannerModel& m, const std::vector<std::pair<double, double>>& pixels) {
   std::vector<FovTarget> out;
   for (const auto& px : pixels) {

@@ -41,30 +41,6 @@ struct Stat {
   std::vector<double> sigma;  // predicted standard error [unit]
 };
 
-/// Plane images for the refinement (as in test_fit_refine.cpp).
-std::vector<PlaneObservation> planesForRefinement(const ScannerParams& truth, const Noise& noise, std::mt19937& rng) {
-  const ScannerModel m(truth);
-  std::vector<Plane> planes;
-  for (double z : planeDistances()) planes.push_back(perpendicularPlane(z));
-  for (int k = 0; k < 4; ++k) {
-    const double t = deg2rad(25.0) * (k % 2 ? 1 : -1);
-    Plane p;
-    p.normal = k < 2 ? Eigen::Vector3d(std::sin(t), 0, std::cos(t)) : Eigen::Vector3d(0, std::sin(t), std::cos(t));
-    p.d = 3.0 + 0.5 * k;
-    planes.push_back(p);
-  }
-  std::normal_distribution<double> g(0.0, 1.0);
-  std::vector<PlaneObservation> out;
-  for (std::size_t i = 0; i < planes.size(); ++i) {
-    PlaneObservation o;
-    o.name = "plane" + std::to_string(i);
-    o.image = planeImage(m, planes[i], noise, rng, {}, 0, 24);
-    o.distance_m = planes[i].d / planes[i].normal.z() + noise.survey_m * g(rng);
-    out.push_back(std::move(o));
-  }
-  return out;
-}
-
 /// Display scale and unit of a parameter for the table.
 std::pair<double, const char*> display(const std::string& name) {
   if (name == "r0") return {1.0, "units"};
@@ -101,7 +77,7 @@ TEST(MonteCarlo, EstimatesAreUnbiasedAndSigmasMatchTheSpread) {
     add("closed V0", a.params.v_offset - truth.v_offset, a.fov.v_offset_sigma);
 
     std::mt19937 rng(seed + 100000u);
-    const std::vector<PlaneObservation> planes = planesForRefinement(truth, Noise{}, rng);
+    const std::vector<PlaneObservation> planes = refinementPlanes(truth, Noise{}, rng);
     const RefineResult r = refineCalibration(d.targets, planes, a.params);  // sigmas = the noise above
     ASSERT_TRUE(r.converged) << "trial " << t << ": " << r.status;
     for (const RefinedParameter& p : r.parameters)

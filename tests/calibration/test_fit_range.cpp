@@ -14,17 +14,6 @@ using namespace rangenav::testfit;
 
 namespace {
 
-/// Expects `f` to throw E with a message containing `text`.
-template <class E, class F>
-void expectThrowWith(F f, const std::string& text) {
-  try {
-    f();
-    ADD_FAILURE() << "no exception, expected one mentioning '" << text << "'";
-  } catch (const E& e) {
-    EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
-  }
-}
-
 /// Independent ordinary least squares y = a + b x from the textbook sums.
 struct Ols {
   double a, b, sa, sb;

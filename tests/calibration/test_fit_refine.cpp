@@ -14,30 +14,6 @@ using namespace rangenav::testfit;
 
 namespace {
 
-/// Plane images for the refinement: one perpendicular plane per calibration distance and four
-/// planes tilted by 25 deg about the x and y axes, sampled on a 24 px grid.
-std::vector<PlaneObservation> refinementPlanes(const ScannerParams& truth, const Noise& noise, std::mt19937& rng) {
-  const ScannerModel m(truth);
-  std::vector<Plane> planes;
-  for (double z : planeDistances()) planes.push_back(perpendicularPlane(z));
-  for (int k = 0; k < 4; ++k) {
-    const double t = deg2rad(25.0) * (k % 2 ? 1 : -1);
-    Plane p;
-    p.normal = k < 2 ? Eigen::Vector3d(std::sin(t), 0, std::cos(t)) : Eigen::Vector3d(0, std::sin(t), std::cos(t));
-    p.d = 3.0 + 0.5 * k;
-    planes.push_back(p);
-  }
-  std::vector<PlaneObservation> out;
-  for (std::size_t i = 0; i < planes.size(); ++i) {
-    PlaneObservation o;
-    o.name = "plane" + std::to_string(i);
-    o.image = planeImage(m, planes[i], noise, rng, {}, 0, 24);
-    o.distance_m = planes[i].d / planes[i].normal.z() + (noise.survey_m > 0 ? noise.survey_m * std::normal_distribution<double>()(rng) : 0.0);
-    out.push_back(std::move(o));
-  }
-  return out;
-}
-
 const RefinedParameter& param(const RefineResult& r, RefineParam p) {
   for (const auto& q : r.parameters)
     if (q.which == p) return q;

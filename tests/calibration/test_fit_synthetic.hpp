@@ -5,7 +5,10 @@
 /// with R from intersecting each pixel's ray with the plane plus Gaussian range noise) and
 /// surveyed calibration targets.
 #include <Eigen/Core>
+#include <gtest/gtest.h>
+
 #include <cmath>
+#include <string>
 #include <random>
 #include <utility>
 #include <vector>
@@ -162,6 +165,43 @@ inline Dataset makeDataset(const ScannerParams& truth, const ScannerParams& star
   }
   d.targets = makeTargets(m, noise, rng);
   return d;
+}
+
+/// Plane images for the refinement: one perpendicular plane per calibration distance and four
+/// planes tilted by 25 deg about the x and y axes, sampled on a 24 px grid; each measured
+/// distance carries the survey noise.
+inline std::vector<PlaneObservation> refinementPlanes(const ScannerParams& truth, const Noise& noise, std::mt19937& rng) {
+  const ScannerModel m(truth);
+  std::vector<Plane> planes;
+  for (double z : planeDistances()) planes.push_back(perpendicularPlane(z));
+  for (int k = 0; k < 4; ++k) {
+    const double t = deg2rad(25.0) * (k % 2 ? 1 : -1);
+    Plane p;
+    p.normal = k < 2 ? Eigen::Vector3d(std::sin(t), 0, std::cos(t)) : Eigen::Vector3d(0, std::sin(t), std::cos(t));
+    p.d = 3.0 + 0.5 * k;
+    planes.push_back(p);
+  }
+  std::normal_distribution<double> g(0.0, 1.0);
+  std::vector<PlaneObservation> out;
+  for (std::size_t i = 0; i < planes.size(); ++i) {
+    PlaneObservation o;
+    o.name = "plane" + std::to_string(i);
+    o.image = planeImage(m, planes[i], noise, rng, {}, 0, 24);
+    o.distance_m = planes[i].d / planes[i].normal.z() + noise.survey_m * g(rng);
+    out.push_back(std::move(o));
+  }
+  return out;
+}
+
+/// Expects `f` to throw E with a message containing `text`.
+template <class E, class F>
+void expectThrowWith(F f, const std::string& text) {
+  try {
+    f();
+    ADD_FAILURE() << "no exception, expected one mentioning '" << text << "'";
+  } catch (const E& e) {
+    EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace rangenav::testfit

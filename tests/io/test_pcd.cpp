@@ -19,11 +19,7 @@
 namespace rangenav {
 namespace {
 
-using test::expectError;
-using test::expectSameImage;
-using test::readBytes;
-using test::testDir;
-using test::writeBytes;
+using namespace test;  // tests/io/IoTestUtil.hpp
 
 const SampleType kAllTypes[] = {SampleType::U8,  SampleType::I8,  SampleType::U16, SampleType::I16,
                                 SampleType::U32, SampleType::I32, SampleType::F32, SampleType::F64};

@@ -16,11 +16,7 @@
 namespace rangenav {
 namespace {
 
-using test::expectError;
-using test::expectSameImage;
-using test::readBytes;
-using test::testDir;
-using test::writeBytes;
+using namespace test;  // tests/io/IoTestUtil.hpp
 
 /// Seeded image: ranges in [1, max_range], about 1 in 5 pixels invalid (stored as 0).
 RangeImage randomImage(int rows, int cols, int max_range, bool with_intensity, unsigned seed) {
