@@ -39,12 +39,6 @@ public:
   OrganizedCloud convert(const RangeImage& image, ConvertKernel kernel = ConvertKernel::Auto) const;
 
 private:
-  struct ColumnFactors {
-    float dx, dy, dz;  ///< direction factors [1]
-    float pz;          ///< dz(alpha) [m]
-    float px;          ///< h2*tan(alpha) [m]
-    float pxt;         ///< dz(alpha)*tan(alpha) [m]
-  };
   struct RowFactors {
     float dx, dy, dz;  ///< direction factors [1]
     float t;           ///< tan(theta + beta/2) for the mirror model, 0 otherwise [1]

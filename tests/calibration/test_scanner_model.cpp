@@ -189,7 +189,7 @@ TEST(ConversionTable, EveryKernelMatchesDirectEvaluationIncludingTheTail) {
       OrganizedCloud ref;
       convertDirect(m, img, ref);
       const ConversionTable lut(m);
-      for (const ConvertKernel k : {ConvertKernel::Scalar, ConvertKernel::Sse2, ConvertKernel::Avx2}) {
+      for (const ConvertKernel k : {ConvertKernel::Scalar, ConvertKernel::Sse2, ConvertKernel::Avx2, ConvertKernel::Auto}) {
         if (!convertKernelSupported(k)) {
           EXPECT_THROW(lut.convert(img, k), InputError);
           continue;
@@ -212,7 +212,7 @@ TEST(ConversionTable, EveryKernelMatchesDirectEvaluationIncludingTheTail) {
       }
     }
   }
-  EXPECT_GE(kernels_run, 12 * 2);  // scalar and SSE2 are always there on x86-64
+  EXPECT_GE(kernels_run, 12 * 3);  // scalar, SSE2 and Auto are always there on x86-64
 }
 
 TEST(ConversionTable, RejectsWrongImageSize) {
