@@ -19,6 +19,7 @@ constexpr int kMaxBlindCells = 200;
 struct Workspace {
   std::vector<std::uint8_t> occ, unk, fr, empty_row;
   std::vector<std::int32_t> d2occ, d2unk, g;
+  std::vector<std::int16_t> g16, row16;  // clamped transform: column distances, one padded row
   std::vector<std::uint16_t> geo;      // 4-connected path length from the frontier through Empty cells
   std::vector<std::int32_t> geo_src, queue;  // the frontier cell each path starts from; BFS queue
   std::vector<int> v;
@@ -118,6 +119,74 @@ void distanceTransform(Workspace& ws, const std::vector<std::uint8_t>& feature, 
   }
 }
 
+/// Largest clamp for which the windowed transform below is used (cost 2G per cell); above it the
+/// exact envelope transform (linear, but branchy) is faster.
+constexpr int kMaxWindowedClamp = 48;
+
+/// Squared Euclidean distance transform clamped to G^2: d2[i] = min(exact d2, G^2), for
+/// 1 <= G <= kMaxWindowedClamp. Column pass: the distance to the nearest feature in the column,
+/// clamped to G (two sweeps). Row pass: d2(q) = min over |k| < G of k^2 + min(g(q + k), G)^2.
+/// Exact below G^2: the nearest feature p* of a cell with d2 < G^2 has |q - p*| < G and
+/// g(p*) < G, so its term is in the window and unclamped, and every other term is either an
+/// exact value (>= d2) or at least G^2; at or above G^2 every term is >= G^2. Plain int16 loops
+/// that the compiler vectorises (values <= 2 G^2 < 32768).
+void clampedDistanceTransform(Workspace& ws, const std::vector<std::uint8_t>& feature, int w, int h, int G,
+                              std::vector<std::int32_t>& d2) {
+  const std::size_t n = static_cast<std::size_t>(w) * h;
+  std::vector<std::int16_t>& g = ws.g16;
+  g.resize(n);
+  const std::int16_t gmax = static_cast<std::int16_t>(G);
+  {
+    const std::uint8_t* f = feature.data();
+    std::int16_t* g0 = g.data();
+    for (int c = 0; c < w; ++c) g0[c] = f[c] ? std::int16_t{0} : gmax;
+    for (int r = 1; r < h; ++r) {
+      const std::uint8_t* fr = f + static_cast<std::size_t>(r) * w;
+      const std::int16_t* up = g0 + static_cast<std::size_t>(r - 1) * w;
+      std::int16_t* cur = g0 + static_cast<std::size_t>(r) * w;
+      for (int c = 0; c < w; ++c) {
+        const std::int16_t u = static_cast<std::int16_t>(std::min<int>(up[c] + 1, G));
+        cur[c] = fr[c] ? std::int16_t{0} : u;
+      }
+    }
+    for (int r = h - 2; r >= 0; --r) {
+      const std::int16_t* below = g0 + static_cast<std::size_t>(r + 1) * w;
+      std::int16_t* cur = g0 + static_cast<std::size_t>(r) * w;
+      for (int c = 0; c < w; ++c) cur[c] = static_cast<std::int16_t>(std::min<int>(cur[c], below[c] + 1));
+    }
+  }
+  d2.resize(n);
+  const int pad = G - 1;
+  std::vector<std::int16_t>& buf = ws.row16;
+  buf.assign(static_cast<std::size_t>(w + 2 * pad) * 2, static_cast<std::int16_t>(G * G));
+  std::int16_t* sq = buf.data() + pad;                                   // sq[-pad .. w + pad)
+  std::int16_t* out = buf.data() + static_cast<std::size_t>(w + 2 * pad);  // out[0 .. w)
+  for (int r = 0; r < h; ++r) {
+    const std::int16_t* gr = g.data() + static_cast<std::size_t>(r) * w;
+    for (int c = 0; c < w; ++c) sq[c] = static_cast<std::int16_t>(gr[c] * gr[c]);
+    for (int c = 0; c < w; ++c) out[c] = sq[c];
+    for (int k = 1; k < G; ++k) {
+      const std::int16_t kk = static_cast<std::int16_t>(k * k);
+      const std::int16_t* lo = sq - k;
+      const std::int16_t* hi = sq + k;
+      for (int c = 0; c < w; ++c) {
+        const std::int16_t m = static_cast<std::int16_t>(std::min(lo[c], hi[c]) + kk);
+        out[c] = std::min(out[c], m);
+      }
+    }
+    std::int32_t* dr = d2.data() + static_cast<std::size_t>(r) * w;
+    for (int c = 0; c < w; ++c) dr[c] = out[c];
+  }
+}
+
+/// d2 = min(exact squared distance, G^2) at least, exact below G^2: the windowed transform when
+/// G is small, else the exact one (which is exact everywhere, kInf without features).
+void boundedDistanceTransform(Workspace& ws, const std::vector<std::uint8_t>& feature, int w, int h, int G,
+                              std::vector<std::int32_t>& d2) {
+  if (G >= 1 && G <= kMaxWindowedClamp) clampedDistanceTransform(ws, feature, w, h, G, d2);
+  else distanceTransform(ws, feature, w, h, d2);
+}
+
 /// Builds (or keeps) the line table for radius R [cells] and the grid stride.
 void buildLineTable(Workspace& ws, int R, double blind2, int stride) {
   if (ws.table_radius == R && ws.table_stride == stride && ws.table_blind2 == blind2) return;
@@ -169,6 +238,8 @@ struct Radii {
   double cap;    ///< clearance cap [cells]
   int blind;     ///< ceil(R_blind) [cells]
   int margin;    ///< window margin [cells]
+  int clamp_occ; ///< distances to Occupied are needed exactly below clamp_occ^2 (>= cap, rho) [cells]
+  int clamp_unk; ///< distances to Unknown are needed exactly below clamp_unk^2 (>= rho) [cells]
 };
 
 Radii radiiOf(const CSpaceConfig& c, double res) {
@@ -179,6 +250,9 @@ Radii radiiOf(const CSpaceConfig& c, double res) {
   r.cap = c.clearance_cap_m / res;
   r.blind = static_cast<int>(std::ceil(blind));
   r.margin = std::max({r.blind + 1, static_cast<int>(std::ceil(rho)), static_cast<int>(std::ceil(r.cap))}) + 1;
+  // +1: margin against rounding; any clamp >= the needed radius gives the same classification.
+  r.clamp_unk = static_cast<int>(std::ceil(rho)) + 1;
+  r.clamp_occ = std::max(static_cast<int>(std::ceil(r.cap)), r.clamp_unk);
   return r;
 }
 
@@ -249,8 +323,10 @@ void classifyWindow(const Grid2D& grid, CSpace& cs, const CellBox& area) {
     rows3[1] = rows3[2];
     rows3[2] = t;
   }
-  distanceTransform(ws, ws.occ, ww, wh, ws.d2occ);
-  distanceTransform(ws, ws.unk, ww, wh, ws.d2unk);
+  // The consumers below only need d2occ exactly below max(cap, rho)^2 (clearance, plannable) and
+  // d2unk exactly below rho^2 (overlap): clamped transforms give identical results.
+  boundedDistanceTransform(ws, ws.occ, ww, wh, rad.clamp_occ, ws.d2occ);
+  boundedDistanceTransform(ws, ws.unk, ww, wh, rad.clamp_unk, ws.d2unk);
   const std::vector<std::int32_t>& d2occ = ws.d2occ;
   const std::vector<std::int32_t>& d2unk = ws.d2unk;
 
