@@ -44,22 +44,42 @@ struct Offsets {
       : straight{1, -1, s, -s}, diag{1 + s, 1 - s, -1 + s, -1 - s}, side_a{1, 1, -1, -1}, side_b{s, -s, s, -s} {}
 };
 
+/// The allowed moves out of every padded cell as a byte: bit k (k < 4) the straight move
+/// off.straight[k], bit 4 + k the diagonal move off.diag[k] with both side cells passable (no
+/// corner cutting). Zero for impassable cells and the border. Moves are symmetric (a diagonal and
+/// its reverse share the side cells), so the same mask serves the wavefront from the goal.
+void buildMoveMasks(const NavigationFunction& nf, std::vector<std::uint8_t>& masks) {
+  const std::size_t np = nf.passable.size();
+  const std::ptrdiff_t s = nf.stride;
+  masks.assign(np, 0);
+  const std::uint8_t* p = nf.passable.data();
+  std::uint8_t* m = masks.data();
+  // Rows 1 .. height: every neighbour index is inside the padded array.
+  const std::size_t lo = static_cast<std::size_t>(s), hi = np - static_cast<std::size_t>(s);
+  for (std::size_t i = lo; i < hi; ++i) {
+    const unsigned e = p[i + 1], wv = p[i - 1], n = p[i + s], so = p[i - s];
+    const unsigned ne = p[i + 1 + s] & e & n, se = p[i + 1 - s] & e & so;
+    const unsigned nw = p[i - 1 + s] & wv & n, sw = p[i - 1 - s] & wv & so;
+    const unsigned bits = e | wv << 1 | n << 2 | so << 3 | ne << 4 | se << 5 | nw << 6 | sw << 7;
+    m[i] = static_cast<std::uint8_t>(p[i] ? bits : 0u);
+  }
+}
+
 /// Plain NF1 with octile costs: two monotone FIFO queues (straight, diagonal) of key << 32 | node
-/// words. Blocked cells carry potential 0 during the sweep, so "improves" alone rejects them;
-/// they are set back to kUnreached at the end.
-void wavefrontUniform(NavigationFunction& nf, std::size_t goal) {
+/// words; popping the smaller head is Dijkstra in linear time. Only allowed moves (the masks) are
+/// relaxed, so impassable cells keep kUnreached.
+void wavefrontUniform(NavigationFunction& nf, const std::uint8_t* masks, std::size_t goal) {
   using P = NavigationFunction::Potential;
   const Offsets off(nf.stride);
   P* pot = nf.potential.data();
-  const std::uint8_t* pass = nf.passable.data();
   const std::size_t np = nf.potential.size();
-  for (std::size_t i = 0; i < np; ++i) pot[i] = pass[i] ? NavigationFunction::kUnreached : 0;
   thread_local std::vector<std::uint64_t> qs_mem, qd_mem;  // kept: repeated planning reuses the pages
   if (qs_mem.size() < np / 2 + 64) qs_mem.resize(np / 2 + 64);
   if (qd_mem.size() < np / 2 + 64) qd_mem.resize(np / 2 + 64);
   std::uint64_t* qs = qs_mem.data();
   std::uint64_t* qd = qd_mem.data();
   std::size_t sh = 0, st = 0, dh = 0, dt = 0;
+  constexpr std::uint64_t kEmptyHead = UINT64_MAX;  // sentinel: an exhausted queue never wins
   pot[goal] = 0;
   qs[st++] = goal;
   while (sh < st || dh < dt) {
@@ -71,44 +91,47 @@ void wavefrontUniform(NavigationFunction& nf, std::size_t goal) {
       qd_mem.resize(qd_mem.size() * 2);
       qd = qd_mem.data();
     }
-    // Keys are in the high bits: the smaller word is the smaller key.
-    std::uint64_t e;
-    if (dh == dt || (sh < st && qs[sh] <= qd[dh])) e = qs[sh++];
-    else e = qd[dh++];
+    // Keys are in the high bits: the smaller word is the smaller key (ties: straight first).
+    const std::uint64_t hs = sh < st ? qs[sh] : kEmptyHead, hd = dh < dt ? qd[dh] : kEmptyHead;
+    const bool take_s = hs <= hd;
+    const std::uint64_t e = take_s ? hs : hd;
+    sh += take_s;
+    dh += !take_s;
     const P key = static_cast<P>(e >> 32);
     const std::size_t b = static_cast<std::uint32_t>(e);
     if (key != pot[b]) continue;  // stale
+    const unsigned mk = masks[b];
     const P ns = key + static_cast<P>(kUnits), nd = key + static_cast<P>(kDiagUnits);
     for (int k = 0; k < 4; ++k) {
       const std::size_t a = b + off.straight[k];
-      if (ns < pot[a]) {
+      if (((mk >> k) & 1u) && ns < pot[a]) {
         pot[a] = ns;
         qs[st++] = (static_cast<std::uint64_t>(ns) << 32) | a;
       }
     }
     for (int k = 0; k < 4; ++k) {
       const std::size_t a = b + off.diag[k];
-      // No corner cutting: both side cells of the diagonal move must be passable.
-      if (nd < pot[a] && pass[b + off.side_a[k]] && pass[b + off.side_b[k]]) {
+      if (((mk >> (4 + k)) & 1u) && nd < pot[a]) {
         pot[a] = nd;
         qd[dt++] = (static_cast<std::uint64_t>(nd) << 32) | a;
       }
     }
   }
-  for (std::size_t i = 0; i < np; ++i)
-    if (!pass[i]) pot[i] = NavigationFunction::kUnreached;
 }
 
 /// Weighted wavefront: a bucket queue with buckets as wide as the cheapest step (1000 units,
 /// every factor is >= 1; Dinitz's rule). Relaxing a node of bucket k gives keys in bucket k + 1
 /// or later, so every node of bucket k is final when the bucket is reached and the order inside
 /// a bucket does not matter: exact, and one ring slot per 1000 units instead of per unit.
-void wavefrontWeighted(NavigationFunction& nf, std::size_t goal, std::uint32_t max_cost) {
+/// Keys are compared in 64 bits, so a key that does not fit 32 bits (>= kUnreached) never
+/// improves a potential: such cells stay unreached.
+void wavefrontWeighted(NavigationFunction& nf, const std::uint8_t* masks, std::size_t goal, std::uint32_t max_cost) {
   using P = NavigationFunction::Potential;
   constexpr std::uint64_t kWidth = static_cast<std::uint64_t>(kUnits);
   const Offsets off(nf.stride);
   P* pot = nf.potential.data();
-  const std::uint8_t* pass = nf.passable.data();
+  const std::uint32_t* step_cost = nf.step_cost.data();
+  const std::uint32_t* diag_cost = nf.diag_cost.data();
   std::size_t nb = 2;
   while (nb < max_cost / kWidth + 2) nb <<= 1;
   const std::uint64_t mask = nb - 1;
@@ -120,29 +143,33 @@ void wavefrontWeighted(NavigationFunction& nf, std::size_t goal, std::uint32_t m
   std::size_t pending = 1;
   for (std::uint64_t k = 0; pending > 0; ++k) {
     auto& bucket = buckets[static_cast<std::size_t>(k & mask)];
-    while (!bucket.empty()) {
-      const std::uint64_t e = bucket.back();
-      bucket.pop_back();
-      --pending;
+    // Every entry of this bucket is final or stale; entries pushed meanwhile go to later buckets.
+    pending -= bucket.size();
+    for (const std::uint64_t e : bucket) {
       const std::uint64_t key = e >> 32;
       const std::size_t b = static_cast<std::uint32_t>(e);
       if (pot[b] != key) continue;  // stale
-      const std::uint64_t into_straight = nf.step_cost[b], into_diag = nf.diag_cost[b];
-      for (int j = 0; j < 8; ++j) {
-        const bool diag = j >= 4;
-        const std::size_t a = b + (diag ? off.diag[j - 4] : off.straight[j]);
-        if (!pass[a]) continue;
-        if (diag && (!pass[b + off.side_a[j - 4]] || !pass[b + off.side_b[j - 4]])) continue;
-        const std::uint64_t nd = key + (diag ? into_diag : into_straight);
-        if (nd < pot[a]) {
-          if (nd >= NavigationFunction::kUnreached)
-            throw Error("wavefront: potential overflows 32 bits (weights too large for this map)");
+      const unsigned mk = masks[b];
+      const std::uint64_t ns = key + step_cost[b], nd = key + diag_cost[b];
+      const std::uint64_t ks = (ns / kWidth) & mask, kd = (nd / kWidth) & mask;
+      for (int j = 0; j < 4; ++j) {
+        const std::size_t a = b + off.straight[j];
+        if (((mk >> j) & 1u) && ns < pot[a]) {
+          pot[a] = static_cast<P>(ns);
+          buckets[static_cast<std::size_t>(ks)].push_back((ns << 32) | a);
+          ++pending;
+        }
+      }
+      for (int j = 0; j < 4; ++j) {
+        const std::size_t a = b + off.diag[j];
+        if (((mk >> (4 + j)) & 1u) && nd < pot[a]) {
           pot[a] = static_cast<P>(nd);
-          buckets[static_cast<std::size_t>((nd / kWidth) & mask)].push_back((nd << 32) | a);
+          buckets[static_cast<std::size_t>(kd)].push_back((nd << 32) | a);
           ++pending;
         }
       }
     }
+    bucket.clear();
   }
 }
 
@@ -203,18 +230,19 @@ void computeNavigationFunction(const CSpace& cs, Eigen::Vector2i goal, const Wav
   }
   const std::size_t gi = nf.paddedIndex(goal.x(), goal.y());
   const bool keys_fit = static_cast<double>(np) * kDiagUnits < 4.0e9;
-  if (!nf.passable[gi] || !uniform || !keys_fit)  // the uniform sweep initialises the potentials itself
-    std::fill(nf.potential.begin(), nf.potential.end(), NavigationFunction::kUnreached);
+  std::fill(nf.potential.begin(), nf.potential.end(), NavigationFunction::kUnreached);
   if (!nf.passable[gi]) return;
   // The FIFO keys hold 32 bits: a potential is at most (cells - 1) diagonal steps (keys_fit).
+  thread_local std::vector<std::uint8_t> masks;
+  buildMoveMasks(nf, masks);
   if (uniform && keys_fit) {
-    wavefrontUniform(nf, gi);
+    wavefrontUniform(nf, masks.data(), gi);
   } else {
     if (uniform) {  // a huge grid: the bucket queue with the uniform costs
       nf.step_cost.assign(np, static_cast<std::uint32_t>(kUnits));
       nf.diag_cost.assign(np, static_cast<std::uint32_t>(kDiagUnits));
     }
-    wavefrontWeighted(nf, gi, max_cost);
+    wavefrontWeighted(nf, masks.data(), gi, max_cost);
   }
 }
 
