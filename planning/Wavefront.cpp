@@ -56,12 +56,13 @@ void buildMoveMasks(const NavigationFunction& nf, std::vector<std::uint8_t>& mas
   std::uint8_t* m = masks.data();
   // Rows 1 .. height: every neighbour index is inside the padded array.
   const std::size_t lo = static_cast<std::size_t>(s), hi = np - static_cast<std::size_t>(s);
-  for (std::size_t i = lo; i < hi; ++i) {
-    const unsigned e = p[i + 1], wv = p[i - 1], n = p[i + s], so = p[i - s];
-    const unsigned ne = p[i + 1 + s] & e & n, se = p[i + 1 - s] & e & so;
-    const unsigned nw = p[i - 1 + s] & wv & n, sw = p[i - 1 - s] & wv & so;
-    const unsigned bits = e | wv << 1 | n << 2 | so << 3 | ne << 4 | se << 5 | nw << 6 | sw << 7;
-    m[i] = static_cast<std::uint8_t>(p[i] ? bits : 0u);
+  using U8 = std::uint8_t;
+  for (std::size_t i = lo; i < hi; ++i) {  // uint8 throughout: vectorises
+    const U8 e = p[i + 1], wv = p[i - 1], n = p[i + s], so = p[i - s];
+    const U8 ne = static_cast<U8>(p[i + 1 + s] & e & n), se = static_cast<U8>(p[i + 1 - s] & e & so);
+    const U8 nw = static_cast<U8>(p[i - 1 + s] & wv & n), sw = static_cast<U8>(p[i - 1 - s] & wv & so);
+    const U8 bits = static_cast<U8>(e | wv << 1 | n << 2 | so << 3 | ne << 4 | se << 5 | nw << 6 | sw << 7);
+    m[i] = static_cast<U8>(bits & static_cast<U8>(-p[i]));  // p is 0 or 1
   }
 }
 
