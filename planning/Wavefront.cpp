@@ -20,6 +20,13 @@ void checkCell(const CSpace& cs, Eigen::Vector2i c, const char* what) {
                      ") is outside the " + std::to_string(cs.width) + " x " + std::to_string(cs.height) + " grid");
 }
 
+/// std::round (half away from zero) for 1 <= x < 2^53, inline: x - trunc(x) is exact there
+/// (Sterbenz), so the comparison with 1/2 decides exactly as std::round does.
+inline double roundAtLeastOne(double x) {
+  const double t = static_cast<double>(static_cast<std::int64_t>(x));
+  return x - t >= 0.5 ? t + 1.0 : t;
+}
+
 // Neighbour offsets (dx, dy); the first four are straight.
 constexpr int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
 constexpr int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
@@ -215,18 +222,30 @@ void computeNavigationFunction(const CSpace& cs, Eigen::Vector2i goal, const Wav
   if (!uniform) {
     nf.step_cost.assign(np, static_cast<std::uint32_t>(kUnits));
     nf.diag_cost.assign(np, static_cast<std::uint32_t>(kDiagUnits));
+    // Neighbouring cells often share clearance and class (open space at the cap): reuse the last
+    // costs then. Same arithmetic as before, so the same integers.
+    float last_clearance = -1.0f;
+    bool last_vs = false;
+    std::uint32_t last_sc = 0, last_dc = 0;
     for (int row = 0; row < h; ++row)
       for (int c = 0; c < w; ++c) {
         const std::size_t i = cs.index(c, row), pi = nf.paddedIndex(c, row);
-        double factor = 1.0;
-        if (cfg.clearance_weight > 0.0)
-          factor += cfg.clearance_weight * std::max(0.0, 1.0 - cs.clearance_m[i] / cfg.preferred_clearance_m);
-        if (cs.classes[i] != ConfigClass::VisionSafe) factor += cfg.vision_weight;
-        const double sc = std::round(kUnits * factor), dc = std::round(kUnits * std::sqrt(2.0) * factor);
-        if (factor > 100.0) throw ConfigError("wavefront: 1 + clearance_weight + vision_weight must be <= 100");
-        nf.step_cost[pi] = static_cast<std::uint32_t>(sc);
-        nf.diag_cost[pi] = static_cast<std::uint32_t>(dc);
-        max_cost = std::max(max_cost, nf.diag_cost[pi]);
+        const float clr = cs.clearance_m[i];
+        const bool vs = cs.classes[i] == ConfigClass::VisionSafe;
+        if (clr != last_clearance || vs != last_vs) {
+          double factor = 1.0;
+          if (cfg.clearance_weight > 0.0)
+            factor += cfg.clearance_weight * std::max(0.0, 1.0 - clr / cfg.preferred_clearance_m);
+          if (!vs) factor += cfg.vision_weight;
+          if (factor > 100.0) throw ConfigError("wavefront: 1 + clearance_weight + vision_weight must be <= 100");
+          last_sc = static_cast<std::uint32_t>(roundAtLeastOne(kUnits * factor));
+          last_dc = static_cast<std::uint32_t>(roundAtLeastOne(kUnits * std::sqrt(2.0) * factor));
+          last_clearance = clr;
+          last_vs = vs;
+        }
+        nf.step_cost[pi] = last_sc;
+        nf.diag_cost[pi] = last_dc;
+        max_cost = std::max(max_cost, last_dc);
       }
   }
   const std::size_t gi = nf.paddedIndex(goal.x(), goal.y());
