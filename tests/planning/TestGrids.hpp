@@ -51,6 +51,36 @@ inline Grid2D randomGrid(std::mt19937& rng, int w, int h, double p_occ, double p
   return g;
 }
 
+/// Office-like grid (as in the planning benchmark, scaled down): rooms of `room` cells with
+/// one-cell walls and a door in every wall, random boxes, and known only within `view_r` cells of
+/// a few random viewpoints (the rest Unknown): long frontiers, occluders near them, doors.
+inline Grid2D officeLikeGrid(std::mt19937& rng, int w, int h, int room, int view_r, double res = 1.0) {
+  Grid2D truth(w, h, res, Cell::Empty);
+  const int door_lo = room / 3, door_hi = room / 3 + std::max(2, room / 4);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const bool wall_x = x % room == 0, wall_y = y % room == 0;
+      const bool door_x = wall_x && y % room >= door_lo && y % room < door_hi;
+      const bool door_y = wall_y && x % room >= door_lo && x % room < door_hi;
+      if ((wall_x && !door_x) || (wall_y && !door_y)) truth.at(x, y) = Cell::Occupied;
+    }
+  std::uniform_int_distribution<int> ux(0, w - 1), uy(0, h - 1), ul(1, std::max(2, room / 4));
+  for (int k = 0; k < w * h / 150; ++k) {
+    const int x0 = ux(rng), y0 = uy(rng), bw = ul(rng), bh = ul(rng);
+    for (int y = y0; y < std::min(h, y0 + bh); ++y)
+      for (int x = x0; x < std::min(w, x0 + bw); ++x) truth.at(x, y) = Cell::Occupied;
+  }
+  Grid2D g = truth;
+  std::fill(g.cells.begin(), g.cells.end(), Cell::Unknown);
+  for (int v = 0; v < 4; ++v) {
+    const int cx = ux(rng), cy = uy(rng);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x)
+        if ((x - cx) * (x - cx) + (y - cy) * (y - cy) <= view_r * view_r) g.at(x, y) = truth.at(x, y);
+  }
+  return g;
+}
+
 /// Does the closed square of cell (x, y) touch the segment between the centres of a and b?
 /// Exact: coordinates doubled so that centres are odd integers.
 inline bool squareTouchesSegment(Eigen::Vector2i a, Eigen::Vector2i b, int x, int y) {

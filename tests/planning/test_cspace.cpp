@@ -165,6 +165,62 @@ TEST(CSpace, ClassificationMatchesBruteForceVisibility) {
   EXPECT_GT(hidden_within_blind, 20);
 }
 
+// The optimised classification (clamped windowed or envelope distance transforms, frontier
+// search, pruned line tests) against a straightforward reference on office-like maps at a larger
+// scale than the all-pairs brute force above: distances by scanning the disc of the cap, and
+// every Unknown cell within R_blind tested with the independent square/segment rule. Both
+// transform paths are exercised (cap below and above the windowed limit).
+TEST(CSpace, OptimisedClassificationEqualsStraightforwardReferenceOnOfficeMaps) {
+  std::mt19937 rng(515);
+  int counts[4] = {0, 0, 0, 0};
+  for (int trial = 0; trial < 6; ++trial) {
+    const int w = 56 + 4 * trial, h = 52 + 2 * trial;
+    const Grid2D g = rangenav::test::officeLikeGrid(rng, w, h, 14 + trial % 3, 18 + trial, 0.05);
+    CSpaceConfig cfg;
+    cfg.robot_radius_m = 0.05 * (1.5 + 0.5 * (trial % 3));         // 1.5 .. 2.5 cells
+    cfg.blind_radius_m = 0.05 * (7.0 + 0.5 * trial);               // 7 .. 9.5 cells
+    cfg.clearance_cap_m = 0.05 * (trial % 2 ? 60.0 : 5.0 + trial);  // envelope / windowed transform
+    const CSpace cs = classifyCSpace(g, cfg);
+    const double res = 0.05, rho = cfg.robot_radius_m / res, blind = cfg.blind_radius_m / res;
+    const double cap = cfg.clearance_cap_m / res;
+    const double rho2 = rho * rho - 1e-9, blind2 = blind * blind + 1e-9;
+    const int reach = static_cast<int>(std::ceil(std::max({cap, rho, blind}))) + 1;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        double d_occ2 = 1e18, d_unk2 = 1e18;
+        bool sees = false;
+        for (int v = std::max(0, y - reach); v <= std::min(h - 1, y + reach); ++v)
+          for (int u = std::max(0, x - reach); u <= std::min(w - 1, x + reach); ++u) {
+            const double d2 = double(u - x) * (u - x) + double(v - y) * (v - y);
+            if (g.at(u, v) == Cell::Occupied) d_occ2 = std::min(d_occ2, d2);
+            if (g.at(u, v) == Cell::Unknown) {
+              d_unk2 = std::min(d_unk2, d2);
+              if (!sees && d2 <= blind2 && bruteVisible(g, {x, y}, {u, v})) sees = true;
+            }
+          }
+        const Cell c = g.at(x, y);
+        const bool plannable = c != Cell::Occupied && d_occ2 >= rho2;
+        const bool overlap = c == Cell::Unknown || d_unk2 < rho2;
+        ConfigClass k = ConfigClass::VisionSafe;
+        if (c == Cell::Unknown) k = ConfigClass::Unknown;
+        else if (!plannable || overlap) k = ConfigClass::Collision;
+        else if (sees) k = ConfigClass::PhysicalSafe;
+        const std::size_t i = g.index(x, y);
+        // Clearance: the same float expression as the library documents (cells x resolution).
+        const float clr = d_occ2 >= cap * cap ? static_cast<float>(cap) * static_cast<float>(res)
+                                              : static_cast<float>(std::sqrt(d_occ2)) * static_cast<float>(res);
+        ASSERT_EQ(cs.classes[i], k) << "trial " << trial << " cell " << x << "," << y << ": " << toString(cs.classes[i])
+                                    << " vs reference " << toString(k);
+        ASSERT_EQ(cs.clearance_m[i], clr) << "trial " << trial << " cell " << x << "," << y;
+        ASSERT_EQ(cs.plannable[i], plannable) << "trial " << trial << " cell " << x << "," << y;
+        ASSERT_EQ(cs.overlaps_unknown[i], overlap) << "trial " << trial << " cell " << x << "," << y;
+        ++counts[static_cast<int>(k)];
+      }
+  }
+  // Every class must occur often enough for the comparison to mean something.
+  for (int k = 0; k < 4; ++k) EXPECT_GT(counts[k], 300) << toString(static_cast<ConfigClass>(k));
+}
+
 // Fig. 5 drawn by hand (1 m cells, robot radius 1.5 m: the disc covers the 3 x 3 block around
 // its centre; R_blind 4 m). An unknown pocket sits on top of a wall.
 TEST(CSpace, HandMadeCasesOfFigure5) {

@@ -211,11 +211,15 @@ namespace {
 
 /// Independent integer Dijkstra (binary heap) with each step cost rounded as documented in
 /// Wavefront.hpp: round(1000 f) straight, round(1000 sqrt(2) f) diagonal, f the factor of the
-/// cell entered. Returns potentials in units (-1: unreachable).
+/// cell entered; over the followable cells only when allow_unknown is false. Returns potentials
+/// in units (-1: unreachable).
 std::vector<long long> integerDijkstra(const CSpace& cs, Eigen::Vector2i goal, const WavefrontConfig& wc) {
   const int w = cs.width, h = cs.height;
   auto idx = [w](int x, int y) { return static_cast<std::size_t>(y) * w + x; };
-  auto ok = [&](int x, int y) { return x >= 0 && y >= 0 && x < w && y < h && cs.plannable[idx(x, y)]; };
+  auto ok = [&](int x, int y) {
+    return x >= 0 && y >= 0 && x < w && y < h && cs.plannable[idx(x, y)] &&
+           (wc.allow_unknown || !cs.overlaps_unknown[idx(x, y)]);
+  };
   auto factor = [&](int x, int y) {
     const std::size_t i = idx(x, y);
     double f = 1.0;
@@ -283,6 +287,50 @@ TEST(Wavefront, WeightedPotentialsEqualIntegerDijkstraExactly) {
         }
       }
   }
+}
+
+// The optimised wavefronts (move masks, two FIFOs, Dinitz buckets) against the integer Dijkstra
+// reference on office-like maps large enough for long wavefronts through doors and many wraps
+// of the bucket ring, with and without the weights and with unknown space forbidden.
+TEST(Wavefront, OptimisedNf1EqualsIntegerDijkstraOnOfficeMaps) {
+  std::mt19937 rng(808);
+  std::uniform_real_distribution<double> uw(0.0, 4.0);
+  long long reached = 0;
+  for (int trial = 0; trial < 6; ++trial) {
+    const Grid2D g = rangenav::test::officeLikeGrid(rng, 120 + 8 * trial, 96, 16, 60, 0.05);
+    CSpaceConfig cfg;
+    cfg.robot_radius_m = 0.05 * (1.0 + trial % 2);
+    cfg.blind_radius_m = 0.4;
+    cfg.clearance_cap_m = 0.5;
+    const CSpace cs = classifyCSpace(g, cfg);
+    WavefrontConfig wc;
+    if (trial % 3 != 0) {
+      wc.clearance_weight = uw(rng);
+      wc.preferred_clearance_m = 0.35;
+      wc.vision_weight = trial % 3 == 2 ? uw(rng) : 0.0;
+    }
+    wc.allow_unknown = trial != 4;
+    Eigen::Vector2i goal(-1, -1);
+    for (int i = static_cast<int>(cs.plannable.size()) / 2; i < static_cast<int>(cs.plannable.size()); ++i)
+      if (cs.plannable[static_cast<std::size_t>(i)] && (wc.allow_unknown || !cs.overlaps_unknown[static_cast<std::size_t>(i)])) {
+        goal = Eigen::Vector2i(i % cs.width, i / cs.width);
+        break;
+      }
+    ASSERT_GE(goal.x(), 0);
+    const NavigationFunction nf = computeNavigationFunction(cs, goal, wc);
+    const std::vector<long long> ref = integerDijkstra(cs, goal, wc);
+    for (int y = 0; y < cs.height; ++y)
+      for (int x = 0; x < cs.width; ++x) {
+        const long long r = ref[cs.index(x, y)];
+        if (r < 0) {
+          ASSERT_FALSE(nf.reached(x, y)) << "trial " << trial << " cell " << x << "," << y;
+        } else {
+          ASSERT_EQ(static_cast<long long>(nf.potentialAt(x, y)), r) << "trial " << trial << " cell " << x << "," << y;
+          ++reached;
+        }
+      }
+  }
+  EXPECT_GT(reached, 20000);
 }
 
 TEST(Wavefront, ReusedNavigationFunctionEqualsAFreshOne) {
