@@ -132,7 +132,8 @@ void wavefrontUniform(NavigationFunction& nf, const std::uint8_t* masks, std::si
 /// or later, so every node of bucket k is final when the bucket is reached and the order inside
 /// a bucket does not matter: exact, and one ring slot per 1000 units instead of per unit.
 /// Keys are compared in 64 bits, so a key that does not fit 32 bits (>= kUnreached) never
-/// improves a potential: such cells stay unreached.
+/// improves a potential. If that happened, a plannable cell next to a reached one is left
+/// unreached: checked at the end, and an Error then, rather than a function that lies.
 void wavefrontWeighted(NavigationFunction& nf, const std::uint8_t* masks, std::size_t goal, std::uint32_t max_cost) {
   using P = NavigationFunction::Potential;
   constexpr std::uint64_t kWidth = static_cast<std::uint64_t>(kUnits);
@@ -149,6 +150,7 @@ void wavefrontWeighted(NavigationFunction& nf, const std::uint8_t* masks, std::s
   pot[goal] = 0;
   buckets[0].push_back(goal);
   std::size_t pending = 1;
+  bool near_limit = false;  // some candidate key did not fit 32 bits
   for (std::uint64_t k = 0; pending > 0; ++k) {
     auto& bucket = buckets[static_cast<std::size_t>(k & mask)];
     // Every entry of this bucket is final or stale; entries pushed meanwhile go to later buckets.
@@ -160,6 +162,7 @@ void wavefrontWeighted(NavigationFunction& nf, const std::uint8_t* masks, std::s
       const unsigned mk = masks[b];
       const std::uint64_t ns = key + step_cost[b], nd = key + diag_cost[b];
       const std::uint64_t ks = (ns / kWidth) & mask, kd = (nd / kWidth) & mask;
+      near_limit |= nd >= NavigationFunction::kUnreached;
       for (int j = 0; j < 4; ++j) {
         const std::size_t a = b + off.straight[j];
         if (((mk >> j) & 1u) && ns < pot[a]) {
@@ -178,6 +181,17 @@ void wavefrontWeighted(NavigationFunction& nf, const std::uint8_t* masks, std::s
       }
     }
     bucket.clear();
+  }
+  if (!near_limit) return;
+  const std::size_t np = nf.potential.size();
+  for (std::size_t b = 0; b < np; ++b) {
+    if (pot[b] == NavigationFunction::kUnreached) continue;
+    for (int j = 0; j < 4; ++j)
+      if ((((masks[b] >> j) & 1u) && pot[b + off.straight[j]] == NavigationFunction::kUnreached) ||
+          (((masks[b] >> (4 + j)) & 1u) && pot[b + off.diag[j]] == NavigationFunction::kUnreached))
+        throw Error("wavefront: a weighted potential exceeds 32 bits (about " +
+                    std::to_string(NavigationFunction::kUnreached / kUnits) +
+                    " straight steps of cost 1): lower clearance_weight or vision_weight, or use coarser cells");
   }
 }
 

@@ -393,3 +393,37 @@ TEST(Wavefront, BadArgumentsAreRejected) {
   const CSpace cs2 = classifyCSpace(g, CSpaceConfig{0.05, 0.2, 0.3});
   EXPECT_FALSE(planWavefront(cs2, {0, 0}, {3, 3}).reachable);
 }
+
+// Potentials are 32-bit: a weighted wavefront whose potentials would not fit throws instead of
+// silently leaving the far cells unreached; one that just fits reaches every cell.
+TEST(Wavefront, WeightedPotentialBeyond32BitsThrows) {
+  WavefrontConfig wc;
+  wc.vision_weight = 99.0;  // the corridors are unknown, so not vision safe: 100000 units a step
+  // A serpentine: 1-cell corridors on even rows, walls on odd rows with the gap at alternate ends;
+  // the path is about width x corridors steps.
+  auto serpentine = [](int corridors) {
+    const int w = 1000, h = 2 * corridors - 1;
+    Grid2D g(w, h, 0.1, Cell::Unknown);
+    for (int r = 1; r < h; r += 2)
+      for (int c = 0; c < w; ++c)
+        if (c != ((r / 2) % 2 == 0 ? w - 1 : 0)) g.at(c, r) = Cell::Occupied;
+    return classifyCSpace(g, CSpaceConfig{0.05, 0.2, 0.3});
+  };
+  const CSpace fits = serpentine(40);  // about 40 000 steps: 4.0e9 units
+  const NavigationFunction nf = computeNavigationFunction(fits, {0, 0}, wc);
+  std::size_t plannable = 0, reached = 0;
+  for (int r = 0; r < fits.height; ++r)
+    for (int c = 0; c < fits.width; ++c) {
+      plannable += fits.plannable[fits.index(c, r)] != 0;
+      reached += nf.reached(c, r);
+    }
+  EXPECT_EQ(reached, plannable);
+  EXPECT_GT(nf.potentialAt(fits.width - 1, fits.height - 1), 3'900'000'000u);
+  const CSpace too_long = serpentine(45);  // about 45 000 steps: 4.5e9 > 2^32
+  try {
+    computeNavigationFunction(too_long, {0, 0}, wc);
+    ADD_FAILURE() << "expected an Error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("32 bits"), std::string::npos) << e.what();
+  }
+}
