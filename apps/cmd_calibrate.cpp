@@ -165,6 +165,7 @@ void addRange(CLI::App& parent) {
       for (const std::string& n : s.names) names.push_back(n);
     RangeCalibrationOptions ro;
     ro.window = m.window_px;
+    ro.fit.distance_sigma_m = m.plane_distance_sigma_m;
     std::string report;
     ScannerParams result;
     std::map<std::string, double> sig;

@@ -16,7 +16,7 @@
 ///     pixel_sigma_px: 0.1               # optional, refine: target pixel sigma [px]
 ///     survey_sigma_m: 0.001             # optional, refine: survey sigma per axis [m]
 ///     range_sigma_m: 0.002              # optional, refine: range noise sigma [m]
-///     plane_distance_sigma_m: 0.001     # optional, refine: sigma of a measured z_m [m]
+///     plane_distance_sigma_m: 0.001     # optional, range and refine: sigma of a measured z_m [m]
 ///     samples_per_plane: 300            # optional, refine: pixels used per plane image
 ///     hold: [h1, theta]                 # optional, refine: parameters held at the model's values
 ///     range_report: range.json          # optional, refine: the `calibrate range --report` of these

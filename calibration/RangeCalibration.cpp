@@ -24,6 +24,26 @@ double medianOf(std::vector<double> v) {
   return 0.5 * (lo + hi);
 }
 
+/// The median of raw ranges, resolved below one range unit when they are integers: a plain median
+/// of integer data is an integer, and its rounding error (up to half a unit) repeats from image
+/// to image and distance to distance, so it biases the line fit and escapes its standard errors.
+/// With ties at the median value m, the grouped-data median m - 1/2 + (n/2 - below) / at_m puts
+/// the median inside m's unit interval by how the samples fall around it; the sensor's own noise
+/// dithers the rounding, so this is close to unbiased. Without ties, or for non-integer data, it
+/// is the plain median (the formula then gives m itself).
+double windowMedian(std::vector<double> v) {
+  const double m = medianOf(v);
+  if (m != std::floor(m)) return m;  // between two different middle values: nothing tied at m
+  std::size_t below = 0, at = 0;
+  for (const double x : v) {
+    if (x != std::floor(x)) return m;  // not integer data
+    below += x < m;
+    at += x == m;
+  }
+  if (at < 2) return m;
+  return m - 0.5 + (0.5 * static_cast<double>(v.size()) - static_cast<double>(below)) / static_cast<double>(at);
+}
+
 std::string num(double x) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.6g", x);
@@ -60,7 +80,7 @@ double centreMedian(const RangeImage& image, double row, double col, int window,
                           std::to_string(window) + "x" + std::to_string(window) + " window at (row " +
                           std::to_string(r0) + ", col " + std::to_string(c0) + "), expected at least " +
                           std::to_string(need));
-  return medianOf(std::move(values));
+  return windowMedian(std::move(values));
 }
 
 double mostConsistentMedian(std::vector<double> medians) {
@@ -125,7 +145,9 @@ RangeFitResult fitRange(const std::vector<RangeSample>& samples, const RangeFitO
   }
   // Rousseeuw's rule: robust scale with the small-sample correction, inliers within cutoff * scale.
   res.lmeds_scale_units = 1.4826 * (1.0 + 5.0 / static_cast<double>(n - 2)) * std::sqrt(best);
-  const double band = options.lmeds_cutoff * std::max(res.lmeds_scale_units, options.min_scale_units);
+  // best_b is range units per metre, so distance_sigma_m * best_b is that noise in range units.
+  const double floor_units = std::hypot(options.min_scale_units, options.distance_sigma_m * best_b);
+  const double band = options.lmeds_cutoff * std::max(res.lmeds_scale_units, floor_units);
   std::vector<std::size_t> in;
   for (std::size_t k = 0; k < n; ++k) {
     RangeTableRow& row = res.table[k];

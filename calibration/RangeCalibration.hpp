@@ -2,7 +2,8 @@
 /// \file RangeCalibration.hpp
 /// Standoff r0 and range unit delta from images of a plane at measured distances (paper §2.3.1,
 /// paper-notes §4), in three layers:
-///   (a) centreMedian: the median of the valid raw ranges of a window (7x7) around a pixel;
+///   (a) centreMedian: the median of the valid raw ranges of a window (7x7) around a pixel,
+///       interpolated within the tied value when the ranges are integers (see centreMedian);
 ///   (b) mostConsistentMedian: one value per distance from that distance's image medians. Our
 ///       reading of the paper's "most consistent median over the four images" is the MEDIAN OF THE
 ///       MEDIANS (for an even count, the mean of the two middle ones): it is the value that agrees
@@ -23,6 +24,12 @@ namespace rangenav {
 
 /// Median of the valid raw ranges in the window x window block centred on the nearest integer
 /// pixel to (row, col) [range units]. Pixels of the block outside the image count as missing.
+/// Integer ranges tied at the median value m give the grouped-data (interpolated) median
+/// m - 1/2 + (n/2 - count below m) / (count at m), in [m - 1/2, m + 1/2]: the plain median of
+/// integer data is an integer, and that rounding repeats across images and distances (with evenly
+/// spaced distances it forms a ramp that tilts the line fit by more than its standard errors).
+/// The scanner's noise dithers the rounding, so the interpolated median is nearly unbiased.
+/// Without ties, or for non-integer ranges, it is the plain median.
 /// min_valid = 0 means "more than half of the block". Throws InputError when the centre is outside
 /// the image or window is not a positive odd number, DegenerateError when fewer than min_valid
 /// pixels are valid; messages begin with `where` (name the file).
@@ -44,6 +51,11 @@ struct RangeFitOptions {
   /// Floor on the robust scale [range units]: raw ranges are whole units, so residuals cannot be
   /// judged finer than the rounding error's standard deviation 1/sqrt(12) ~ 0.29 unit.
   double min_scale_units = 0.3;
+  /// Standard deviation of a measured distance z_m [m] (0 = unknown). It raises the floor to
+  /// hypot(min_scale_units, distance_sigma_m / delta): with a dozen distances the LMedS scale,
+  /// taken from the best-fitting half, is often well below the noise every distance carries, and
+  /// a band that tight rejects good distances.
+  double distance_sigma_m = 0.0;
 };
 
 /// One row of the range-vs-distance table: one distance.

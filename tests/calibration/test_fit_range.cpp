@@ -62,6 +62,42 @@ TEST(CentreMedian, MedianOfValidWindowPixelsAroundNearestPixel) {
   expectThrowWith<InputError>([&] { centreMedian(img, 5, 5, 4); }, "odd");
 }
 
+// Integer ranges: the interpolated median inside the tied value, and what it buys: with the
+// sensor noise as dither it is nearly unbiased where the plain median keeps the rounding error.
+TEST(CentreMedian, IntegerRangesGiveTheInterpolatedMedianAndDitherRemovesTheRoundingBias) {
+  RangeImage img(7, 7);
+  std::fill(img.valid.begin(), img.valid.end(), 1);
+  // 20 pixels at 5, 29 at 6: plain median 6, interpolated 6 - 1/2 + (24.5 - 20) / 29.
+  for (std::size_t i = 0; i < img.size(); ++i) img.range[i] = i < 20 ? 5.0 : 6.0;
+  EXPECT_NEAR(centreMedian(img, 3, 3), 5.5 + 4.5 / 29.0, 1e-12);
+  // All equal: the value itself (the interpolation stays inside [m - 1/2, m + 1/2] and is m here).
+  std::fill(img.range.begin(), img.range.end(), 9.0);
+  EXPECT_DOUBLE_EQ(centreMedian(img, 3, 3), 9.0);
+  // Non-integer ranges are never interpolated.
+  for (std::size_t i = 0; i < img.size(); ++i) img.range[i] = i < 20 ? 5.25 : 6.25;
+  EXPECT_DOUBLE_EQ(centreMedian(img, 3, 3), 6.25);
+  // Dithered rounding: true range x + k/10, Gaussian noise of 0.8 units, rounded to integers.
+  std::mt19937 rng(17);
+  std::normal_distribution<double> noise(0.0, 0.8);
+  for (int k = 0; k < 10; ++k) {
+    const double x = 1000.0 + 0.1 * k;
+    double sum_interp = 0.0, sum_plain = 0.0;
+    const int trials = 400;
+    for (int t = 0; t < trials; ++t) {
+      std::vector<double> v(49);
+      for (std::size_t i = 0; i < img.size(); ++i) v[i] = img.range[i] = std::round(x + noise(rng));
+      sum_interp += centreMedian(img, 3, 3) - x;
+      std::nth_element(v.begin(), v.begin() + 24, v.end());
+      sum_plain += v[24] - x;
+    }
+    // Standard error of the mean of 400 medians of 49 samples: about 1.25 * 0.8 / 7 / 20 = 0.007.
+    EXPECT_LT(std::fabs(sum_interp / trials), 0.04) << "x = " << x;
+    if (k == 3) {
+      EXPECT_LT(sum_plain / trials, -0.2) << "the plain median keeps round(x) - x = -0.3";
+    }
+  }
+}
+
 TEST(MostConsistentMedian, IsTheMedianOfTheMedians) {
   EXPECT_DOUBLE_EQ(mostConsistentMedian({1500.0, 1501.0, 1502.0, 2400.0}), 1501.5);  // one wild image
   EXPECT_DOUBLE_EQ(mostConsistentMedian({7.0, 3.0, 5.0}), 5.0);
