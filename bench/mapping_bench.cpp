@@ -39,18 +39,25 @@ VoxelGridConfig roomGrid(double res) {
   return c;
 }
 
+/// range(0): resolution [cm]; range(1): ScanInsertOptions::threads (1 = one core, 0 = oneTBB's
+/// default); range(2): 1 = AVX-512 walk where the CPU has it, 0 = scalar walk.
 void BM_VoxelInsert(benchmark::State& state) {
   const Scene& s = scene();
   const double res = static_cast<double>(state.range(0)) / 100.0;
+  ScanInsertOptions opts;
+  opts.threads = static_cast<std::size_t>(state.range(1));
+  detail::setVoxelWalkSimd(state.range(2) != 0);
   VoxelGrid grid(roomGrid(res));
   ScanInsertResult r;
   for (auto _ : state) {
     state.PauseTiming();
     grid.clear();
     state.ResumeTiming();
-    r = grid.insertScan(s.cloud, s.origin);
+    r = grid.insertScan(s.cloud, s.origin, opts);
     benchmark::DoNotOptimize(r);
   }
+  detail::setVoxelWalkSimd(true);
+  state.counters["simd"] = detail::voxelWalkSimd() && state.range(2) != 0 ? 1 : 0;
   state.counters["rays"] = static_cast<double>(s.cloud.size());
   state.counters["voxel_visits"] = static_cast<double>(r.voxels_traversed);
   state.counters["rays_per_s"] = benchmark::Counter(static_cast<double>(s.cloud.size()),
@@ -76,5 +83,14 @@ void BM_OctomapInsert(benchmark::State& state) {
 
 }  // namespace
 
-BENCHMARK(BM_VoxelInsert)->Arg(5)->Arg(10)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_OctomapInsert)->Arg(5)->Arg(10)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_VoxelInsert)
+    ->ArgNames({"cm", "threads", "simd"})
+    ->Args({5, 1, 1})
+    ->Args({10, 1, 1})
+    ->Args({5, 1, 0})
+    ->Args({10, 1, 0})
+    ->Args({5, 0, 1})
+    ->Args({10, 0, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_OctomapInsert)->Arg(5)->Arg(10)->Unit(benchmark::kMillisecond)->UseRealTime();

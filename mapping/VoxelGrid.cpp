@@ -1,6 +1,17 @@
 #include "mapping/VoxelGrid.hpp"
 
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <atomic>
+#include <cstring>
 #include <string>
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#include <immintrin.h>
+#endif
 
 #include "core/Error.hpp"
 
@@ -12,7 +23,402 @@ std::string key(const char* where, const char* name) { return std::string(where)
 
 bool finite(const CloudPoint& p) { return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z); }
 
+constexpr std::size_t kChunk = 2048;  ///< beams per work item
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+std::atomic<bool> g_simd_enabled{true};
+
+bool cpuHasAvx512() {
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+  static const bool has = __builtin_cpu_supports("avx512f");
+  return has;
+#else
+  return false;
+#endif
+}
+
+/// The beams of one chunk in grid units (voxel (i,j,k) is the unit cube at (i,j,k)), one array
+/// per coordinate.
+struct Segments {
+  std::vector<double> c[6];  ///< x0, y0, z0 (beam start), x1, y1, z1 (beam end)
+  std::size_t n = 0;
+  void reset(std::size_t cap) {
+    n = 0;
+    if (c[0].size() < cap)
+      for (auto& v : c) v.resize(cap);
+  }
+  void push(const Eigen::Vector3d& q0, const Eigen::Vector3d& q1) {
+    c[0][n] = q0.x(), c[1][n] = q0.y(), c[2][n] = q0.z(), c[3][n] = q1.x(), c[4][n] = q1.y(), c[5][n] = q1.z();
+    ++n;
+  }
+  Eigen::Vector3d q0(std::size_t b) const { return Eigen::Vector3d(c[0][b], c[1][b], c[2][b]); }
+  Eigen::Vector3d q1(std::size_t b) const { return Eigen::Vector3d(c[3][b], c[4][b], c[5][b]); }
+};
+
+/// Prepared walks of one chunk, one array per field, so that 8 lanes load at once.
+struct WalkSoA {
+  std::vector<double> tx, ty, tz, dtx, dty, dtz;
+  std::vector<std::int64_t> idx, ix, iy, iz, nx, ny, nz, rem;
+  std::size_t n = 0;
+  void reset(std::size_t cap) {
+    n = 0;
+    if (tx.size() >= cap) return;
+    for (auto* v : {&tx, &ty, &tz, &dtx, &dty, &dtz}) v->resize(cap);
+    for (auto* v : {&idx, &ix, &iy, &iz, &nx, &ny, &nz, &rem}) v->resize(cap);
+  }
+  void push(const detail::GridWalk& w) {
+    tx[n] = w.tx, ty[n] = w.ty, tz[n] = w.tz, dtx[n] = w.dtx, dty[n] = w.dty, dtz[n] = w.dtz;
+    idx[n] = w.idx, ix[n] = w.ix, iy[n] = w.iy, iz[n] = w.iz;
+    nx[n] = w.nx, ny[n] = w.ny, nz[n] = w.nz, rem[n] = w.remaining;
+    ++n;
+  }
+};
+
+struct Scratch {
+  Segments segs;
+  WalkSoA soa;
+};
+
+/// Counts of one chunk of beams and the box of voxels its walks and hits touched.
+struct ChunkStats {
+  std::size_t skipped_invalid = 0, truncated = 0, outside_box = 0, hits = 0;
+  std::int64_t visits = 0;
+  int lo[3] = {std::numeric_limits<int>::max(), std::numeric_limits<int>::max(), std::numeric_limits<int>::max()};
+  int hi[3] = {-1, -1, -1};
+  void grow(int i, int j, int k) {
+    lo[0] = std::min(lo[0], i), lo[1] = std::min(lo[1], j), lo[2] = std::min(lo[2], k);
+    hi[0] = std::max(hi[0], i), hi[1] = std::max(hi[1], j), hi[2] = std::max(hi[2], k);
+  }
+};
+
+/// Raises a voxel's mark to "passed". Walks of other threads may store the same value at once.
+inline void markPassed(std::uint8_t* marks, std::ptrdiff_t i) {
+  __atomic_store_n(marks + i, std::uint8_t{1}, __ATOMIC_RELAXED);
+}
+
+/// Walks to the end marking every voxel; returns the visits beyond 1 + w.remaining (edge and
+/// corner crossings can visit more or fewer voxels than they take steps).
+inline std::int64_t walkScalar(detail::GridWalk w, std::uint8_t* marks) {
+  std::int64_t extra = 0;
+  markPassed(marks, w.idx);
+  while (w.remaining > 0) {
+    if (w.tx < w.ty && w.tx < w.tz) w.stepX();
+    else if (w.ty < w.tx && w.ty < w.tz) w.stepY();
+    else if (w.tz < w.tx && w.tz < w.ty) w.stepZ();
+    else {  // a tie: the reference step
+      const int before = w.remaining;
+      std::int64_t v = 0;
+      auto visit = [&](int, int, int, std::size_t i) {
+        ++v;
+        markPassed(marks, static_cast<std::ptrdiff_t>(i));
+      };
+      w.step(visit);
+      extra += v - (before - w.remaining);
+      continue;
+    }
+    markPassed(marks, w.idx);
+  }
+  return extra;
+}
+
+/// Initializes the walk of one segment, counting it and growing the touched box.
+inline bool prepare(const Segments& s, std::size_t b, const Eigen::Vector3i& dims, detail::GridWalk& w,
+                    ChunkStats& st) {
+  if (!w.init(s.q0(b), s.q1(b), dims, nullptr)) {
+    ++st.outside_box;
+    return false;
+  }
+  st.visits += 1 + w.remaining;
+  st.grow(w.i, w.j, w.k);
+  st.grow(w.i + w.sx * w.nx, w.j + w.sy * w.ny, w.k + w.sz * w.nz);
+  return true;
+}
+
+void walkChunkScalar(Scratch& sc, const Eigen::Vector3i& dims, std::uint8_t* marks, ChunkStats& st) {
+  for (std::size_t b = 0; b < sc.segs.n; ++b) {
+    detail::GridWalk w;
+    if (prepare(sc.segs, b, dims, w, st)) st.visits += walkScalar(w, marks);
+  }
+}
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define RANGENAV_VOXEL_AVX512 1
+// GCC 12 reports its own _mm512_undefined_* placeholders inside the intrinsics as uninitialized
+// (GCC bug 105593); nothing here reads an undefined lane.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+
+/// The 14 fields of 8 lanes in memory, for the rare lanes that need the scalar tie step.
+struct LaneDump {
+  alignas(64) double tx[8], ty[8], tz[8], dtx[8], dty[8], dtz[8];
+  alignas(64) std::int64_t idx[8], ix[8], iy[8], iz[8], nx[8], ny[8], nz[8], rem[8];
+};
+
+/// Marks the voxels of all 8 lanes. Lanes not walking hold the index of a voxel they already
+/// marked (or the spare slot), so all 8 are stored every step.
+__attribute__((target("avx512f"), always_inline)) inline void markLanes(std::uint8_t* marks, __m512i idx) {
+  alignas(64) std::int64_t lane[8];
+  _mm512_store_si512(reinterpret_cast<__m512i*>(lane), idx);
+  for (int l = 0; l < 8; ++l) markPassed(marks, lane[l]);
+}
+
+/// Loads the next walks of the chunk into the lanes of `free` (as many as are left); returns
+/// the lanes loaded.
+__attribute__((target("avx512f"), always_inline)) inline __mmask8 refillLanes(
+    const WalkSoA& s, std::size_t& next, __mmask8 free, __m512d& tx, __m512d& ty, __m512d& tz, __m512d& dtx,
+    __m512d& dty, __m512d& dtz, __m512i& idx, __m512i& ix, __m512i& iy, __m512i& iz, __m512i& nx, __m512i& ny,
+    __m512i& nz, __m512i& rem) {
+  const std::size_t avail = s.n - next;
+  while (static_cast<std::size_t>(__builtin_popcount(free)) > avail) free = static_cast<__mmask8>(free & (free - 1));
+  if (!free) return 0;
+  tx = _mm512_mask_expandloadu_pd(tx, free, s.tx.data() + next);
+  ty = _mm512_mask_expandloadu_pd(ty, free, s.ty.data() + next);
+  tz = _mm512_mask_expandloadu_pd(tz, free, s.tz.data() + next);
+  dtx = _mm512_mask_expandloadu_pd(dtx, free, s.dtx.data() + next);
+  dty = _mm512_mask_expandloadu_pd(dty, free, s.dty.data() + next);
+  dtz = _mm512_mask_expandloadu_pd(dtz, free, s.dtz.data() + next);
+  idx = _mm512_mask_expandloadu_epi64(idx, free, s.idx.data() + next);
+  ix = _mm512_mask_expandloadu_epi64(ix, free, s.ix.data() + next);
+  iy = _mm512_mask_expandloadu_epi64(iy, free, s.iy.data() + next);
+  iz = _mm512_mask_expandloadu_epi64(iz, free, s.iz.data() + next);
+  nx = _mm512_mask_expandloadu_epi64(nx, free, s.nx.data() + next);
+  ny = _mm512_mask_expandloadu_epi64(ny, free, s.ny.data() + next);
+  nz = _mm512_mask_expandloadu_epi64(nz, free, s.nz.data() + next);
+  rem = _mm512_mask_expandloadu_epi64(rem, free, s.rem.data() + next);
+  next += static_cast<std::size_t>(__builtin_popcount(free));
+  return free;
+}
+
+/// clamp(int(floor(q)), 0, hi) per lane, as GridWalk::init computes start and end voxels.
+__attribute__((target("avx512f"), always_inline)) inline __m512i floorClamp(__m512d q, __m512i hi) {
+  const __m512i f =
+      _mm512_cvtepi32_epi64(_mm512_cvttpd_epi32(_mm512_roundscale_pd(q, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC)));
+  return _mm512_min_epi64(_mm512_max_epi64(f, _mm512_setzero_si512()), hi);
+}
+
+/// GridWalk::init of segments b .. b+7 in AVX-512 lanes, the same double operations in the same
+/// order; appends the walks of the segments that touch the box to `out` and counts them in `st`.
+__attribute__((target("avx512f"))) void prepareLanes(const Segments& s, std::size_t b, const Eigen::Vector3i& dims,
+                                                    WalkSoA& out, ChunkStats& st) {
+  const __m512d zero = _mm512_setzero_pd(), one = _mm512_set1_pd(1.0), inf = _mm512_set1_pd(kInf);
+  __m512d q0[3], q1[3], d[3];
+  __mmask8 ok = 0xFF;
+  for (int a = 0; a < 3; ++a) {
+    q0[a] = _mm512_loadu_pd(s.c[a].data() + b);
+    q1[a] = _mm512_loadu_pd(s.c[a + 3].data() + b);
+    // finite: x - x == 0 fails for inf and NaN
+    ok &= _mm512_cmp_pd_mask(_mm512_sub_pd(q0[a], q0[a]), zero, _CMP_EQ_OQ);
+    ok &= _mm512_cmp_pd_mask(_mm512_sub_pd(q1[a], q1[a]), zero, _CMP_EQ_OQ);
+    d[a] = _mm512_sub_pd(q1[a], q0[a]);
+  }
+  __m512d t0 = zero, t1 = one;
+  __mmask8 flat[3];
+  for (int a = 0; a < 3; ++a) {
+    const __m512d na = _mm512_set1_pd(static_cast<double>(dims[a]));
+    flat[a] = _mm512_cmp_pd_mask(d[a], zero, _CMP_EQ_OQ);
+    // a flat axis must start inside [0, n)
+    const __mmask8 out_flat = static_cast<__mmask8>(
+        flat[a] & (_mm512_cmp_pd_mask(q0[a], zero, _CMP_LT_OQ) | _mm512_cmp_pd_mask(q0[a], na, _CMP_GE_OQ)));
+    ok = static_cast<__mmask8>(ok & ~out_flat);
+    const __mmask8 slope = static_cast<__mmask8>(~flat[a]);
+    const __m512d ta0 = _mm512_div_pd(_mm512_sub_pd(zero, q0[a]), d[a]);
+    const __m512d tb0 = _mm512_div_pd(_mm512_sub_pd(na, q0[a]), d[a]);
+    const __mmask8 sw = _mm512_cmp_pd_mask(ta0, tb0, _CMP_GT_OQ);
+    const __m512d ta = _mm512_mask_mov_pd(ta0, sw, tb0), tb = _mm512_mask_mov_pd(tb0, sw, ta0);
+    t0 = _mm512_mask_mov_pd(t0, static_cast<__mmask8>(slope & _mm512_cmp_pd_mask(t0, ta, _CMP_LT_OQ)), ta);  // max
+    t1 = _mm512_mask_mov_pd(t1, static_cast<__mmask8>(slope & _mm512_cmp_pd_mask(tb, t1, _CMP_LT_OQ)), tb);  // min
+  }
+  ok = static_cast<__mmask8>(ok & ~_mm512_cmp_pd_mask(t0, t1, _CMP_GT_OQ));
+  st.outside_box += static_cast<std::size_t>(8 - __builtin_popcount(ok));
+  if (!ok) return;
+  const __mmask8 t0z = _mm512_cmp_pd_mask(t0, zero, _CMP_EQ_OQ), t1o = _mm512_cmp_pd_mask(t1, one, _CMP_EQ_OQ);
+  const __m512i izero = _mm512_setzero_si512(), ione = _mm512_set1_epi64(1);
+  __m512i v[3], st_i[3], left[3];
+  __m512d tm[3], td[3];
+  __m512i remaining = izero;
+  for (int a = 0; a < 3; ++a) {
+    const __m512d qs = _mm512_mask_mov_pd(_mm512_add_pd(q0[a], _mm512_mul_pd(t0, d[a])), t0z, q0[a]);
+    const __m512d qe = _mm512_mask_mov_pd(_mm512_add_pd(q0[a], _mm512_mul_pd(t1, d[a])), t1o, q1[a]);
+    const __m512i hi = _mm512_set1_epi64(dims[a] - 1);
+    v[a] = floorClamp(qs, hi);
+    const __m512i e = floorClamp(qe, hi);
+    const __mmask8 up = _mm512_cmp_pd_mask(d[a], zero, _CMP_GT_OQ), down = _mm512_cmp_pd_mask(d[a], zero, _CMP_LT_OQ);
+    st_i[a] = _mm512_mask_mov_epi64(_mm512_mask_mov_epi64(izero, up, ione), down, _mm512_set1_epi64(-1));
+    const __m512i l = _mm512_mask_mov_epi64(_mm512_mask_sub_epi64(izero, up, e, v[a]), down, _mm512_sub_epi64(v[a], e));
+    const __mmask8 moves = _mm512_cmpgt_epi64_mask(l, izero);  // also false for flat axes (l = 0)
+    left[a] = _mm512_mask_mov_epi64(izero, moves, l);
+    const __m512d face = _mm512_cvtepi32_pd(_mm512_cvtepi64_epi32(_mm512_mask_add_epi64(v[a], up, v[a], ione)));
+    tm[a] = _mm512_mask_div_pd(inf, moves, _mm512_sub_pd(face, q0[a]), d[a]);
+    td[a] = _mm512_mask_div_pd(inf, moves, one, _mm512_abs_pd(d[a]));
+    remaining = _mm512_add_epi64(remaining, left[a]);
+  }
+  const __m512i stride1 = _mm512_set1_epi64(dims[0]);
+  const __m512i stride2 = _mm512_set1_epi64(static_cast<std::int64_t>(dims[0]) * dims[1]);
+  const __m512i idx = _mm512_add_epi64(v[0], _mm512_add_epi64(_mm512_mul_epi32(v[1], stride1), _mm512_mul_epi32(v[2], stride2)));
+  const __m512i iy = _mm512_mul_epi32(st_i[1], stride1), iz = _mm512_mul_epi32(st_i[2], stride2);
+  const std::size_t n = out.n;
+  _mm512_mask_compressstoreu_pd(out.tx.data() + n, ok, tm[0]);
+  _mm512_mask_compressstoreu_pd(out.ty.data() + n, ok, tm[1]);
+  _mm512_mask_compressstoreu_pd(out.tz.data() + n, ok, tm[2]);
+  _mm512_mask_compressstoreu_pd(out.dtx.data() + n, ok, td[0]);
+  _mm512_mask_compressstoreu_pd(out.dty.data() + n, ok, td[1]);
+  _mm512_mask_compressstoreu_pd(out.dtz.data() + n, ok, td[2]);
+  _mm512_mask_compressstoreu_epi64(out.idx.data() + n, ok, idx);
+  _mm512_mask_compressstoreu_epi64(out.ix.data() + n, ok, st_i[0]);
+  _mm512_mask_compressstoreu_epi64(out.iy.data() + n, ok, iy);
+  _mm512_mask_compressstoreu_epi64(out.iz.data() + n, ok, iz);
+  _mm512_mask_compressstoreu_epi64(out.nx.data() + n, ok, left[0]);
+  _mm512_mask_compressstoreu_epi64(out.ny.data() + n, ok, left[1]);
+  _mm512_mask_compressstoreu_epi64(out.nz.data() + n, ok, left[2]);
+  _mm512_mask_compressstoreu_epi64(out.rem.data() + n, ok, remaining);
+  out.n = n + static_cast<std::size_t>(__builtin_popcount(ok));
+  st.visits += _mm512_mask_reduce_add_epi64(ok, _mm512_add_epi64(remaining, ione));
+  for (int a = 0; a < 3; ++a) {
+    const __m512i end = _mm512_add_epi64(v[a], _mm512_mul_epi32(st_i[a], left[a]));
+    const __m512i mn = _mm512_min_epi64(v[a], end), mx = _mm512_max_epi64(v[a], end);
+    st.lo[a] = std::min(st.lo[a], static_cast<int>(_mm512_mask_reduce_min_epi64(ok, mn)));
+    st.hi[a] = std::max(st.hi[a], static_cast<int>(_mm512_mask_reduce_max_epi64(ok, mx)));
+  }
+}
+
+/// 8 walks side by side in AVX-512 lanes with the arithmetic of GridWalk::step (same double
+/// operations, same comparisons), refilled from the chunk as lanes finish. Ties go to the scalar
+/// step. Returns the visits beyond 1 + remaining of all walks.
+__attribute__((target("avx512f"))) std::int64_t walkLanes(const WalkSoA& s, std::uint8_t* marks,
+                                                          std::int64_t sentinel) {
+  const __m512d inf = _mm512_set1_pd(kInf);
+  const __m512i one = _mm512_set1_epi64(1), zero = _mm512_setzero_si512();
+  __m512d tx = inf, ty = inf, tz = inf, dtx = inf, dty = inf, dtz = inf;
+  __m512i idx = _mm512_set1_epi64(sentinel), ix = zero, iy = zero, iz = zero;
+  __m512i nx = zero, ny = zero, nz = zero, rem = zero;
+  std::size_t next = 0;
+  std::int64_t extra = 0;
+#define RANGENAV_REFILL(free_mask) \
+  refillLanes(s, next, free_mask, tx, ty, tz, dtx, dty, dtz, idx, ix, iy, iz, nx, ny, nz, rem)
+  __mmask8 active = RANGENAV_REFILL(0xFF);
+  markLanes(marks, idx);
+  for (;;) {
+    __mmask8 done = _mm512_mask_cmpeq_epi64_mask(active, rem, zero);
+    while (done) {
+      active = static_cast<__mmask8>(active & ~done);
+      const __mmask8 got = RANGENAV_REFILL(done);
+      if (!got) break;
+      active = static_cast<__mmask8>(active | got);
+      markLanes(marks, idx);  // the first voxel of the new walks
+      done = _mm512_mask_cmpeq_epi64_mask(got, rem, zero);
+    }
+    if (!active) break;
+    const __m512d m = _mm512_min_pd(tx, _mm512_min_pd(ty, tz));
+    __mmask8 kx = _mm512_mask_cmp_pd_mask(active, tx, m, _CMP_EQ_OQ);
+    __mmask8 ky = _mm512_mask_cmp_pd_mask(active, ty, m, _CMP_EQ_OQ);
+    __mmask8 kz = _mm512_mask_cmp_pd_mask(active, tz, m, _CMP_EQ_OQ);
+    const __mmask8 tie = static_cast<__mmask8>((kx & ky) | (kx & kz) | (ky & kz));
+    if (__builtin_expect(tie != 0, 0)) {
+      LaneDump d;
+      _mm512_store_pd(d.tx, tx), _mm512_store_pd(d.ty, ty), _mm512_store_pd(d.tz, tz);
+      _mm512_store_si512(reinterpret_cast<__m512i*>(d.idx), idx);
+      _mm512_store_si512(reinterpret_cast<__m512i*>(d.nx), nx);
+      _mm512_store_si512(reinterpret_cast<__m512i*>(d.ny), ny);
+      _mm512_store_si512(reinterpret_cast<__m512i*>(d.nz), nz);
+      _mm512_store_si512(reinterpret_cast<__m512i*>(d.rem), rem);
+      _mm512_store_pd(d.dtx, dtx), _mm512_store_pd(d.dty, dty), _mm512_store_pd(d.dtz, dtz);
+      _mm512_store_si512(reinterpret_cast<__m512i*>(d.ix), ix);
+      _mm512_store_si512(reinterpret_cast<__m512i*>(d.iy), iy);
+      _mm512_store_si512(reinterpret_cast<__m512i*>(d.iz), iz);
+      for (int l = 0; l < 8; ++l) {
+        if (!((tie >> l) & 1)) continue;
+        detail::GridWalk w;
+        w.tx = d.tx[l], w.ty = d.ty[l], w.tz = d.tz[l], w.dtx = d.dtx[l], w.dty = d.dty[l], w.dtz = d.dtz[l];
+        w.idx = d.idx[l], w.ix = d.ix[l], w.iy = d.iy[l], w.iz = d.iz[l];
+        w.i = w.j = w.k = 0;  // not used by this visitor
+        w.sx = d.ix[l] > 0 ? 1 : (d.ix[l] < 0 ? -1 : 0);
+        w.sy = d.iy[l] > 0 ? 1 : (d.iy[l] < 0 ? -1 : 0);
+        w.sz = d.iz[l] > 0 ? 1 : (d.iz[l] < 0 ? -1 : 0);
+        w.nx = static_cast<int>(d.nx[l]), w.ny = static_cast<int>(d.ny[l]), w.nz = static_cast<int>(d.nz[l]);
+        w.remaining = static_cast<int>(d.rem[l]);
+        const int before = w.remaining;
+        std::int64_t v = 0;
+        auto visit = [&](int, int, int, std::size_t i) {
+          ++v;
+          markPassed(marks, static_cast<std::ptrdiff_t>(i));
+        };
+        w.step(visit);
+        extra += v - (before - w.remaining);
+        d.tx[l] = w.tx, d.ty[l] = w.ty, d.tz[l] = w.tz, d.idx[l] = w.idx;
+        d.nx[l] = w.nx, d.ny[l] = w.ny, d.nz[l] = w.nz, d.rem[l] = w.remaining;
+      }
+      tx = _mm512_load_pd(d.tx), ty = _mm512_load_pd(d.ty), tz = _mm512_load_pd(d.tz);
+      idx = _mm512_load_si512(d.idx), nx = _mm512_load_si512(d.nx), ny = _mm512_load_si512(d.ny);
+      nz = _mm512_load_si512(d.nz), rem = _mm512_load_si512(d.rem);
+      kx = static_cast<__mmask8>(kx & ~tie), ky = static_cast<__mmask8>(ky & ~tie), kz = static_cast<__mmask8>(kz & ~tie);
+    }
+    idx = _mm512_mask_add_epi64(idx, kx, idx, ix);
+    idx = _mm512_mask_add_epi64(idx, ky, idx, iy);
+    idx = _mm512_mask_add_epi64(idx, kz, idx, iz);
+    nx = _mm512_mask_sub_epi64(nx, kx, nx, one);
+    ny = _mm512_mask_sub_epi64(ny, ky, ny, one);
+    nz = _mm512_mask_sub_epi64(nz, kz, nz, one);
+    tx = _mm512_mask_add_pd(tx, kx, tx, dtx);
+    ty = _mm512_mask_add_pd(ty, ky, ty, dty);
+    tz = _mm512_mask_add_pd(tz, kz, tz, dtz);
+    tx = _mm512_mask_mov_pd(tx, _mm512_mask_cmpeq_epi64_mask(kx, nx, zero), inf);
+    ty = _mm512_mask_mov_pd(ty, _mm512_mask_cmpeq_epi64_mask(ky, ny, zero), inf);
+    tz = _mm512_mask_mov_pd(tz, _mm512_mask_cmpeq_epi64_mask(kz, nz, zero), inf);
+    rem = _mm512_mask_sub_epi64(rem, static_cast<__mmask8>(kx | ky | kz), rem, one);
+    markLanes(marks, idx);
+  }
+#undef RANGENAV_REFILL
+  return extra;
+}
+
+__attribute__((target("avx512f"))) void walkChunkAvx512(Scratch& sc, const Eigen::Vector3i& dims,
+                                                        std::uint8_t* marks, std::int64_t sentinel, ChunkStats& st) {
+  sc.soa.reset(sc.segs.n);
+  const std::size_t n8 = sc.segs.n / 8 * 8;
+  for (std::size_t b = 0; b < n8; b += 8) prepareLanes(sc.segs, b, dims, sc.soa, st);
+  for (std::size_t b = n8; b < sc.segs.n; ++b) {
+    detail::GridWalk w;
+    if (prepare(sc.segs, b, dims, w, st)) sc.soa.push(w);
+  }
+  st.visits += walkLanes(sc.soa, marks, sentinel);
+}
+#pragma GCC diagnostic pop
+#endif
+
+void walkChunk(Scratch& sc, const Eigen::Vector3i& dims, std::uint8_t* marks, bool simd, ChunkStats& st) {
+#ifdef RANGENAV_VOXEL_AVX512
+  if (simd) {
+    const std::int64_t sentinel = static_cast<std::int64_t>(dims.x()) * dims.y() * dims.z();  // the spare mark
+    walkChunkAvx512(sc, dims, marks, sentinel, st);
+    return;
+  }
+#endif
+  (void)simd;
+  walkChunkScalar(sc, dims, marks, st);
+}
+
+/// Runs fn(c) for c in [0, chunks): on the calling thread for threads == 1, else in a oneTBB
+/// arena of `threads` workers (0: oneTBB's default).
+template <class Fn>
+void forChunks(std::size_t chunks, std::size_t threads, Fn&& fn) {
+  if (threads == 1 || chunks <= 1) {
+    for (std::size_t c = 0; c < chunks; ++c) fn(c);
+    return;
+  }
+  tbb::task_arena arena(threads == 0 ? tbb::task_arena::automatic : static_cast<int>(threads));
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1), [&](const tbb::blocked_range<std::size_t>& r) {
+      for (std::size_t c = r.begin(); c != r.end(); ++c) fn(c);
+    });
+  });
+}
+
 }  // namespace
+
+namespace detail {
+void setVoxelWalkSimd(bool enabled) { g_simd_enabled.store(enabled); }
+bool voxelWalkSimd() { return g_simd_enabled.load() && cpuHasAvx512(); }
+}  // namespace detail
 
 void validate(const VoxelGridConfig& c, const char* where) {
   if (!(c.resolution_m > 0.0) || !std::isfinite(c.resolution_m))
@@ -47,6 +453,7 @@ VoxelGrid::VoxelGrid(const VoxelGridConfig& cfg) : cfg_(cfg) {
     dims_[a] = std::max(1, static_cast<int>(std::ceil(cfg_.size_m[a] / cfg_.resolution_m - 1e-9)));
   inv_res_ = 1.0 / cfg_.resolution_m;
   voxels_.assign(static_cast<std::size_t>(dims_.x()) * dims_.y() * dims_.z(), Voxel{0.0f, 0});
+  marks_.assign(voxels_.size() + 1, 0);
 }
 
 Eigen::Vector3i VoxelGrid::voxelOf(const Eigen::Vector3d& p) const {
@@ -130,62 +537,112 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
   ScanInsertResult r;
   r.beams = n;
   const std::uint32_t scan = beginScan();
-  const float hit = cfg_.hit_log_odds, miss = cfg_.miss_log_odds;
-  const float lo = cfg_.clamp_min_log_odds, hi = cfg_.clamp_max_log_odds;
   const double max_range = opts.max_range_m;
   const bool limited = std::isfinite(max_range);
+  const std::size_t chunks = (n + kChunk - 1) / kChunk;
+  std::vector<ChunkStats> stats(chunks);
+  std::uint8_t* const marks = marks_.data();
+  const bool simd = detail::voxelWalkSimd();
+  tbb::enumerable_thread_specific<Scratch> scratch;
 
-  // Pass 1: hits. Marking them first lets "occupied wins within a scan" cost nothing in pass 2.
-  for (std::size_t b = 0; b < n; ++b) {
-    Eigen::Vector3d p, o;
-    if (!point_at(b, p) || !origin_at(b, o)) continue;
-    if (limited && (p - o).squaredNorm() > max_range * max_range) continue;
-    const Eigen::Vector3d q = (p - cfg_.origin_m) * inv_res_;
-    if (!(q.x() >= 0.0 && q.y() >= 0.0 && q.z() >= 0.0 && q.x() < dims_.x() && q.y() < dims_.y() && q.z() < dims_.z()))
-      continue;
-    const Eigen::Vector3i v(std::min(static_cast<int>(q.x()), dims_.x() - 1),
-                            std::min(static_cast<int>(q.y()), dims_.y() - 1),
-                            std::min(static_cast<int>(q.z()), dims_.z() - 1));
-    ++r.hits;
-    Voxel& x = voxels_[index(v)];
-    if (x.last_scan != scan) {
-      x.last_scan = scan;
-      x.log_odds = std::min(x.log_odds + hit, hi);
-      ++r.voxels_hit;
-    }
-  }
-
-  // Pass 2: free space from each origin to its hit (the hit voxels are already stamped).
-  Voxel* const vox = voxels_.data();
-  std::size_t traversed = 0, missed = 0;
-  for (std::size_t b = 0; b < n; ++b) {
-    Eigen::Vector3d p, o;
-    if (!point_at(b, p) || !origin_at(b, o)) {
-      ++r.skipped_invalid;
-      continue;
-    }
-    if (limited) {
-      const double len = (p - o).norm();
-      if (len > max_range) {
-        p = o + (p - o) * (max_range / len);
-        ++r.truncated;
+  // Pass 1: free space. Every walk raises the marks of the voxels it passes to 1.
+  forChunks(chunks, opts.threads, [&](std::size_t c) {
+    Scratch& sc = scratch.local();
+    sc.segs.reset(kChunk);
+    ChunkStats& st = stats[c];
+    const std::size_t b1 = std::min(n, (c + 1) * kChunk);
+    for (std::size_t b = c * kChunk; b < b1; ++b) {
+      Eigen::Vector3d p, o;
+      if (!point_at(b, p) || !origin_at(b, o)) {
+        ++st.skipped_invalid;
+        continue;
       }
+      if (limited) {
+        const double len = (p - o).norm();
+        if (len > max_range) {
+          p = o + (p - o) * (max_range / len);
+          ++st.truncated;
+        }
+      }
+      sc.segs.push((o - cfg_.origin_m) * inv_res_, (p - cfg_.origin_m) * inv_res_);
     }
-    const bool touched = traverseGridSegment(
-        (o - cfg_.origin_m) * inv_res_, (p - cfg_.origin_m) * inv_res_, dims_,
-        [&](int, int, int, std::size_t idx) {
-          ++traversed;
-          Voxel& x = vox[idx];
-          if (x.last_scan != scan) {
-            x.last_scan = scan;
-            x.log_odds = std::max(x.log_odds + miss, lo);
-            ++missed;
-          }
-        });
-    if (!touched) ++r.outside_box;
+    walkChunk(sc, dims_, marks, simd, st);
+  });
+
+  // Pass 2: hits raise their voxel's mark to 2 (occupied wins within the scan).
+  const Eigen::Vector3d dims_d = dims_.cast<double>();
+  forChunks(chunks, opts.threads, [&](std::size_t c) {
+    ChunkStats& st = stats[c];
+    const std::size_t b1 = std::min(n, (c + 1) * kChunk);
+    for (std::size_t b = c * kChunk; b < b1; ++b) {
+      Eigen::Vector3d p, o;
+      if (!point_at(b, p) || !origin_at(b, o)) continue;
+      if (limited && (p - o).squaredNorm() > max_range * max_range) continue;
+      const Eigen::Vector3d q = (p - cfg_.origin_m) * inv_res_;
+      if (!(q.x() >= 0.0 && q.y() >= 0.0 && q.z() >= 0.0 && q.x() < dims_d.x() && q.y() < dims_d.y() &&
+            q.z() < dims_d.z()))
+        continue;
+      const Eigen::Vector3i v(std::min(static_cast<int>(q.x()), dims_.x() - 1),
+                              std::min(static_cast<int>(q.y()), dims_.y() - 1),
+                              std::min(static_cast<int>(q.z()), dims_.z() - 1));
+      ++st.hits;
+      st.grow(v.x(), v.y(), v.z());
+      __atomic_store_n(marks + index(v), std::uint8_t{2}, __ATOMIC_RELAXED);
+    }
+  });
+
+  ChunkStats all;
+  std::int64_t visits = 0;
+  for (const ChunkStats& st : stats) {
+    r.skipped_invalid += st.skipped_invalid;
+    r.truncated += st.truncated;
+    r.outside_box += st.outside_box;
+    r.hits += st.hits;
+    visits += st.visits;
+    for (int a = 0; a < 3; ++a) {
+      all.lo[a] = std::min(all.lo[a], st.lo[a]);
+      all.hi[a] = std::max(all.hi[a], st.hi[a]);
+    }
   }
-  r.voxels_traversed = traversed;
-  r.voxels_missed = missed;
+  r.voxels_traversed = static_cast<std::size_t>(visits);
+
+  // Pass 3: one update per marked voxel of the touched box, marks back to 0.
+  if (all.lo[0] <= all.hi[0]) {
+    const float hit = cfg_.hit_log_odds, miss = cfg_.miss_log_odds;
+    const float lo = cfg_.clamp_min_log_odds, hi = cfg_.clamp_max_log_odds;
+    const std::size_t width = static_cast<std::size_t>(all.hi[0] - all.lo[0] + 1);
+    for (int k = all.lo[2]; k <= all.hi[2]; ++k)
+      for (int j = all.lo[1]; j <= all.hi[1]; ++j) {
+        const std::size_t base = index(Eigen::Vector3i(all.lo[0], j, k));
+        std::uint8_t* const m = marks + base;
+        Voxel* const vx = voxels_.data() + base;
+        std::size_t i = 0;
+        while (i < width) {
+          if (i + 8 <= width) {  // skip unmarked runs 8 voxels at a time
+            std::uint64_t word;
+            std::memcpy(&word, m + i, 8);
+            if (word == 0) {
+              i += 8;
+              continue;
+            }
+          }
+          const std::uint8_t mk = m[i];
+          if (mk != 0) {
+            Voxel& x = vx[i];
+            x.last_scan = scan;
+            if (mk & 2) {
+              x.log_odds = std::min(x.log_odds + hit, hi);
+              ++r.voxels_hit;
+            } else {
+              x.log_odds = std::max(x.log_odds + miss, lo);
+              ++r.voxels_missed;
+            }
+            m[i] = 0;
+          }
+          ++i;
+        }
+      }
+  }
   return r;
 }
 

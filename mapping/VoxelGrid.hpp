@@ -21,7 +21,12 @@
 ///   >= occupied_threshold, Empty otherwise.
 /// Exactness: the walk visits every voxel that holds a point of the segment and no other, up to
 /// double rounding for segments passing within ~1e-12 voxel of an edge or corner. Its cost is one
-/// step per voxel per beam; beams are not parallelized (TBB not used).
+/// step per voxel per beam. insertScan walks the beams of a chunk side by side (8 at a time in
+/// AVX-512 lanes where the CPU has it, chosen at run time; the same double arithmetic as
+/// traverseGridSegment, so the same voxels) and, with ScanInsertOptions::threads != 1, chunks in
+/// parallel (oneTBB). Within a scan every walk only raises a per-voxel scan mark (1 = passed,
+/// 2 = hit); one pass over the box the scan touched then applies the updates, so the result does
+/// not depend on the beam order or on the thread count.
 /// Beams whose point or origin is not finite (NaN: no return) are skipped. Beams longer than
 /// max_range_m are carved up to max_range_m (the voxel holding that truncated end included) and
 /// produce no hit. Beams are clipped to the world box: the part inside is carved, and a hit
@@ -52,7 +57,7 @@ struct VoxelGridConfig {
   float clamp_min_log_odds = -2.0f;                         ///< [log-odds] lower clamp (< 0)
   float clamp_max_log_odds = 3.5f;                          ///< [log-odds] upper clamp (> 0)
   float occupied_threshold_log_odds = 0.0f;                 ///< [log-odds] occupied if log-odds >= this
-  std::size_t max_voxels = 300'000'000;                     ///< refuse grids larger than this (8 bytes per voxel)
+  std::size_t max_voxels = 300'000'000;                     ///< refuse grids larger than this (9 bytes per voxel)
 };
 
 /// Throws ConfigError naming `where` and the offending key when a value is out of range.
@@ -61,6 +66,7 @@ void validate(const VoxelGridConfig& cfg, const char* where = "VoxelGridConfig")
 /// Options of one scan insertion.
 struct ScanInsertOptions {
   double max_range_m = std::numeric_limits<double>::infinity();  ///< [m] beams longer than this are carved up to it, no hit
+  std::size_t threads = 1;  ///< worker threads for the beam walks: 1 = the calling thread only, 0 = oneTBB's default
 };
 
 /// What one insertion did.
@@ -172,6 +178,7 @@ private:
   Eigen::Vector3i dims_;
   double inv_res_ = 1.0;
   std::vector<Voxel> voxels_;
+  std::vector<std::uint8_t> marks_;  ///< per-scan marks (0 none, 1 passed, 2 hit), all 0 between scans; one spare slot at the end
   std::uint32_t scans_ = 0;  ///< scans inserted (stamps run from 1)
 };
 
@@ -305,6 +312,11 @@ struct GridWalk {
     visit(i, j, k, static_cast<std::size_t>(idx));
   }
 };
+
+/// Tests only: false makes insertScan use the scalar walk even where AVX-512 is available.
+void setVoxelWalkSimd(bool enabled);
+/// Whether insertScan walks beams in AVX-512 lanes (CPU support and setVoxelWalkSimd).
+bool voxelWalkSimd();
 
 }  // namespace detail
 

@@ -1,0 +1,292 @@
+// Scan insertion against an independent reference on seeded random beams: the reference walks
+// each beam by listing every face crossing time directly ((face - q0) / d per face, not the
+// incremental crossing times of the Amanatides-Woo walk), sorts them, groups equal times with
+// the documented edge/corner convention, and replays the documented fusion rule per voxel. The
+// grid must agree voxel for voxel (state and log-odds) and count for count, with the AVX-512 walk
+// and the scalar one, on one thread and on several.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <set>
+#include <vector>
+
+#include "mapping/VoxelGrid.hpp"
+
+using namespace rangenav;
+
+namespace {
+
+struct RefWalk {
+  std::vector<std::size_t> visits;  ///< linear indices in visit order (one per visit)
+  bool touched = false;
+};
+
+/// Voxels of the segment q0 -> q1 (grid units), clipped to [0, dims).
+RefWalk referenceWalk(const Eigen::Vector3d& q0, const Eigen::Vector3d& q1, const Eigen::Vector3i& dims) {
+  RefWalk w;
+  const Eigen::Vector3d d = q1 - q0;
+  double t0 = 0.0, t1 = 1.0;
+  for (int a = 0; a < 3; ++a) {
+    if (d[a] == 0.0) {
+      if (q0[a] < 0.0 || q0[a] >= dims[a]) return w;
+      continue;
+    }
+    const double ta = (0.0 - q0[a]) / d[a], tb = (dims[a] - q0[a]) / d[a];
+    t0 = std::max(t0, std::min(ta, tb));
+    t1 = std::min(t1, std::max(ta, tb));
+  }
+  if (t0 > t1) return w;
+  w.touched = true;
+  int v[3], e[3];
+  for (int a = 0; a < 3; ++a) {
+    const double s = t0 == 0.0 ? q0[a] : q0[a] + t0 * d[a];
+    const double f = t1 == 1.0 ? q1[a] : q0[a] + t1 * d[a];
+    v[a] = std::clamp(static_cast<int>(std::floor(s)), 0, dims[a] - 1);
+    e[a] = std::clamp(static_cast<int>(std::floor(f)), 0, dims[a] - 1);
+  }
+  struct Event {
+    double t;
+    int axis, dir;
+  };
+  std::vector<Event> ev;
+  for (int a = 0; a < 3; ++a) {
+    if (d[a] > 0)
+      for (int f = v[a] + 1; f <= e[a]; ++f) ev.push_back({(f - q0[a]) / d[a], a, +1});
+    else if (d[a] < 0)
+      for (int f = v[a]; f > e[a]; --f) ev.push_back({(f - q0[a]) / d[a], a, -1});
+  }
+  std::stable_sort(ev.begin(), ev.end(), [](const Event& x, const Event& y) { return x.t < y.t; });
+  auto lin = [&] {
+    return static_cast<std::size_t>(v[0]) +
+           static_cast<std::size_t>(dims[0]) * (static_cast<std::size_t>(v[1]) + static_cast<std::size_t>(dims[1]) * v[2]);
+  };
+  w.visits.push_back(lin());
+  for (std::size_t g = 0; g < ev.size();) {
+    std::size_t h = g;
+    while (h < ev.size() && ev[h].t == ev[g].t) ++h;
+    bool up = false, down = false;
+    for (std::size_t x = g; x < h; ++x) (ev[x].dir > 0 ? up : down) = true;
+    for (std::size_t x = g; x < h; ++x)
+      if (ev[x].dir > 0) ++v[ev[x].axis];
+    if (up && down) w.visits.push_back(lin());  // the crossing point's own voxel
+    for (std::size_t x = g; x < h; ++x)
+      if (ev[x].dir < 0) --v[ev[x].axis];
+    w.visits.push_back(lin());
+    g = h;
+  }
+  return w;
+}
+
+/// The documented fusion rule on per-voxel log-odds (NaN = never observed).
+struct ReferenceGrid {
+  VoxelGridConfig cfg;
+  Eigen::Vector3i dims;
+  std::vector<float> l;
+  std::vector<bool> seen;
+  ScanInsertResult last;
+
+  explicit ReferenceGrid(const VoxelGridConfig& c, const Eigen::Vector3i& d) : cfg(c), dims(d) {
+    l.assign(static_cast<std::size_t>(d.prod()), 0.0f);
+    seen.assign(l.size(), false);
+  }
+
+  void insert(const std::vector<Eigen::Vector3d>& pts, const std::vector<Eigen::Vector3d>& origins, double max_range) {
+    ScanInsertResult r;
+    r.beams = pts.size();
+    std::set<std::size_t> hit, pass;
+    for (std::size_t b = 0; b < pts.size(); ++b) {
+      Eigen::Vector3d p = pts[b];
+      const Eigen::Vector3d o = origins[b];
+      if (!p.allFinite() || !o.allFinite()) {
+        ++r.skipped_invalid;
+        continue;
+      }
+      const double len = (p - o).norm();
+      bool has_hit = true;
+      if (len > max_range) {
+        p = o + (p - o) * (max_range / len);
+        ++r.truncated;
+        has_hit = false;
+      }
+      const Eigen::Vector3d q0 = (o - cfg.origin_m) / cfg.resolution_m, q1 = (p - cfg.origin_m) / cfg.resolution_m;
+      const RefWalk w = referenceWalk(q0, q1, dims);
+      if (!w.touched) ++r.outside_box;
+      r.voxels_traversed += w.visits.size();
+      pass.insert(w.visits.begin(), w.visits.end());
+      if (has_hit && (q1.array() >= 0.0).all() && (q1.array() < dims.cast<double>().array()).all()) {
+        ++r.hits;
+        const Eigen::Vector3i v = q1.array().floor().cast<int>();
+        hit.insert(static_cast<std::size_t>(v.x() + dims.x() * (v.y() + dims.y() * v.z())));
+      }
+    }
+    for (std::size_t i : hit) {
+      l[i] = std::min(l[i] + cfg.hit_log_odds, cfg.clamp_max_log_odds);
+      seen[i] = true;
+    }
+    for (std::size_t i : pass) {
+      if (hit.count(i)) continue;
+      l[i] = std::max(l[i] + cfg.miss_log_odds, cfg.clamp_min_log_odds);
+      seen[i] = true;
+    }
+    r.voxels_hit = hit.size();
+    r.voxels_missed = pass.size() - std::count_if(pass.begin(), pass.end(), [&](std::size_t i) { return hit.count(i) > 0; });
+    last = r;
+  }
+};
+
+struct Scan {
+  OrganizedCloud cloud;
+  std::vector<Eigen::Vector3d> origins;
+  std::vector<Eigen::Vector3d> points;  ///< the cloud's points as doubles (what the grid reads)
+};
+
+/// Random beams: origins inside and around the box, random points (some outside the box, some
+/// NaN), plus beams on lattice values along axes, face diagonals and space diagonals (exact
+/// edge and corner crossings; res and origin are binary fractions so grid coordinates are exact).
+Scan randomScan(std::mt19937& rng, const VoxelGridConfig& c, std::size_t n) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::uniform_int_distribution<int> kind(0, 9);
+  Scan s;
+  const Eigen::Vector3d lo = c.origin_m, size = c.size_m;
+  auto inBox = [&](double margin) {
+    return Eigen::Vector3d(lo.x() - margin * size.x() + (1 + 2 * margin) * size.x() * u(rng),
+                           lo.y() - margin * size.y() + (1 + 2 * margin) * size.y() * u(rng),
+                           lo.z() - margin * size.z() + (1 + 2 * margin) * size.z() * u(rng));
+  };
+  const Eigen::Vector3d shared = inBox(0.0);
+  for (std::size_t b = 0; b < n; ++b) {
+    Eigen::Vector3d o, p;
+    const int k = kind(rng);
+    if (k <= 5) {  // generic beams from one shared origin or from anywhere
+      o = k <= 2 ? shared : inBox(0.2);
+      p = inBox(0.3);
+    } else if (k <= 8) {  // lattice beams with ties
+      const double res = c.resolution_m;
+      // at most 6 cells along a diagonal: shorter than any max range used here, so these beams are never
+      // truncated (a truncated end is rounded and the beam passes within ~1e-15 voxel of the edges, where
+      // the result depends on rounding; see VoxelGrid.hpp)
+      std::uniform_int_distribution<int> cell(0, 7), len(1, 6), sgn(-1, 1), half(0, 1);
+      o = lo + res * Eigen::Vector3d(cell(rng) + 0.5 * half(rng), cell(rng) + 0.5 * half(rng), cell(rng) + 0.5 * half(rng));
+      Eigen::Vector3i dir(sgn(rng), sgn(rng), sgn(rng));
+      if (dir == Eigen::Vector3i::Zero()) dir.x() = 1;
+      p = o + res * len(rng) * dir.cast<double>() * (half(rng) ? 1.0 : 0.5);
+    } else {  // no return
+      o = shared;
+      p = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+    }
+    const CloudPoint cp{static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()), 0.0f};
+    s.cloud.points.push_back(cp);
+    s.points.emplace_back(cp.x, cp.y, cp.z);
+    s.origins.push_back(o);
+  }
+  s.cloud.rows = 1;
+  s.cloud.cols = static_cast<int>(n);
+  return s;
+}
+
+void expectSameGrid(const VoxelGrid& g, const ReferenceGrid& ref) {
+  std::size_t state_mismatch = 0, lo_mismatch = 0;
+  for (int k = 0; k < g.dims().z(); ++k)
+    for (int j = 0; j < g.dims().y(); ++j)
+      for (int i = 0; i < g.dims().x(); ++i) {
+        const Eigen::Vector3i v(i, j, k);
+        const std::size_t idx = g.index(v);
+        const VoxelState want = !ref.seen[idx] ? VoxelState::Unknown
+                                               : (ref.l[idx] >= ref.cfg.occupied_threshold_log_odds ? VoxelState::Occupied
+                                                                                                    : VoxelState::Empty);
+        if (g.state(v) != want) ++state_mismatch;
+        if (g.logOdds(v) != ref.l[idx]) ++lo_mismatch;
+      }
+  EXPECT_EQ(state_mismatch, 0u);
+  EXPECT_EQ(lo_mismatch, 0u);
+}
+
+void expectSameCounts(const ScanInsertResult& a, const ScanInsertResult& b) {
+  EXPECT_EQ(a.beams, b.beams);
+  EXPECT_EQ(a.skipped_invalid, b.skipped_invalid);
+  EXPECT_EQ(a.truncated, b.truncated);
+  EXPECT_EQ(a.outside_box, b.outside_box);
+  EXPECT_EQ(a.hits, b.hits);
+  EXPECT_EQ(a.voxels_traversed, b.voxels_traversed);
+  EXPECT_EQ(a.voxels_hit, b.voxels_hit);
+  EXPECT_EQ(a.voxels_missed, b.voxels_missed);
+}
+
+struct Variant {
+  bool simd;
+  std::size_t threads;
+};
+
+class InsertReference : public ::testing::TestWithParam<Variant> {
+protected:
+  void TearDown() override { detail::setVoxelWalkSimd(true); }
+};
+
+}  // namespace
+
+TEST_P(InsertReference, RandomBeamsMatchTheReferenceVoxelForVoxel) {
+  const Variant var = GetParam();
+  detail::setVoxelWalkSimd(var.simd);
+  VoxelGridConfig c;
+  c.origin_m = Eigen::Vector3d(-1.0, -0.5, -0.25);
+  c.size_m = Eigen::Vector3d(2.875, 2.125, 1.375);  // 23 x 17 x 11 voxels
+  c.resolution_m = 0.125;
+  VoxelGrid g(c);
+  ASSERT_EQ(g.dims(), Eigen::Vector3i(23, 17, 11));
+  ReferenceGrid ref(c, g.dims());
+  std::mt19937 rng(20261214);
+  for (int scan = 0; scan < 4; ++scan) {
+    const Scan s = randomScan(rng, c, 5000 + 37 * scan);  // several chunks, a ragged last lane group
+    ScanInsertOptions o;
+    o.threads = var.threads;
+    o.max_range_m = scan % 2 ? 1.7 : std::numeric_limits<double>::infinity();
+    const ScanInsertResult r = g.insertScan(s.cloud, s.origins, o);
+    ref.insert(s.points, s.origins, o.max_range_m);
+    SCOPED_TRACE("scan " + std::to_string(scan));
+    expectSameCounts(r, ref.last);
+    expectSameGrid(g, ref);
+    EXPECT_GT(r.voxels_hit, 100u);
+    EXPECT_GT(r.voxels_missed, 500u);
+  }
+}
+
+TEST_P(InsertReference, SingleOriginFanMatchesTheReference) {
+  // One origin and long beams (the benchmark's shape) on a larger, non-binary grid.
+  const Variant var = GetParam();
+  detail::setVoxelWalkSimd(var.simd);
+  VoxelGridConfig c;
+  c.origin_m = Eigen::Vector3d(-3.5, -3.0, -0.5);
+  c.size_m = Eigen::Vector3d(8.0, 6.5, 3.5);
+  c.resolution_m = 0.1;
+  VoxelGrid g(c);
+  ReferenceGrid ref(c, g.dims());
+  std::mt19937 rng(7);
+  std::normal_distribution<double> nd(0.0, 1.0);
+  std::uniform_real_distribution<double> len(0.5, 9.0);
+  Scan s;
+  const Eigen::Vector3d o(0.125, 0.25, 1.0);
+  for (int b = 0; b < 20000; ++b) {
+    const Eigen::Vector3d p = o + len(rng) * Eigen::Vector3d(nd(rng), nd(rng), nd(rng)).normalized();
+    const CloudPoint cp{static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()), 0.0f};
+    s.cloud.points.push_back(cp);
+    s.points.emplace_back(cp.x, cp.y, cp.z);
+    s.origins.push_back(o);
+  }
+  s.cloud.rows = 1;
+  s.cloud.cols = static_cast<int>(s.points.size());
+  ScanInsertOptions opt;
+  opt.threads = var.threads;
+  const ScanInsertResult r = g.insertScan(s.cloud, o, opt);
+  ref.insert(s.points, s.origins, opt.max_range_m);
+  expectSameCounts(r, ref.last);
+  expectSameGrid(g, ref);
+}
+
+INSTANTIATE_TEST_SUITE_P(Walks, InsertReference,
+                         ::testing::Values(Variant{true, 1}, Variant{false, 1}, Variant{true, 2}, Variant{false, 3}),
+                         [](const ::testing::TestParamInfo<Variant>& i) {
+                           return std::string(i.param.simd ? "Simd" : "Scalar") + "Threads" +
+                                  std::to_string(i.param.threads);
+                         });
