@@ -58,18 +58,18 @@ struct Segments {
 /// Prepared walks of one chunk, one array per field, so that 8 lanes load at once.
 struct WalkSoA {
   std::vector<double> tx, ty, tz, dtx, dty, dtz;
-  std::vector<std::int64_t> idx, ix, iy, iz, nx, ny, nz, rem;
+  std::vector<std::int64_t> idx, ix, iy, iz, nx, ny, nz;
   std::size_t n = 0;
   void reset(std::size_t cap) {
     n = 0;
     if (tx.size() >= cap) return;
     for (auto* v : {&tx, &ty, &tz, &dtx, &dty, &dtz}) v->resize(cap);
-    for (auto* v : {&idx, &ix, &iy, &iz, &nx, &ny, &nz, &rem}) v->resize(cap);
+    for (auto* v : {&idx, &ix, &iy, &iz, &nx, &ny, &nz}) v->resize(cap);
   }
   void push(const detail::GridWalk& w) {
     tx[n] = w.tx, ty[n] = w.ty, tz[n] = w.tz, dtx[n] = w.dtx, dty[n] = w.dty, dtz[n] = w.dtz;
     idx[n] = w.idx, ix[n] = w.ix, iy[n] = w.iy, iz[n] = w.iz;
-    nx[n] = w.nx, ny[n] = w.ny, nz[n] = w.nz, rem[n] = w.remaining;
+    nx[n] = w.nx, ny[n] = w.ny, nz[n] = w.nz;
     ++n;
   }
 };
@@ -147,47 +147,6 @@ void walkChunkScalar(Scratch& sc, const Eigen::Vector3i& dims, std::uint8_t* mar
 // (GCC bug 105593); nothing here reads an undefined lane.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-
-/// The 14 fields of 8 lanes in memory, for the rare lanes that need the scalar tie step.
-struct LaneDump {
-  alignas(64) double tx[8], ty[8], tz[8], dtx[8], dty[8], dtz[8];
-  alignas(64) std::int64_t idx[8], ix[8], iy[8], iz[8], nx[8], ny[8], nz[8], rem[8];
-};
-
-/// Marks the voxels of all 8 lanes. Lanes not walking hold the index of a voxel they already
-/// marked (or the spare slot), so all 8 are stored every step.
-__attribute__((target("avx512f"), always_inline)) inline void markLanes(std::uint8_t* marks, __m512i idx) {
-  alignas(64) std::int64_t lane[8];
-  _mm512_store_si512(reinterpret_cast<__m512i*>(lane), idx);
-  for (int l = 0; l < 8; ++l) markPassed(marks, lane[l]);
-}
-
-/// Loads the next walks of the chunk into the lanes of `free` (as many as are left); returns
-/// the lanes loaded.
-__attribute__((target("avx512f"), always_inline)) inline __mmask8 refillLanes(
-    const WalkSoA& s, std::size_t& next, __mmask8 free, __m512d& tx, __m512d& ty, __m512d& tz, __m512d& dtx,
-    __m512d& dty, __m512d& dtz, __m512i& idx, __m512i& ix, __m512i& iy, __m512i& iz, __m512i& nx, __m512i& ny,
-    __m512i& nz, __m512i& rem) {
-  const std::size_t avail = s.n - next;
-  while (static_cast<std::size_t>(__builtin_popcount(free)) > avail) free = static_cast<__mmask8>(free & (free - 1));
-  if (!free) return 0;
-  tx = _mm512_mask_expandloadu_pd(tx, free, s.tx.data() + next);
-  ty = _mm512_mask_expandloadu_pd(ty, free, s.ty.data() + next);
-  tz = _mm512_mask_expandloadu_pd(tz, free, s.tz.data() + next);
-  dtx = _mm512_mask_expandloadu_pd(dtx, free, s.dtx.data() + next);
-  dty = _mm512_mask_expandloadu_pd(dty, free, s.dty.data() + next);
-  dtz = _mm512_mask_expandloadu_pd(dtz, free, s.dtz.data() + next);
-  idx = _mm512_mask_expandloadu_epi64(idx, free, s.idx.data() + next);
-  ix = _mm512_mask_expandloadu_epi64(ix, free, s.ix.data() + next);
-  iy = _mm512_mask_expandloadu_epi64(iy, free, s.iy.data() + next);
-  iz = _mm512_mask_expandloadu_epi64(iz, free, s.iz.data() + next);
-  nx = _mm512_mask_expandloadu_epi64(nx, free, s.nx.data() + next);
-  ny = _mm512_mask_expandloadu_epi64(ny, free, s.ny.data() + next);
-  nz = _mm512_mask_expandloadu_epi64(nz, free, s.nz.data() + next);
-  rem = _mm512_mask_expandloadu_epi64(rem, free, s.rem.data() + next);
-  next += static_cast<std::size_t>(__builtin_popcount(free));
-  return free;
-}
 
 /// clamp(int(floor(q)), 0, hi) per lane, as GridWalk::init computes start and end voxels.
 __attribute__((target("avx512f"), always_inline)) inline __m512i floorClamp(__m512d q, __m512i hi) {
@@ -270,7 +229,6 @@ __attribute__((target("avx512f"))) void prepareLanes(const Segments& s, std::siz
   _mm512_mask_compressstoreu_epi64(out.nx.data() + n, ok, left[0]);
   _mm512_mask_compressstoreu_epi64(out.ny.data() + n, ok, left[1]);
   _mm512_mask_compressstoreu_epi64(out.nz.data() + n, ok, left[2]);
-  _mm512_mask_compressstoreu_epi64(out.rem.data() + n, ok, remaining);
   out.n = n + static_cast<std::size_t>(__builtin_popcount(ok));
   st.visits += _mm512_mask_reduce_add_epi64(ok, _mm512_add_epi64(remaining, ione));
   for (int a = 0; a < 3; ++a) {
@@ -281,93 +239,136 @@ __attribute__((target("avx512f"))) void prepareLanes(const Segments& s, std::siz
   }
 }
 
-/// 8 walks side by side in AVX-512 lanes with the arithmetic of GridWalk::step (same double
-/// operations, same comparisons), refilled from the chunk as lanes finish. Ties go to the scalar
-/// step. Returns the visits beyond 1 + remaining of all walks.
+/// 8 walks in AVX-512 lanes: GridWalk's fields per lane (remaining = nx + ny + nz). Lanes not
+/// walking hold the index of a voxel they already marked (or the spare slot), so that all 8 lanes
+/// can be stored every step.
+struct Lanes {
+  __m512d tx, ty, tz, dtx, dty, dtz;
+  __m512i idx, ix, iy, iz, nx, ny, nz;
+  __mmask8 active;
+};
+
+__attribute__((target("avx512f"), always_inline)) inline void markLanes(std::uint8_t* marks, __m512i idx) {
+  alignas(64) std::int64_t lane[8];
+  _mm512_store_si512(reinterpret_cast<__m512i*>(lane), idx);
+  for (int l = 0; l < 8; ++l) markPassed(marks, lane[l]);
+}
+
+__attribute__((target("avx512f"), always_inline)) inline void resetLanes(Lanes& g, std::int64_t sentinel) {
+  const __m512d inf = _mm512_set1_pd(kInf);
+  const __m512i zero = _mm512_setzero_si512();
+  g.tx = g.ty = g.tz = g.dtx = g.dty = g.dtz = inf;
+  g.idx = _mm512_set1_epi64(sentinel);
+  g.ix = g.iy = g.iz = g.nx = g.ny = g.nz = zero;
+  g.active = 0;
+}
+
+/// Loads the next walks of the chunk into the lanes of `free` (as many as are left); returns
+/// the lanes loaded.
+__attribute__((target("avx512f"), always_inline)) inline __mmask8 refillLanes(const WalkSoA& s, std::size_t& next,
+                                                                            Lanes& g, __mmask8 free) {
+  const std::size_t avail = s.n - next;
+  while (static_cast<std::size_t>(__builtin_popcount(free)) > avail) free = static_cast<__mmask8>(free & (free - 1));
+  if (!free) return 0;
+  g.tx = _mm512_mask_expandloadu_pd(g.tx, free, s.tx.data() + next);
+  g.ty = _mm512_mask_expandloadu_pd(g.ty, free, s.ty.data() + next);
+  g.tz = _mm512_mask_expandloadu_pd(g.tz, free, s.tz.data() + next);
+  g.dtx = _mm512_mask_expandloadu_pd(g.dtx, free, s.dtx.data() + next);
+  g.dty = _mm512_mask_expandloadu_pd(g.dty, free, s.dty.data() + next);
+  g.dtz = _mm512_mask_expandloadu_pd(g.dtz, free, s.dtz.data() + next);
+  g.idx = _mm512_mask_expandloadu_epi64(g.idx, free, s.idx.data() + next);
+  g.ix = _mm512_mask_expandloadu_epi64(g.ix, free, s.ix.data() + next);
+  g.iy = _mm512_mask_expandloadu_epi64(g.iy, free, s.iy.data() + next);
+  g.iz = _mm512_mask_expandloadu_epi64(g.iz, free, s.iz.data() + next);
+  g.nx = _mm512_mask_expandloadu_epi64(g.nx, free, s.nx.data() + next);
+  g.ny = _mm512_mask_expandloadu_epi64(g.ny, free, s.ny.data() + next);
+  g.nz = _mm512_mask_expandloadu_epi64(g.nz, free, s.nz.data() + next);
+  next += static_cast<std::size_t>(__builtin_popcount(free));
+  return free;
+}
+
+/// Retires finished lanes (refilling them from the chunk), then takes one step in every walking
+/// lane with the arithmetic of GridWalk::step: the axis whose crossing time is the unique
+/// minimum steps; at a tie (an edge or corner crossing) every axis at the minimum steps, and a
+/// lane that steps up on some axes and down on others also marks the voxel owning the crossing
+/// point (GridWalk::tieStep).
+__attribute__((target("avx512f"), always_inline)) inline void stepLanes(Lanes& g, const WalkSoA& s, std::size_t& next,
+                                                                      std::uint8_t* marks, std::int64_t& extra) {
+  const __m512i one = _mm512_set1_epi64(1);
+  const __m512i left = _mm512_or_si512(g.nx, _mm512_or_si512(g.ny, g.nz));
+  __mmask8 free = static_cast<__mmask8>(~g.active | _mm512_mask_testn_epi64_mask(g.active, left, left));
+  while (free && next < s.n) {
+    g.active = static_cast<__mmask8>(g.active & ~free);
+    const __mmask8 got = refillLanes(s, next, g, free);
+    g.active = static_cast<__mmask8>(g.active | got);
+    markLanes(marks, g.idx);  // the first voxel of the new walks
+    const __m512i l2 = _mm512_or_si512(g.nx, _mm512_or_si512(g.ny, g.nz));
+    free = _mm512_mask_testn_epi64_mask(got, l2, l2);  // walks of a single voxel
+  }
+  g.active = static_cast<__mmask8>(g.active & ~free);
+  if (!g.active) return;
+  const __mmask8 a = g.active;
+  __mmask8 kx = static_cast<__mmask8>(_mm512_mask_cmp_pd_mask(a, g.tx, g.ty, _CMP_LT_OQ) &
+                                            _mm512_mask_cmp_pd_mask(a, g.tx, g.tz, _CMP_LT_OQ));
+  __mmask8 ky = static_cast<__mmask8>(_mm512_mask_cmp_pd_mask(a, g.ty, g.tx, _CMP_LT_OQ) &
+                                            _mm512_mask_cmp_pd_mask(a, g.ty, g.tz, _CMP_LT_OQ));
+  __mmask8 kz = static_cast<__mmask8>(_mm512_mask_cmp_pd_mask(a, g.tz, g.tx, _CMP_LT_OQ) &
+                                            _mm512_mask_cmp_pd_mask(a, g.tz, g.ty, _CMP_LT_OQ));
+  const __mmask8 tie = static_cast<__mmask8>(a & ~(kx | ky | kz));
+  if (__builtin_expect(tie != 0, 0)) {
+    const __m512d m = _mm512_min_pd(g.tx, _mm512_min_pd(g.ty, g.tz));
+    const __mmask8 bx = _mm512_mask_cmp_pd_mask(tie, g.tx, m, _CMP_EQ_OQ);
+    const __mmask8 by = _mm512_mask_cmp_pd_mask(tie, g.ty, m, _CMP_EQ_OQ);
+    const __mmask8 bz = _mm512_mask_cmp_pd_mask(tie, g.tz, m, _CMP_EQ_OQ);
+    const __m512i zero = _mm512_setzero_si512();
+    const __mmask8 ux = _mm512_mask_cmpgt_epi64_mask(bx, g.ix, zero), uy = _mm512_mask_cmpgt_epi64_mask(by, g.iy, zero),
+                   uz = _mm512_mask_cmpgt_epi64_mask(bz, g.iz, zero);
+    const __mmask8 up = static_cast<__mmask8>(ux | uy | uz);
+    const __mmask8 down = static_cast<__mmask8>((bx & ~ux) | (by & ~uy) | (bz & ~uz));
+    const __mmask8 mixed = static_cast<__mmask8>(up & down);
+    if (mixed) {  // the voxel after the up steps, before the down steps
+      __m512i mid = _mm512_mask_add_epi64(g.idx, ux, g.idx, g.ix);
+      mid = _mm512_mask_add_epi64(mid, uy, mid, g.iy);
+      mid = _mm512_mask_add_epi64(mid, uz, mid, g.iz);
+      alignas(64) std::int64_t lane[8];
+      _mm512_store_si512(reinterpret_cast<__m512i*>(lane), mid);
+      for (int l = 0; l < 8; ++l)
+        if ((mixed >> l) & 1) markPassed(marks, lane[l]);
+    }
+    extra += __builtin_popcount(tie) + __builtin_popcount(mixed) - __builtin_popcount(bx) - __builtin_popcount(by) -
+             __builtin_popcount(bz);
+    kx = static_cast<__mmask8>(kx | bx), ky = static_cast<__mmask8>(ky | by), kz = static_cast<__mmask8>(kz | bz);
+  }
+  const __m512d inf = _mm512_set1_pd(kInf);
+  const __mmask8 lx = _mm512_mask_cmpeq_epi64_mask(kx, g.nx, one);  // last step on this axis
+  const __mmask8 ly = _mm512_mask_cmpeq_epi64_mask(ky, g.ny, one);
+  const __mmask8 lz = _mm512_mask_cmpeq_epi64_mask(kz, g.nz, one);
+  g.idx = _mm512_mask_add_epi64(g.idx, kx, g.idx, g.ix);
+  g.idx = _mm512_mask_add_epi64(g.idx, ky, g.idx, g.iy);
+  g.idx = _mm512_mask_add_epi64(g.idx, kz, g.idx, g.iz);
+  g.nx = _mm512_mask_sub_epi64(g.nx, kx, g.nx, one);
+  g.ny = _mm512_mask_sub_epi64(g.ny, ky, g.ny, one);
+  g.nz = _mm512_mask_sub_epi64(g.nz, kz, g.nz, one);
+  g.tx = _mm512_mask_mov_pd(_mm512_mask_add_pd(g.tx, kx, g.tx, g.dtx), lx, inf);
+  g.ty = _mm512_mask_mov_pd(_mm512_mask_add_pd(g.ty, ky, g.ty, g.dty), ly, inf);
+  g.tz = _mm512_mask_mov_pd(_mm512_mask_add_pd(g.tz, kz, g.tz, g.dtz), lz, inf);
+  markLanes(marks, g.idx);
+}
+
+/// 16 walks side by side in two groups of 8 AVX-512 lanes (two groups hide the latency of one
+/// step), refilled from the chunk as lanes finish. Returns the visits beyond 1 + remaining of all
+/// walks.
 __attribute__((target("avx512f"))) std::int64_t walkLanes(const WalkSoA& s, std::uint8_t* marks,
                                                           std::int64_t sentinel) {
-  const __m512d inf = _mm512_set1_pd(kInf);
-  const __m512i one = _mm512_set1_epi64(1), zero = _mm512_setzero_si512();
-  __m512d tx = inf, ty = inf, tz = inf, dtx = inf, dty = inf, dtz = inf;
-  __m512i idx = _mm512_set1_epi64(sentinel), ix = zero, iy = zero, iz = zero;
-  __m512i nx = zero, ny = zero, nz = zero, rem = zero;
+  Lanes a, b;
+  resetLanes(a, sentinel);
+  resetLanes(b, sentinel);
   std::size_t next = 0;
   std::int64_t extra = 0;
-#define RANGENAV_REFILL(free_mask) \
-  refillLanes(s, next, free_mask, tx, ty, tz, dtx, dty, dtz, idx, ix, iy, iz, nx, ny, nz, rem)
-  __mmask8 active = RANGENAV_REFILL(0xFF);
-  markLanes(marks, idx);
-  for (;;) {
-    __mmask8 done = _mm512_mask_cmpeq_epi64_mask(active, rem, zero);
-    while (done) {
-      active = static_cast<__mmask8>(active & ~done);
-      const __mmask8 got = RANGENAV_REFILL(done);
-      if (!got) break;
-      active = static_cast<__mmask8>(active | got);
-      markLanes(marks, idx);  // the first voxel of the new walks
-      done = _mm512_mask_cmpeq_epi64_mask(got, rem, zero);
-    }
-    if (!active) break;
-    const __m512d m = _mm512_min_pd(tx, _mm512_min_pd(ty, tz));
-    __mmask8 kx = _mm512_mask_cmp_pd_mask(active, tx, m, _CMP_EQ_OQ);
-    __mmask8 ky = _mm512_mask_cmp_pd_mask(active, ty, m, _CMP_EQ_OQ);
-    __mmask8 kz = _mm512_mask_cmp_pd_mask(active, tz, m, _CMP_EQ_OQ);
-    const __mmask8 tie = static_cast<__mmask8>((kx & ky) | (kx & kz) | (ky & kz));
-    if (__builtin_expect(tie != 0, 0)) {
-      LaneDump d;
-      _mm512_store_pd(d.tx, tx), _mm512_store_pd(d.ty, ty), _mm512_store_pd(d.tz, tz);
-      _mm512_store_si512(reinterpret_cast<__m512i*>(d.idx), idx);
-      _mm512_store_si512(reinterpret_cast<__m512i*>(d.nx), nx);
-      _mm512_store_si512(reinterpret_cast<__m512i*>(d.ny), ny);
-      _mm512_store_si512(reinterpret_cast<__m512i*>(d.nz), nz);
-      _mm512_store_si512(reinterpret_cast<__m512i*>(d.rem), rem);
-      _mm512_store_pd(d.dtx, dtx), _mm512_store_pd(d.dty, dty), _mm512_store_pd(d.dtz, dtz);
-      _mm512_store_si512(reinterpret_cast<__m512i*>(d.ix), ix);
-      _mm512_store_si512(reinterpret_cast<__m512i*>(d.iy), iy);
-      _mm512_store_si512(reinterpret_cast<__m512i*>(d.iz), iz);
-      for (int l = 0; l < 8; ++l) {
-        if (!((tie >> l) & 1)) continue;
-        detail::GridWalk w;
-        w.tx = d.tx[l], w.ty = d.ty[l], w.tz = d.tz[l], w.dtx = d.dtx[l], w.dty = d.dty[l], w.dtz = d.dtz[l];
-        w.idx = d.idx[l], w.ix = d.ix[l], w.iy = d.iy[l], w.iz = d.iz[l];
-        w.i = w.j = w.k = 0;  // not used by this visitor
-        w.sx = d.ix[l] > 0 ? 1 : (d.ix[l] < 0 ? -1 : 0);
-        w.sy = d.iy[l] > 0 ? 1 : (d.iy[l] < 0 ? -1 : 0);
-        w.sz = d.iz[l] > 0 ? 1 : (d.iz[l] < 0 ? -1 : 0);
-        w.nx = static_cast<int>(d.nx[l]), w.ny = static_cast<int>(d.ny[l]), w.nz = static_cast<int>(d.nz[l]);
-        w.remaining = static_cast<int>(d.rem[l]);
-        const int before = w.remaining;
-        std::int64_t v = 0;
-        auto visit = [&](int, int, int, std::size_t i) {
-          ++v;
-          markPassed(marks, static_cast<std::ptrdiff_t>(i));
-        };
-        w.step(visit);
-        extra += v - (before - w.remaining);
-        d.tx[l] = w.tx, d.ty[l] = w.ty, d.tz[l] = w.tz, d.idx[l] = w.idx;
-        d.nx[l] = w.nx, d.ny[l] = w.ny, d.nz[l] = w.nz, d.rem[l] = w.remaining;
-      }
-      tx = _mm512_load_pd(d.tx), ty = _mm512_load_pd(d.ty), tz = _mm512_load_pd(d.tz);
-      idx = _mm512_load_si512(d.idx), nx = _mm512_load_si512(d.nx), ny = _mm512_load_si512(d.ny);
-      nz = _mm512_load_si512(d.nz), rem = _mm512_load_si512(d.rem);
-      kx = static_cast<__mmask8>(kx & ~tie), ky = static_cast<__mmask8>(ky & ~tie), kz = static_cast<__mmask8>(kz & ~tie);
-    }
-    idx = _mm512_mask_add_epi64(idx, kx, idx, ix);
-    idx = _mm512_mask_add_epi64(idx, ky, idx, iy);
-    idx = _mm512_mask_add_epi64(idx, kz, idx, iz);
-    nx = _mm512_mask_sub_epi64(nx, kx, nx, one);
-    ny = _mm512_mask_sub_epi64(ny, ky, ny, one);
-    nz = _mm512_mask_sub_epi64(nz, kz, nz, one);
-    tx = _mm512_mask_add_pd(tx, kx, tx, dtx);
-    ty = _mm512_mask_add_pd(ty, ky, ty, dty);
-    tz = _mm512_mask_add_pd(tz, kz, tz, dtz);
-    tx = _mm512_mask_mov_pd(tx, _mm512_mask_cmpeq_epi64_mask(kx, nx, zero), inf);
-    ty = _mm512_mask_mov_pd(ty, _mm512_mask_cmpeq_epi64_mask(ky, ny, zero), inf);
-    tz = _mm512_mask_mov_pd(tz, _mm512_mask_cmpeq_epi64_mask(kz, nz, zero), inf);
-    rem = _mm512_mask_sub_epi64(rem, static_cast<__mmask8>(kx | ky | kz), rem, one);
-    markLanes(marks, idx);
-  }
-#undef RANGENAV_REFILL
+  do {
+    stepLanes(a, s, next, marks, extra);
+    stepLanes(b, s, next, marks, extra);
+  } while (a.active | b.active);
   return extra;
 }
 
