@@ -89,8 +89,10 @@ BENCHMARK(BM_VoxelInsert)
     ->Args({10, 1, 1})
     ->Args({5, 1, 0})
     ->Args({10, 1, 0})
-    ->Args({5, 0, 1})
-    ->Args({10, 0, 1})
+    ->Args({5, 2, 1})
+    ->Args({10, 2, 1})
+    ->Args({5, 2, 0})
+    ->Args({10, 2, 0})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 BENCHMARK(BM_OctomapInsert)->Arg(5)->Arg(10)->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -81,7 +81,8 @@ struct Scratch {
 
 /// Counts of one chunk of beams and the box of voxels its walks and hits touched.
 struct ChunkStats {
-  std::size_t skipped_invalid = 0, truncated = 0, outside_box = 0, hits = 0;
+  std::size_t skipped_invalid = 0, truncated = 0, outside_box = 0;
+  std::vector<std::size_t> hit_voxels;  ///< index of the voxel holding each hit inside the box
   std::int64_t visits = 0;
   int lo[3] = {std::numeric_limits<int>::max(), std::numeric_limits<int>::max(), std::numeric_limits<int>::max()};
   int hi[3] = {-1, -1, -1};
@@ -406,12 +407,17 @@ void forChunks(std::size_t chunks, std::size_t threads, Fn&& fn) {
     for (std::size_t c = 0; c < chunks; ++c) fn(c);
     return;
   }
-  tbb::task_arena arena(threads == 0 ? tbb::task_arena::automatic : static_cast<int>(threads));
-  arena.execute([&] {
+  auto run = [&] {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1), [&](const tbb::blocked_range<std::size_t>& r) {
       for (std::size_t c = r.begin(); c != r.end(); ++c) fn(c);
     });
-  });
+  };
+  if (threads == 0) {
+    run();  // the caller's arena
+    return;
+  }
+  tbb::task_arena arena(static_cast<int>(threads));
+  arena.execute(run);
 }
 
 }  // namespace
@@ -546,7 +552,9 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
   const bool simd = detail::voxelWalkSimd();
   tbb::enumerable_thread_specific<Scratch> scratch;
 
-  // Pass 1: free space. Every walk raises the marks of the voxels it passes to 1.
+  // Pass 1: free space. Every walk raises the marks of the voxels it passes to 1; the voxels
+  // holding the hits are listed per chunk.
+  const Eigen::Vector3d dims_d = dims_.cast<double>();
   forChunks(chunks, opts.threads, [&](std::size_t c) {
     Scratch& sc = scratch.local();
     sc.segs.reset(kChunk);
@@ -558,39 +566,32 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
         ++st.skipped_invalid;
         continue;
       }
+      const Eigen::Vector3d q1 = (p - cfg_.origin_m) * inv_res_;
+      if (!(limited && (p - o).squaredNorm() > max_range * max_range) && q1.x() >= 0.0 && q1.y() >= 0.0 &&
+          q1.z() >= 0.0 && q1.x() < dims_d.x() && q1.y() < dims_d.y() && q1.z() < dims_d.z()) {
+        const Eigen::Vector3i v(std::min(static_cast<int>(q1.x()), dims_.x() - 1),
+                                std::min(static_cast<int>(q1.y()), dims_.y() - 1),
+                                std::min(static_cast<int>(q1.z()), dims_.z() - 1));
+        st.grow(v.x(), v.y(), v.z());
+        st.hit_voxels.push_back(index(v));
+      }
       if (limited) {
         const double len = (p - o).norm();
         if (len > max_range) {
           p = o + (p - o) * (max_range / len);
           ++st.truncated;
+          sc.segs.push((o - cfg_.origin_m) * inv_res_, (p - cfg_.origin_m) * inv_res_);
+          continue;
         }
       }
-      sc.segs.push((o - cfg_.origin_m) * inv_res_, (p - cfg_.origin_m) * inv_res_);
+      sc.segs.push((o - cfg_.origin_m) * inv_res_, q1);
     }
     walkChunk(sc, dims_, marks, simd, st);
   });
 
-  // Pass 2: hits raise their voxel's mark to 2 (occupied wins within the scan).
-  const Eigen::Vector3d dims_d = dims_.cast<double>();
-  forChunks(chunks, opts.threads, [&](std::size_t c) {
-    ChunkStats& st = stats[c];
-    const std::size_t b1 = std::min(n, (c + 1) * kChunk);
-    for (std::size_t b = c * kChunk; b < b1; ++b) {
-      Eigen::Vector3d p, o;
-      if (!point_at(b, p) || !origin_at(b, o)) continue;
-      if (limited && (p - o).squaredNorm() > max_range * max_range) continue;
-      const Eigen::Vector3d q = (p - cfg_.origin_m) * inv_res_;
-      if (!(q.x() >= 0.0 && q.y() >= 0.0 && q.z() >= 0.0 && q.x() < dims_d.x() && q.y() < dims_d.y() &&
-            q.z() < dims_d.z()))
-        continue;
-      const Eigen::Vector3i v(std::min(static_cast<int>(q.x()), dims_.x() - 1),
-                              std::min(static_cast<int>(q.y()), dims_.y() - 1),
-                              std::min(static_cast<int>(q.z()), dims_.z() - 1));
-      ++st.hits;
-      st.grow(v.x(), v.y(), v.z());
-      __atomic_store_n(marks + index(v), std::uint8_t{2}, __ATOMIC_RELAXED);
-    }
-  });
+  // Pass 2, after all walks: hits raise their voxel's mark to 2 (occupied wins within the scan).
+  for (const ChunkStats& st : stats)
+    for (std::size_t i : st.hit_voxels) marks[i] = 2;
 
   ChunkStats all;
   std::int64_t visits = 0;
@@ -598,7 +599,7 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
     r.skipped_invalid += st.skipped_invalid;
     r.truncated += st.truncated;
     r.outside_box += st.outside_box;
-    r.hits += st.hits;
+    r.hits += st.hit_voxels.size();
     visits += st.visits;
     for (int a = 0; a < 3; ++a) {
       all.lo[a] = std::min(all.lo[a], st.lo[a]);
