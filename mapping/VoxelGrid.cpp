@@ -559,11 +559,14 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
     Scratch& sc = scratch.local();
     sc.segs.reset(kChunk);
     ChunkStats& st = stats[c];
-    const std::size_t b1 = std::min(n, (c + 1) * kChunk);
-    for (std::size_t b = c * kChunk; b < b1; ++b) {
+    const std::size_t b0 = c * kChunk, b1 = std::min(n, (c + 1) * kChunk);
+    st.hit_voxels.reserve(b1 - b0);
+    ChunkStats hit_box;  // kept apart from st so that the loop keeps it in registers
+    std::size_t skipped = 0;
+    for (std::size_t b = b0; b < b1; ++b) {
       Eigen::Vector3d p, o;
       if (!point_at(b, p) || !origin_at(b, o)) {
-        ++st.skipped_invalid;
+        ++skipped;
         continue;
       }
       const Eigen::Vector3d q1 = (p - cfg_.origin_m) * inv_res_;
@@ -572,7 +575,7 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
         const Eigen::Vector3i v(std::min(static_cast<int>(q1.x()), dims_.x() - 1),
                                 std::min(static_cast<int>(q1.y()), dims_.y() - 1),
                                 std::min(static_cast<int>(q1.z()), dims_.z() - 1));
-        st.grow(v.x(), v.y(), v.z());
+        hit_box.grow(v.x(), v.y(), v.z());
         st.hit_voxels.push_back(index(v));
       }
       if (limited) {
@@ -585,6 +588,11 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
         }
       }
       sc.segs.push((o - cfg_.origin_m) * inv_res_, q1);
+    }
+    st.skipped_invalid = skipped;
+    if (!st.hit_voxels.empty()) {
+      st.grow(hit_box.lo[0], hit_box.lo[1], hit_box.lo[2]);
+      st.grow(hit_box.hi[0], hit_box.hi[1], hit_box.hi[2]);
     }
     walkChunk(sc, dims_, marks, simd, st);
   });
