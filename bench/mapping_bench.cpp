@@ -2,7 +2,10 @@
 // 640 x 480 fan (307 200 rays) from a fixed origin into a room of planes with three box
 // obstacles (the scene of tests/mapping), at 5 cm and 10 cm. The argument is the resolution in cm.
 // Both maps start empty in every iteration (built and torn down outside the timed region), and
-// both apply the same fusion rule, so the results are the same voxels (see test_octomap_compare).
+// both apply the same fusion rule, so the results are the same voxels (see test_octomap_compare;
+// BM_OctomapInsert also reports known_voxels and differ_voxels for the timed scan itself).
+// OctoMap: insertPointCloud with its defaults (no max range, lazy_eval = false,
+// discretize = false); Debian's liboctomap is built without OpenMP, so it runs on one core.
 #include <benchmark/benchmark.h>
 #include <octomap/OcTree.h>
 
@@ -76,6 +79,26 @@ void BM_OctomapInsert(benchmark::State& state) {
     state.ResumeTiming();
     tree->insertPointCloud(s.octo, origin);
   }
+  // The timed scan itself, checked: voxels whose state (OctoMap: past its occupancy threshold)
+  // differs from the grid's after the same insertion. Untimed.
+  VoxelGrid grid(roomGrid(res));
+  grid.insertScan(s.cloud, s.origin);
+  std::size_t known = 0, differ = 0;
+  const Eigen::Vector3i& dims = grid.dims();
+  for (int k = 0; k < dims.z(); ++k)
+    for (int j = 0; j < dims.y(); ++j)
+      for (int i = 0; i < dims.x(); ++i) {
+        const Eigen::Vector3d c = grid.voxelCentre(Eigen::Vector3i(i, j, k));
+        const octomap::OcTreeNode* n = tree->search(c.x(), c.y(), c.z());
+        const VoxelState theirs =
+            !n ? VoxelState::Unknown : (tree->isNodeOccupied(n) ? VoxelState::Occupied : VoxelState::Empty);
+        const VoxelState ours = grid.state(Eigen::Vector3i(i, j, k));
+        if (ours == VoxelState::Unknown && theirs == VoxelState::Unknown) continue;
+        ++known;
+        if (ours != theirs) ++differ;
+      }
+  state.counters["known_voxels"] = static_cast<double>(known);
+  state.counters["differ_voxels"] = static_cast<double>(differ);
   state.counters["rays"] = static_cast<double>(s.cloud.size());
   state.counters["rays_per_s"] = benchmark::Counter(static_cast<double>(s.cloud.size()),
                                                     benchmark::Counter::kIsIterationInvariantRate);
