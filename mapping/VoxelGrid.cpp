@@ -561,8 +561,11 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
     ChunkStats& st = stats[c];
     const std::size_t b0 = c * kChunk, b1 = std::min(n, (c + 1) * kChunk);
     st.hit_voxels.reserve(b1 - b0);
-    ChunkStats hit_box;  // kept apart from st so that the loop keeps it in registers
+    // Counters and the hit box in plain locals, so that the loop keeps them in registers.
     std::size_t skipped = 0;
+    int lx = std::numeric_limits<int>::max(), ly = lx, lz = lx, hx = -1, hy = -1, hz = -1;
+    const int mx = dims_.x() - 1, my = dims_.y() - 1, mz = dims_.z() - 1;
+    const std::size_t sx = static_cast<std::size_t>(dims_.x()), sxy = sx * static_cast<std::size_t>(dims_.y());
     for (std::size_t b = b0; b < b1; ++b) {
       Eigen::Vector3d p, o;
       if (!point_at(b, p) || !origin_at(b, o)) {
@@ -572,11 +575,12 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
       const Eigen::Vector3d q1 = (p - cfg_.origin_m) * inv_res_;
       if (!(limited && (p - o).squaredNorm() > max_range * max_range) && q1.x() >= 0.0 && q1.y() >= 0.0 &&
           q1.z() >= 0.0 && q1.x() < dims_d.x() && q1.y() < dims_d.y() && q1.z() < dims_d.z()) {
-        const Eigen::Vector3i v(std::min(static_cast<int>(q1.x()), dims_.x() - 1),
-                                std::min(static_cast<int>(q1.y()), dims_.y() - 1),
-                                std::min(static_cast<int>(q1.z()), dims_.z() - 1));
-        hit_box.grow(v.x(), v.y(), v.z());
-        st.hit_voxels.push_back(index(v));
+        const int vx = std::min(static_cast<int>(q1.x()), mx), vy = std::min(static_cast<int>(q1.y()), my),
+                  vz = std::min(static_cast<int>(q1.z()), mz);
+        lx = std::min(lx, vx), ly = std::min(ly, vy), lz = std::min(lz, vz);
+        hx = std::max(hx, vx), hy = std::max(hy, vy), hz = std::max(hz, vz);
+        st.hit_voxels.push_back(static_cast<std::size_t>(vx) + sx * static_cast<std::size_t>(vy) +
+                                sxy * static_cast<std::size_t>(vz));
       }
       if (limited) {
         const double len = (p - o).norm();
@@ -591,8 +595,8 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
     }
     st.skipped_invalid = skipped;
     if (!st.hit_voxels.empty()) {
-      st.grow(hit_box.lo[0], hit_box.lo[1], hit_box.lo[2]);
-      st.grow(hit_box.hi[0], hit_box.hi[1], hit_box.hi[2]);
+      st.grow(lx, ly, lz);
+      st.grow(hx, hy, hz);
     }
     walkChunk(sc, dims_, marks, simd, st);
   });
