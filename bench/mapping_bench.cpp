@@ -9,7 +9,10 @@
 #include <benchmark/benchmark.h>
 #include <octomap/OcTree.h>
 
+#include <algorithm>
+#include <chrono>
 #include <memory>
+#include <vector>
 
 #include "mapping/VoxelGrid.hpp"
 #include "tests/mapping/SyntheticRoom.hpp"
@@ -104,6 +107,108 @@ void BM_OctomapInsert(benchmark::State& state) {
                                                     benchmark::Counter::kIsIterationInvariantRate);
 }
 
+
+/// The grid's insertion as it was before the AVX-512 walk (commit fb23d0b): hits stamped first,
+/// then one traverseGridSegment per beam with a per-voxel scan stamp, on 8-byte voxels. Kept here
+/// to measure the change side by side; single origin, no max range (the benchmark's case).
+struct BaselineGrid {
+  struct Voxel {
+    float log_odds;
+    std::uint32_t last_scan;
+  };
+  VoxelGridConfig cfg;
+  Eigen::Vector3i dims;
+  std::vector<Voxel> voxels;
+  std::uint32_t scans = 0;
+  explicit BaselineGrid(const VoxelGridConfig& c) : cfg(c) {
+    for (int a = 0; a < 3; ++a) dims[a] = static_cast<int>(std::ceil(c.size_m[a] / c.resolution_m - 1e-9));
+    voxels.assign(static_cast<std::size_t>(dims.prod()), Voxel{0.0f, 0});
+  }
+  void clear() {
+    std::fill(voxels.begin(), voxels.end(), Voxel{0.0f, 0});
+    scans = 0;
+  }
+  std::size_t insert(const OrganizedCloud& cloud, const Eigen::Vector3d& o) {
+    const std::uint32_t scan = ++scans;
+    const double inv = 1.0 / cfg.resolution_m;
+    for (const CloudPoint& c : cloud.points) {
+      const Eigen::Vector3d q = (Eigen::Vector3d(c.x, c.y, c.z) - cfg.origin_m) * inv;
+      if (!(q.x() >= 0.0 && q.y() >= 0.0 && q.z() >= 0.0 && q.x() < dims.x() && q.y() < dims.y() && q.z() < dims.z()))
+        continue;
+      const std::size_t i = static_cast<std::size_t>(std::min(static_cast<int>(q.x()), dims.x() - 1)) +
+                            static_cast<std::size_t>(dims.x()) *
+                                (static_cast<std::size_t>(std::min(static_cast<int>(q.y()), dims.y() - 1)) +
+                                 static_cast<std::size_t>(dims.y()) * static_cast<std::size_t>(std::min(static_cast<int>(q.z()), dims.z() - 1)));
+      Voxel& x = voxels[i];
+      if (x.last_scan != scan) {
+        x.last_scan = scan;
+        x.log_odds = std::min(x.log_odds + cfg.hit_log_odds, cfg.clamp_max_log_odds);
+      }
+    }
+    std::size_t traversed = 0;
+    const Eigen::Vector3d q0 = (o - cfg.origin_m) * inv;
+    for (const CloudPoint& c : cloud.points) {
+      traverseGridSegment(q0, (Eigen::Vector3d(c.x, c.y, c.z) - cfg.origin_m) * inv, dims,
+                          [&](int, int, int, std::size_t idx) {
+                            ++traversed;
+                            Voxel& x = voxels[idx];
+                            if (x.last_scan != scan) {
+                              x.last_scan = scan;
+                              x.log_odds = std::max(x.log_odds + cfg.miss_log_odds, cfg.clamp_min_log_odds);
+                            }
+                          });
+    }
+    return traversed;
+  }
+};
+
+/// The insertions back to back in every iteration (grid, then OctoMap, then the pre-AVX-512
+/// grid), so that they see the same machine load: the counters are OctoMap's time and the
+/// baseline's over the grid's, from the medians and from the minima of the per-iteration times. range(0): resolution [cm]; range(1):
+/// ScanInsertOptions::threads. The reported time is the grid's (manual time).
+void BM_VoxelVsOctomap(benchmark::State& state) {
+  const Scene& s = scene();
+  const double res = static_cast<double>(state.range(0)) / 100.0;
+  ScanInsertOptions opts;
+  opts.threads = static_cast<std::size_t>(state.range(1));
+  const octomap::point3d origin(static_cast<float>(s.origin.x()), static_cast<float>(s.origin.y()),
+                                static_cast<float>(s.origin.z()));
+  VoxelGrid grid(roomGrid(res));
+  BaselineGrid base(roomGrid(res));
+  std::vector<double> ours, theirs, before;
+  using Clock = std::chrono::steady_clock;
+  for (auto _ : state) {
+    grid.clear();
+    const auto t0 = Clock::now();
+    ScanInsertResult r = grid.insertScan(s.cloud, s.origin, opts);
+    const auto t1 = Clock::now();
+    benchmark::DoNotOptimize(r);
+    auto tree = std::make_unique<octomap::OcTree>(res);
+    const auto t2 = Clock::now();
+    tree->insertPointCloud(s.octo, origin);
+    const auto t3 = Clock::now();
+    base.clear();
+    const auto t4 = Clock::now();
+    benchmark::DoNotOptimize(base.insert(s.cloud, s.origin));
+    const auto t5 = Clock::now();
+    ours.push_back(std::chrono::duration<double>(t1 - t0).count());
+    theirs.push_back(std::chrono::duration<double>(t3 - t2).count());
+    before.push_back(std::chrono::duration<double>(t5 - t4).count());
+    state.SetIterationTime(ours.back());
+  }
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  state.counters["octomap_ms"] = 1e3 * median(theirs);
+  state.counters["speedup_median"] = median(theirs) / median(ours);
+  const double ours_min = *std::min_element(ours.begin(), ours.end());
+  state.counters["speedup_min"] = *std::min_element(theirs.begin(), theirs.end()) / ours_min;
+  state.counters["baseline_ms"] = 1e3 * median(before);
+  state.counters["vs_baseline_median"] = median(before) / median(ours);
+  state.counters["vs_baseline_min"] = *std::min_element(before.begin(), before.end()) / ours_min;
+}
+
 }  // namespace
 
 BENCHMARK(BM_VoxelInsert)
@@ -119,3 +224,12 @@ BENCHMARK(BM_VoxelInsert)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 BENCHMARK(BM_OctomapInsert)->Arg(5)->Arg(10)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_VoxelVsOctomap)
+    ->ArgNames({"cm", "threads"})
+    ->Args({5, 1})
+    ->Args({10, 1})
+    ->Args({5, 2})
+    ->Args({10, 2})
+    ->Iterations(15)
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond);
