@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <cstring>
+#include <optional>
 #include <string>
 
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
@@ -389,7 +390,8 @@ __attribute__((target("avx512f"))) void walkChunkAvx512(Scratch& sc, const Eigen
 
 void walkChunk(Scratch& sc, const Eigen::Vector3i& dims, std::uint8_t* marks, bool simd, ChunkStats& st) {
 #ifdef RANGENAV_VOXEL_AVX512
-  if (simd) {
+  // The lanes multiply voxel indices by the strides in 32 x 32 -> 64 bit products.
+  if (simd && static_cast<std::int64_t>(dims.x()) * dims.y() <= std::numeric_limits<std::int32_t>::max()) {
     const std::int64_t sentinel = static_cast<std::int64_t>(dims.x()) * dims.y() * dims.z();  // the spare mark
     walkChunkAvx512(sc, dims, marks, sentinel, st);
     return;
@@ -399,10 +401,10 @@ void walkChunk(Scratch& sc, const Eigen::Vector3i& dims, std::uint8_t* marks, bo
   walkChunkScalar(sc, dims, marks, st);
 }
 
-/// Runs fn(c) for c in [0, chunks): on the calling thread for threads == 1, else in a oneTBB
-/// arena of `threads` workers (0: oneTBB's default).
+/// Runs fn(c) for c in [0, chunks): on the calling thread for threads == 1, else with oneTBB in
+/// `arena` (threads > 1) or in the caller's arena (threads == 0).
 template <class Fn>
-void forChunks(std::size_t chunks, std::size_t threads, Fn&& fn) {
+void forChunks(std::size_t chunks, std::size_t threads, tbb::task_arena* arena, Fn&& fn) {
   if (threads == 1 || chunks <= 1) {
     for (std::size_t c = 0; c < chunks; ++c) fn(c);
     return;
@@ -412,12 +414,8 @@ void forChunks(std::size_t chunks, std::size_t threads, Fn&& fn) {
       for (std::size_t c = r.begin(); c != r.end(); ++c) fn(c);
     });
   };
-  if (threads == 0) {
-    run();  // the caller's arena
-    return;
-  }
-  tbb::task_arena arena(static_cast<int>(threads));
-  arena.execute(run);
+  if (arena) arena->execute(run);
+  else run();
 }
 
 }  // namespace
@@ -551,11 +549,14 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
   std::uint8_t* const marks = marks_.data();
   const bool simd = detail::voxelWalkSimd();
   tbb::enumerable_thread_specific<Scratch> scratch;
+  std::optional<tbb::task_arena> arena;  // one for the three passes
+  if (opts.threads > 1) arena.emplace(static_cast<int>(opts.threads));
+  tbb::task_arena* const arena_ptr = arena ? &*arena : nullptr;
 
   // Pass 1: free space. Every walk raises the marks of the voxels it passes to 1; the voxels
   // holding the hits are listed per chunk.
   const Eigen::Vector3d dims_d = dims_.cast<double>();
-  forChunks(chunks, opts.threads, [&](std::size_t c) {
+  forChunks(chunks, opts.threads, arena_ptr, [&](std::size_t c) {
     Scratch& sc = scratch.local();
     sc.segs.reset(kChunk);
     ChunkStats& st = stats[c];
@@ -602,8 +603,9 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
   });
 
   // Pass 2, after all walks: hits raise their voxel's mark to 2 (occupied wins within the scan).
-  for (const ChunkStats& st : stats)
-    for (std::size_t i : st.hit_voxels) marks[i] = 2;
+  forChunks(chunks, opts.threads, arena_ptr, [&](std::size_t c) {
+    for (std::size_t i : stats[c].hit_voxels) __atomic_store_n(marks + i, std::uint8_t{2}, __ATOMIC_RELAXED);
+  });
 
   ChunkStats all;
   std::int64_t visits = 0;
@@ -620,12 +622,17 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
   }
   r.voxels_traversed = static_cast<std::size_t>(visits);
 
-  // Pass 3: one update per marked voxel of the touched box, marks back to 0.
+  // Pass 3: one update per marked voxel of the touched box, marks back to 0; slices of constant
+  // k in parallel (they share no voxel).
   if (all.lo[0] <= all.hi[0]) {
     const float hit = cfg_.hit_log_odds, miss = cfg_.miss_log_odds;
     const float lo = cfg_.clamp_min_log_odds, hi = cfg_.clamp_max_log_odds;
     const std::size_t width = static_cast<std::size_t>(all.hi[0] - all.lo[0] + 1);
-    for (int k = all.lo[2]; k <= all.hi[2]; ++k)
+    const std::size_t slices = static_cast<std::size_t>(all.hi[2] - all.lo[2] + 1);
+    std::vector<std::pair<std::size_t, std::size_t>> counts(slices);  // (hit, missed) per slice
+    forChunks(slices, opts.threads, arena_ptr, [&](std::size_t z) {
+      const int k = all.lo[2] + static_cast<int>(z);
+      std::size_t n_hit = 0, n_miss = 0;
       for (int j = all.lo[1]; j <= all.hi[1]; ++j) {
         const std::size_t base = index(Eigen::Vector3i(all.lo[0], j, k));
         std::uint8_t* const m = marks + base;
@@ -646,16 +653,22 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
             x.last_scan = scan;
             if (mk & 2) {
               x.log_odds = std::min(x.log_odds + hit, hi);
-              ++r.voxels_hit;
+              ++n_hit;
             } else {
               x.log_odds = std::max(x.log_odds + miss, lo);
-              ++r.voxels_missed;
+              ++n_miss;
             }
             m[i] = 0;
           }
           ++i;
         }
       }
+      counts[z] = {n_hit, n_miss};
+    });
+    for (const auto& [h, m] : counts) {
+      r.voxels_hit += h;
+      r.voxels_missed += m;
+    }
   }
   return r;
 }
