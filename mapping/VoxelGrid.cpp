@@ -552,6 +552,14 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
   std::optional<tbb::task_arena> arena;  // one for the three passes
   if (opts.threads > 1) arena.emplace(static_cast<int>(opts.threads));
   tbb::task_arena* const arena_ptr = arena ? &*arena : nullptr;
+  // Marks must be all 0 between scans: an exception (allocation) part way leaves none behind.
+  struct MarksGuard {
+    std::vector<std::uint8_t>& marks;
+    bool armed = true;
+    ~MarksGuard() {
+      if (armed) std::fill(marks.begin(), marks.end(), std::uint8_t{0});
+    }
+  } guard{marks_};
 
   // Pass 1: free space. Every walk raises the marks of the voxels it passes to 1; the voxels
   // holding the hits are listed per chunk.
@@ -670,6 +678,7 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
       r.voxels_missed += m;
     }
   }
+  guard.armed = false;
   return r;
 }
 

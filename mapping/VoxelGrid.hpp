@@ -66,7 +66,7 @@ void validate(const VoxelGridConfig& cfg, const char* where = "VoxelGridConfig")
 /// Options of one scan insertion.
 struct ScanInsertOptions {
   double max_range_m = std::numeric_limits<double>::infinity();  ///< [m] beams longer than this are carved up to it, no hit
-  std::size_t threads = 1;  ///< worker threads for the beam walks: 1 = the calling thread only, 0 = oneTBB's default
+  std::size_t threads = 1;  ///< threads of the insertion (oneTBB): 1 = the calling thread only, 0 = oneTBB's default; same result for any count
 };
 
 /// What one insertion did.
