@@ -2,11 +2,17 @@
 // 640 x 480 fan (307 200 rays) from a fixed origin into a room of planes with three box
 // obstacles (the scene of tests/mapping), at 5 cm and 10 cm. The argument is the resolution in cm.
 // Both maps start empty in every iteration (built and torn down outside the timed region), and
-// both apply the same fusion rule, so the results are the same voxels (see test_octomap_compare).
+// both apply the same fusion rule, so the results are the same voxels (see test_octomap_compare;
+// BM_OctomapInsert also reports known_voxels and differ_voxels for the timed scan itself).
+// OctoMap: insertPointCloud with its defaults (no max range, lazy_eval = false,
+// discretize = false); Debian's liboctomap is built without OpenMP, so it runs on one core.
 #include <benchmark/benchmark.h>
 #include <octomap/OcTree.h>
 
+#include <algorithm>
+#include <chrono>
 #include <memory>
+#include <vector>
 
 #include "mapping/VoxelGrid.hpp"
 #include "tests/mapping/SyntheticRoom.hpp"
@@ -39,18 +45,25 @@ VoxelGridConfig roomGrid(double res) {
   return c;
 }
 
+/// range(0): resolution [cm]; range(1): ScanInsertOptions::threads (1 = one core, 0 = oneTBB's
+/// default); range(2): 1 = AVX-512 walk where the CPU has it, 0 = scalar walk.
 void BM_VoxelInsert(benchmark::State& state) {
   const Scene& s = scene();
   const double res = static_cast<double>(state.range(0)) / 100.0;
+  ScanInsertOptions opts;
+  opts.threads = static_cast<std::size_t>(state.range(1));
+  detail::setVoxelWalkSimd(state.range(2) != 0);
   VoxelGrid grid(roomGrid(res));
   ScanInsertResult r;
   for (auto _ : state) {
     state.PauseTiming();
     grid.clear();
     state.ResumeTiming();
-    r = grid.insertScan(s.cloud, s.origin);
+    r = grid.insertScan(s.cloud, s.origin, opts);
     benchmark::DoNotOptimize(r);
   }
+  detail::setVoxelWalkSimd(true);
+  state.counters["simd"] = detail::voxelWalkSimd() && state.range(2) != 0 ? 1 : 0;
   state.counters["rays"] = static_cast<double>(s.cloud.size());
   state.counters["voxel_visits"] = static_cast<double>(r.voxels_traversed);
   state.counters["rays_per_s"] = benchmark::Counter(static_cast<double>(s.cloud.size()),
@@ -69,12 +82,154 @@ void BM_OctomapInsert(benchmark::State& state) {
     state.ResumeTiming();
     tree->insertPointCloud(s.octo, origin);
   }
+  // The timed scan itself, checked: voxels whose state (OctoMap: past its occupancy threshold)
+  // differs from the grid's after the same insertion. Untimed.
+  VoxelGrid grid(roomGrid(res));
+  grid.insertScan(s.cloud, s.origin);
+  std::size_t known = 0, differ = 0;
+  const Eigen::Vector3i& dims = grid.dims();
+  for (int k = 0; k < dims.z(); ++k)
+    for (int j = 0; j < dims.y(); ++j)
+      for (int i = 0; i < dims.x(); ++i) {
+        const Eigen::Vector3d c = grid.voxelCentre(Eigen::Vector3i(i, j, k));
+        const octomap::OcTreeNode* n = tree->search(c.x(), c.y(), c.z());
+        const VoxelState theirs =
+            !n ? VoxelState::Unknown : (tree->isNodeOccupied(n) ? VoxelState::Occupied : VoxelState::Empty);
+        const VoxelState ours = grid.state(Eigen::Vector3i(i, j, k));
+        if (ours == VoxelState::Unknown && theirs == VoxelState::Unknown) continue;
+        ++known;
+        if (ours != theirs) ++differ;
+      }
+  state.counters["known_voxels"] = static_cast<double>(known);
+  state.counters["differ_voxels"] = static_cast<double>(differ);
   state.counters["rays"] = static_cast<double>(s.cloud.size());
   state.counters["rays_per_s"] = benchmark::Counter(static_cast<double>(s.cloud.size()),
                                                     benchmark::Counter::kIsIterationInvariantRate);
 }
 
+
+/// The grid's insertion as it was before the AVX-512 walk (commit fb23d0b): hits stamped first,
+/// then one traverseGridSegment per beam with a per-voxel scan stamp, on 8-byte voxels. Kept here
+/// to measure the change side by side; single origin, no max range (the benchmark's case).
+struct BaselineGrid {
+  struct Voxel {
+    float log_odds;
+    std::uint32_t last_scan;
+  };
+  VoxelGridConfig cfg;
+  Eigen::Vector3i dims;
+  std::vector<Voxel> voxels;
+  std::uint32_t scans = 0;
+  explicit BaselineGrid(const VoxelGridConfig& c) : cfg(c) {
+    for (int a = 0; a < 3; ++a) dims[a] = static_cast<int>(std::ceil(c.size_m[a] / c.resolution_m - 1e-9));
+    voxels.assign(static_cast<std::size_t>(dims.prod()), Voxel{0.0f, 0});
+  }
+  void clear() {
+    std::fill(voxels.begin(), voxels.end(), Voxel{0.0f, 0});
+    scans = 0;
+  }
+  std::size_t insert(const OrganizedCloud& cloud, const Eigen::Vector3d& o) {
+    const std::uint32_t scan = ++scans;
+    const double inv = 1.0 / cfg.resolution_m;
+    for (const CloudPoint& c : cloud.points) {
+      const Eigen::Vector3d q = (Eigen::Vector3d(c.x, c.y, c.z) - cfg.origin_m) * inv;
+      if (!(q.x() >= 0.0 && q.y() >= 0.0 && q.z() >= 0.0 && q.x() < dims.x() && q.y() < dims.y() && q.z() < dims.z()))
+        continue;
+      const std::size_t i = static_cast<std::size_t>(std::min(static_cast<int>(q.x()), dims.x() - 1)) +
+                            static_cast<std::size_t>(dims.x()) *
+                                (static_cast<std::size_t>(std::min(static_cast<int>(q.y()), dims.y() - 1)) +
+                                 static_cast<std::size_t>(dims.y()) * static_cast<std::size_t>(std::min(static_cast<int>(q.z()), dims.z() - 1)));
+      Voxel& x = voxels[i];
+      if (x.last_scan != scan) {
+        x.last_scan = scan;
+        x.log_odds = std::min(x.log_odds + cfg.hit_log_odds, cfg.clamp_max_log_odds);
+      }
+    }
+    std::size_t traversed = 0;
+    const Eigen::Vector3d q0 = (o - cfg.origin_m) * inv;
+    for (const CloudPoint& c : cloud.points) {
+      traverseGridSegment(q0, (Eigen::Vector3d(c.x, c.y, c.z) - cfg.origin_m) * inv, dims,
+                          [&](int, int, int, std::size_t idx) {
+                            ++traversed;
+                            Voxel& x = voxels[idx];
+                            if (x.last_scan != scan) {
+                              x.last_scan = scan;
+                              x.log_odds = std::max(x.log_odds + cfg.miss_log_odds, cfg.clamp_min_log_odds);
+                            }
+                          });
+    }
+    return traversed;
+  }
+};
+
+/// The insertions back to back in every iteration (grid, then OctoMap, then the pre-AVX-512
+/// grid), so that they see the same machine load: the counters are OctoMap's time and the
+/// baseline's over the grid's, from the medians and from the minima of the per-iteration times. range(0): resolution [cm]; range(1):
+/// ScanInsertOptions::threads. The reported time is the grid's (manual time).
+void BM_VoxelVsOctomap(benchmark::State& state) {
+  const Scene& s = scene();
+  const double res = static_cast<double>(state.range(0)) / 100.0;
+  ScanInsertOptions opts;
+  opts.threads = static_cast<std::size_t>(state.range(1));
+  const octomap::point3d origin(static_cast<float>(s.origin.x()), static_cast<float>(s.origin.y()),
+                                static_cast<float>(s.origin.z()));
+  VoxelGrid grid(roomGrid(res));
+  BaselineGrid base(roomGrid(res));
+  std::vector<double> ours, theirs, before;
+  using Clock = std::chrono::steady_clock;
+  for (auto _ : state) {
+    grid.clear();
+    const auto t0 = Clock::now();
+    ScanInsertResult r = grid.insertScan(s.cloud, s.origin, opts);
+    const auto t1 = Clock::now();
+    benchmark::DoNotOptimize(r);
+    auto tree = std::make_unique<octomap::OcTree>(res);
+    const auto t2 = Clock::now();
+    tree->insertPointCloud(s.octo, origin);
+    const auto t3 = Clock::now();
+    base.clear();
+    const auto t4 = Clock::now();
+    benchmark::DoNotOptimize(base.insert(s.cloud, s.origin));
+    const auto t5 = Clock::now();
+    ours.push_back(std::chrono::duration<double>(t1 - t0).count());
+    theirs.push_back(std::chrono::duration<double>(t3 - t2).count());
+    before.push_back(std::chrono::duration<double>(t5 - t4).count());
+    state.SetIterationTime(ours.back());
+  }
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  state.counters["octomap_ms"] = 1e3 * median(theirs);
+  state.counters["speedup_median"] = median(theirs) / median(ours);
+  const double ours_min = *std::min_element(ours.begin(), ours.end());
+  state.counters["speedup_min"] = *std::min_element(theirs.begin(), theirs.end()) / ours_min;
+  state.counters["baseline_ms"] = 1e3 * median(before);
+  state.counters["vs_baseline_median"] = median(before) / median(ours);
+  state.counters["vs_baseline_min"] = *std::min_element(before.begin(), before.end()) / ours_min;
+}
+
 }  // namespace
 
-BENCHMARK(BM_VoxelInsert)->Arg(5)->Arg(10)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_OctomapInsert)->Arg(5)->Arg(10)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_VoxelInsert)
+    ->ArgNames({"cm", "threads", "simd"})
+    ->Args({5, 1, 1})
+    ->Args({10, 1, 1})
+    ->Args({5, 1, 0})
+    ->Args({10, 1, 0})
+    ->Args({5, 2, 1})
+    ->Args({10, 2, 1})
+    ->Args({5, 2, 0})
+    ->Args({10, 2, 0})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_OctomapInsert)->Arg(5)->Arg(10)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_VoxelVsOctomap)
+    ->ArgNames({"cm", "threads"})
+    ->Args({5, 1})
+    ->Args({10, 1})
+    ->Args({5, 2})
+    ->Args({10, 2})
+    ->Iterations(15)
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond);

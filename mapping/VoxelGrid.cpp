@@ -1,6 +1,18 @@
 #include "mapping/VoxelGrid.hpp"
 
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <atomic>
+#include <cstring>
+#include <optional>
 #include <string>
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#include <immintrin.h>
+#endif
 
 #include "core/Error.hpp"
 
@@ -12,7 +24,406 @@ std::string key(const char* where, const char* name) { return std::string(where)
 
 bool finite(const CloudPoint& p) { return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z); }
 
+constexpr std::size_t kChunk = 2048;  ///< beams per work item
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+std::atomic<bool> g_simd_enabled{true};
+
+bool cpuHasAvx512() {
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+  static const bool has = __builtin_cpu_supports("avx512f");
+  return has;
+#else
+  return false;
+#endif
+}
+
+/// The beams of one chunk in grid units (voxel (i,j,k) is the unit cube at (i,j,k)), one array
+/// per coordinate.
+struct Segments {
+  std::vector<double> c[6];  ///< x0, y0, z0 (beam start), x1, y1, z1 (beam end)
+  std::size_t n = 0;
+  void reset(std::size_t cap) {
+    n = 0;
+    if (c[0].size() < cap)
+      for (auto& v : c) v.resize(cap);
+  }
+  void push(const Eigen::Vector3d& q0, const Eigen::Vector3d& q1) {
+    c[0][n] = q0.x(), c[1][n] = q0.y(), c[2][n] = q0.z(), c[3][n] = q1.x(), c[4][n] = q1.y(), c[5][n] = q1.z();
+    ++n;
+  }
+  Eigen::Vector3d q0(std::size_t b) const { return Eigen::Vector3d(c[0][b], c[1][b], c[2][b]); }
+  Eigen::Vector3d q1(std::size_t b) const { return Eigen::Vector3d(c[3][b], c[4][b], c[5][b]); }
+};
+
+/// Prepared walks of one chunk, one array per field, so that 8 lanes load at once.
+struct WalkSoA {
+  std::vector<double> tx, ty, tz, dtx, dty, dtz;
+  std::vector<std::int64_t> idx, ix, iy, iz, nx, ny, nz;
+  std::size_t n = 0;
+  void reset(std::size_t cap) {
+    n = 0;
+    if (tx.size() >= cap) return;
+    for (auto* v : {&tx, &ty, &tz, &dtx, &dty, &dtz}) v->resize(cap);
+    for (auto* v : {&idx, &ix, &iy, &iz, &nx, &ny, &nz}) v->resize(cap);
+  }
+  void push(const detail::GridWalk& w) {
+    tx[n] = w.tx, ty[n] = w.ty, tz[n] = w.tz, dtx[n] = w.dtx, dty[n] = w.dty, dtz[n] = w.dtz;
+    idx[n] = w.idx, ix[n] = w.ix, iy[n] = w.iy, iz[n] = w.iz;
+    nx[n] = w.nx, ny[n] = w.ny, nz[n] = w.nz;
+    ++n;
+  }
+};
+
+struct Scratch {
+  Segments segs;
+  WalkSoA soa;
+};
+
+/// Counts of one chunk of beams and the box of voxels its walks and hits touched.
+struct ChunkStats {
+  std::size_t skipped_invalid = 0, truncated = 0, outside_box = 0;
+  std::vector<std::size_t> hit_voxels;  ///< index of the voxel holding each hit inside the box
+  std::int64_t visits = 0;
+  int lo[3] = {std::numeric_limits<int>::max(), std::numeric_limits<int>::max(), std::numeric_limits<int>::max()};
+  int hi[3] = {-1, -1, -1};
+  void grow(int i, int j, int k) {
+    lo[0] = std::min(lo[0], i), lo[1] = std::min(lo[1], j), lo[2] = std::min(lo[2], k);
+    hi[0] = std::max(hi[0], i), hi[1] = std::max(hi[1], j), hi[2] = std::max(hi[2], k);
+  }
+};
+
+/// Raises a voxel's mark to "passed". Walks of other threads may store the same value at once.
+inline void markPassed(std::uint8_t* marks, std::ptrdiff_t i) {
+  __atomic_store_n(marks + i, std::uint8_t{1}, __ATOMIC_RELAXED);
+}
+
+/// Walks to the end marking every voxel; returns the visits beyond 1 + w.remaining (edge and
+/// corner crossings can visit more or fewer voxels than they take steps).
+inline std::int64_t walkScalar(detail::GridWalk w, std::uint8_t* marks) {
+  std::int64_t extra = 0;
+  markPassed(marks, w.idx);
+  while (w.remaining > 0) {
+    if (w.tx < w.ty && w.tx < w.tz) w.stepX();
+    else if (w.ty < w.tx && w.ty < w.tz) w.stepY();
+    else if (w.tz < w.tx && w.tz < w.ty) w.stepZ();
+    else {  // a tie: the reference step
+      const int before = w.remaining;
+      std::int64_t v = 0;
+      auto visit = [&](int, int, int, std::size_t i) {
+        ++v;
+        markPassed(marks, static_cast<std::ptrdiff_t>(i));
+      };
+      w.step(visit);
+      extra += v - (before - w.remaining);
+      continue;
+    }
+    markPassed(marks, w.idx);
+  }
+  return extra;
+}
+
+/// Initializes the walk of one segment, counting it and growing the touched box.
+inline bool prepare(const Segments& s, std::size_t b, const Eigen::Vector3i& dims, detail::GridWalk& w,
+                    ChunkStats& st) {
+  if (!w.init(s.q0(b), s.q1(b), dims, nullptr)) {
+    ++st.outside_box;
+    return false;
+  }
+  st.visits += 1 + w.remaining;
+  st.grow(w.i, w.j, w.k);
+  st.grow(w.i + w.sx * w.nx, w.j + w.sy * w.ny, w.k + w.sz * w.nz);
+  return true;
+}
+
+void walkChunkScalar(Scratch& sc, const Eigen::Vector3i& dims, std::uint8_t* marks, ChunkStats& st) {
+  for (std::size_t b = 0; b < sc.segs.n; ++b) {
+    detail::GridWalk w;
+    if (prepare(sc.segs, b, dims, w, st)) st.visits += walkScalar(w, marks);
+  }
+}
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define RANGENAV_VOXEL_AVX512 1
+// GCC 12 reports its own _mm512_undefined_* placeholders inside the intrinsics as uninitialized
+// (GCC bug 105593); nothing here reads an undefined lane.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+
+/// clamp(int(floor(q)), 0, hi) per lane, as GridWalk::init computes start and end voxels.
+__attribute__((target("avx512f"), always_inline)) inline __m512i floorClamp(__m512d q, __m512i hi) {
+  const __m512i f =
+      _mm512_cvtepi32_epi64(_mm512_cvttpd_epi32(_mm512_roundscale_pd(q, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC)));
+  return _mm512_min_epi64(_mm512_max_epi64(f, _mm512_setzero_si512()), hi);
+}
+
+/// GridWalk::init of segments b .. b+7 in AVX-512 lanes, the same double operations in the same
+/// order; appends the walks of the segments that touch the box to `out` and counts them in `st`.
+__attribute__((target("avx512f"))) void prepareLanes(const Segments& s, std::size_t b, const Eigen::Vector3i& dims,
+                                                    WalkSoA& out, ChunkStats& st) {
+  const __m512d zero = _mm512_setzero_pd(), one = _mm512_set1_pd(1.0), inf = _mm512_set1_pd(kInf);
+  __m512d q0[3], q1[3], d[3];
+  __mmask8 ok = 0xFF;
+  for (int a = 0; a < 3; ++a) {
+    q0[a] = _mm512_loadu_pd(s.c[a].data() + b);
+    q1[a] = _mm512_loadu_pd(s.c[a + 3].data() + b);
+    // finite: x - x == 0 fails for inf and NaN
+    ok &= _mm512_cmp_pd_mask(_mm512_sub_pd(q0[a], q0[a]), zero, _CMP_EQ_OQ);
+    ok &= _mm512_cmp_pd_mask(_mm512_sub_pd(q1[a], q1[a]), zero, _CMP_EQ_OQ);
+    d[a] = _mm512_sub_pd(q1[a], q0[a]);
+  }
+  __m512d t0 = zero, t1 = one;
+  __mmask8 flat[3];
+  for (int a = 0; a < 3; ++a) {
+    const __m512d na = _mm512_set1_pd(static_cast<double>(dims[a]));
+    flat[a] = _mm512_cmp_pd_mask(d[a], zero, _CMP_EQ_OQ);
+    // a flat axis must start inside [0, n)
+    const __mmask8 out_flat = static_cast<__mmask8>(
+        flat[a] & (_mm512_cmp_pd_mask(q0[a], zero, _CMP_LT_OQ) | _mm512_cmp_pd_mask(q0[a], na, _CMP_GE_OQ)));
+    ok = static_cast<__mmask8>(ok & ~out_flat);
+    const __mmask8 slope = static_cast<__mmask8>(~flat[a]);
+    const __m512d ta0 = _mm512_div_pd(_mm512_sub_pd(zero, q0[a]), d[a]);
+    const __m512d tb0 = _mm512_div_pd(_mm512_sub_pd(na, q0[a]), d[a]);
+    const __mmask8 sw = _mm512_cmp_pd_mask(ta0, tb0, _CMP_GT_OQ);
+    const __m512d ta = _mm512_mask_mov_pd(ta0, sw, tb0), tb = _mm512_mask_mov_pd(tb0, sw, ta0);
+    t0 = _mm512_mask_mov_pd(t0, static_cast<__mmask8>(slope & _mm512_cmp_pd_mask(t0, ta, _CMP_LT_OQ)), ta);  // max
+    t1 = _mm512_mask_mov_pd(t1, static_cast<__mmask8>(slope & _mm512_cmp_pd_mask(tb, t1, _CMP_LT_OQ)), tb);  // min
+  }
+  ok = static_cast<__mmask8>(ok & ~_mm512_cmp_pd_mask(t0, t1, _CMP_GT_OQ));
+  st.outside_box += static_cast<std::size_t>(8 - __builtin_popcount(ok));
+  if (!ok) return;
+  const __mmask8 t0z = _mm512_cmp_pd_mask(t0, zero, _CMP_EQ_OQ), t1o = _mm512_cmp_pd_mask(t1, one, _CMP_EQ_OQ);
+  const __m512i izero = _mm512_setzero_si512(), ione = _mm512_set1_epi64(1);
+  __m512i v[3], st_i[3], left[3];
+  __m512d tm[3], td[3];
+  __m512i remaining = izero;
+  for (int a = 0; a < 3; ++a) {
+    const __m512d qs = _mm512_mask_mov_pd(_mm512_add_pd(q0[a], _mm512_mul_pd(t0, d[a])), t0z, q0[a]);
+    const __m512d qe = _mm512_mask_mov_pd(_mm512_add_pd(q0[a], _mm512_mul_pd(t1, d[a])), t1o, q1[a]);
+    const __m512i hi = _mm512_set1_epi64(dims[a] - 1);
+    v[a] = floorClamp(qs, hi);
+    const __m512i e = floorClamp(qe, hi);
+    const __mmask8 up = _mm512_cmp_pd_mask(d[a], zero, _CMP_GT_OQ), down = _mm512_cmp_pd_mask(d[a], zero, _CMP_LT_OQ);
+    st_i[a] = _mm512_mask_mov_epi64(_mm512_mask_mov_epi64(izero, up, ione), down, _mm512_set1_epi64(-1));
+    const __m512i l = _mm512_mask_mov_epi64(_mm512_mask_sub_epi64(izero, up, e, v[a]), down, _mm512_sub_epi64(v[a], e));
+    const __mmask8 moves = _mm512_cmpgt_epi64_mask(l, izero);  // also false for flat axes (l = 0)
+    left[a] = _mm512_mask_mov_epi64(izero, moves, l);
+    const __m512d face = _mm512_cvtepi32_pd(_mm512_cvtepi64_epi32(_mm512_mask_add_epi64(v[a], up, v[a], ione)));
+    tm[a] = _mm512_mask_div_pd(inf, moves, _mm512_sub_pd(face, q0[a]), d[a]);
+    td[a] = _mm512_mask_div_pd(inf, moves, one, _mm512_abs_pd(d[a]));
+    remaining = _mm512_add_epi64(remaining, left[a]);
+  }
+  const __m512i stride1 = _mm512_set1_epi64(dims[0]);
+  const __m512i stride2 = _mm512_set1_epi64(static_cast<std::int64_t>(dims[0]) * dims[1]);
+  const __m512i idx = _mm512_add_epi64(v[0], _mm512_add_epi64(_mm512_mul_epi32(v[1], stride1), _mm512_mul_epi32(v[2], stride2)));
+  const __m512i iy = _mm512_mul_epi32(st_i[1], stride1), iz = _mm512_mul_epi32(st_i[2], stride2);
+  const std::size_t n = out.n;
+  _mm512_mask_compressstoreu_pd(out.tx.data() + n, ok, tm[0]);
+  _mm512_mask_compressstoreu_pd(out.ty.data() + n, ok, tm[1]);
+  _mm512_mask_compressstoreu_pd(out.tz.data() + n, ok, tm[2]);
+  _mm512_mask_compressstoreu_pd(out.dtx.data() + n, ok, td[0]);
+  _mm512_mask_compressstoreu_pd(out.dty.data() + n, ok, td[1]);
+  _mm512_mask_compressstoreu_pd(out.dtz.data() + n, ok, td[2]);
+  _mm512_mask_compressstoreu_epi64(out.idx.data() + n, ok, idx);
+  _mm512_mask_compressstoreu_epi64(out.ix.data() + n, ok, st_i[0]);
+  _mm512_mask_compressstoreu_epi64(out.iy.data() + n, ok, iy);
+  _mm512_mask_compressstoreu_epi64(out.iz.data() + n, ok, iz);
+  _mm512_mask_compressstoreu_epi64(out.nx.data() + n, ok, left[0]);
+  _mm512_mask_compressstoreu_epi64(out.ny.data() + n, ok, left[1]);
+  _mm512_mask_compressstoreu_epi64(out.nz.data() + n, ok, left[2]);
+  out.n = n + static_cast<std::size_t>(__builtin_popcount(ok));
+  st.visits += _mm512_mask_reduce_add_epi64(ok, _mm512_add_epi64(remaining, ione));
+  for (int a = 0; a < 3; ++a) {
+    const __m512i end = _mm512_add_epi64(v[a], _mm512_mul_epi32(st_i[a], left[a]));
+    const __m512i mn = _mm512_min_epi64(v[a], end), mx = _mm512_max_epi64(v[a], end);
+    st.lo[a] = std::min(st.lo[a], static_cast<int>(_mm512_mask_reduce_min_epi64(ok, mn)));
+    st.hi[a] = std::max(st.hi[a], static_cast<int>(_mm512_mask_reduce_max_epi64(ok, mx)));
+  }
+}
+
+/// 8 walks in AVX-512 lanes: GridWalk's fields per lane (remaining = nx + ny + nz). Lanes not
+/// walking hold the index of a voxel they already marked (or the spare slot), so that all 8 lanes
+/// can be stored every step.
+struct Lanes {
+  __m512d tx, ty, tz, dtx, dty, dtz;
+  __m512i idx, ix, iy, iz, nx, ny, nz;
+  __mmask8 active;
+};
+
+__attribute__((target("avx512f"), always_inline)) inline void markLanes(std::uint8_t* marks, __m512i idx) {
+  alignas(64) std::int64_t lane[8];
+  _mm512_store_si512(reinterpret_cast<__m512i*>(lane), idx);
+  for (int l = 0; l < 8; ++l) markPassed(marks, lane[l]);
+}
+
+__attribute__((target("avx512f"), always_inline)) inline void resetLanes(Lanes& g, std::int64_t sentinel) {
+  const __m512d inf = _mm512_set1_pd(kInf);
+  const __m512i zero = _mm512_setzero_si512();
+  g.tx = g.ty = g.tz = g.dtx = g.dty = g.dtz = inf;
+  g.idx = _mm512_set1_epi64(sentinel);
+  g.ix = g.iy = g.iz = g.nx = g.ny = g.nz = zero;
+  g.active = 0;
+}
+
+/// Loads the next walks of the chunk into the lanes of `free` (as many as are left); returns
+/// the lanes loaded.
+__attribute__((target("avx512f"), always_inline)) inline __mmask8 refillLanes(const WalkSoA& s, std::size_t& next,
+                                                                            Lanes& g, __mmask8 free) {
+  const std::size_t avail = s.n - next;
+  while (static_cast<std::size_t>(__builtin_popcount(free)) > avail) free = static_cast<__mmask8>(free & (free - 1));
+  if (!free) return 0;
+  g.tx = _mm512_mask_expandloadu_pd(g.tx, free, s.tx.data() + next);
+  g.ty = _mm512_mask_expandloadu_pd(g.ty, free, s.ty.data() + next);
+  g.tz = _mm512_mask_expandloadu_pd(g.tz, free, s.tz.data() + next);
+  g.dtx = _mm512_mask_expandloadu_pd(g.dtx, free, s.dtx.data() + next);
+  g.dty = _mm512_mask_expandloadu_pd(g.dty, free, s.dty.data() + next);
+  g.dtz = _mm512_mask_expandloadu_pd(g.dtz, free, s.dtz.data() + next);
+  g.idx = _mm512_mask_expandloadu_epi64(g.idx, free, s.idx.data() + next);
+  g.ix = _mm512_mask_expandloadu_epi64(g.ix, free, s.ix.data() + next);
+  g.iy = _mm512_mask_expandloadu_epi64(g.iy, free, s.iy.data() + next);
+  g.iz = _mm512_mask_expandloadu_epi64(g.iz, free, s.iz.data() + next);
+  g.nx = _mm512_mask_expandloadu_epi64(g.nx, free, s.nx.data() + next);
+  g.ny = _mm512_mask_expandloadu_epi64(g.ny, free, s.ny.data() + next);
+  g.nz = _mm512_mask_expandloadu_epi64(g.nz, free, s.nz.data() + next);
+  next += static_cast<std::size_t>(__builtin_popcount(free));
+  return free;
+}
+
+/// Retires finished lanes (refilling them from the chunk), then takes one step in every walking
+/// lane with the arithmetic of GridWalk::step: the axis whose crossing time is the unique
+/// minimum steps; at a tie (an edge or corner crossing) every axis at the minimum steps, and a
+/// lane that steps up on some axes and down on others also marks the voxel owning the crossing
+/// point (GridWalk::tieStep).
+__attribute__((target("avx512f"), always_inline)) inline void stepLanes(Lanes& g, const WalkSoA& s, std::size_t& next,
+                                                                      std::uint8_t* marks, std::int64_t& extra) {
+  const __m512i one = _mm512_set1_epi64(1);
+  const __m512i left = _mm512_or_si512(g.nx, _mm512_or_si512(g.ny, g.nz));
+  __mmask8 free = static_cast<__mmask8>(~g.active | _mm512_mask_testn_epi64_mask(g.active, left, left));
+  while (free && next < s.n) {
+    g.active = static_cast<__mmask8>(g.active & ~free);
+    const __mmask8 got = refillLanes(s, next, g, free);
+    g.active = static_cast<__mmask8>(g.active | got);
+    markLanes(marks, g.idx);  // the first voxel of the new walks
+    const __m512i l2 = _mm512_or_si512(g.nx, _mm512_or_si512(g.ny, g.nz));
+    free = _mm512_mask_testn_epi64_mask(got, l2, l2);  // walks of a single voxel
+  }
+  g.active = static_cast<__mmask8>(g.active & ~free);
+  if (!g.active) return;
+  const __mmask8 a = g.active;
+  __mmask8 kx = static_cast<__mmask8>(_mm512_mask_cmp_pd_mask(a, g.tx, g.ty, _CMP_LT_OQ) &
+                                            _mm512_mask_cmp_pd_mask(a, g.tx, g.tz, _CMP_LT_OQ));
+  __mmask8 ky = static_cast<__mmask8>(_mm512_mask_cmp_pd_mask(a, g.ty, g.tx, _CMP_LT_OQ) &
+                                            _mm512_mask_cmp_pd_mask(a, g.ty, g.tz, _CMP_LT_OQ));
+  __mmask8 kz = static_cast<__mmask8>(_mm512_mask_cmp_pd_mask(a, g.tz, g.tx, _CMP_LT_OQ) &
+                                            _mm512_mask_cmp_pd_mask(a, g.tz, g.ty, _CMP_LT_OQ));
+  const __mmask8 tie = static_cast<__mmask8>(a & ~(kx | ky | kz));
+  if (__builtin_expect(tie != 0, 0)) {
+    const __m512d m = _mm512_min_pd(g.tx, _mm512_min_pd(g.ty, g.tz));
+    const __mmask8 bx = _mm512_mask_cmp_pd_mask(tie, g.tx, m, _CMP_EQ_OQ);
+    const __mmask8 by = _mm512_mask_cmp_pd_mask(tie, g.ty, m, _CMP_EQ_OQ);
+    const __mmask8 bz = _mm512_mask_cmp_pd_mask(tie, g.tz, m, _CMP_EQ_OQ);
+    const __m512i zero = _mm512_setzero_si512();
+    const __mmask8 ux = _mm512_mask_cmpgt_epi64_mask(bx, g.ix, zero), uy = _mm512_mask_cmpgt_epi64_mask(by, g.iy, zero),
+                   uz = _mm512_mask_cmpgt_epi64_mask(bz, g.iz, zero);
+    const __mmask8 up = static_cast<__mmask8>(ux | uy | uz);
+    const __mmask8 down = static_cast<__mmask8>((bx & ~ux) | (by & ~uy) | (bz & ~uz));
+    const __mmask8 mixed = static_cast<__mmask8>(up & down);
+    if (mixed) {  // the voxel after the up steps, before the down steps
+      __m512i mid = _mm512_mask_add_epi64(g.idx, ux, g.idx, g.ix);
+      mid = _mm512_mask_add_epi64(mid, uy, mid, g.iy);
+      mid = _mm512_mask_add_epi64(mid, uz, mid, g.iz);
+      alignas(64) std::int64_t lane[8];
+      _mm512_store_si512(reinterpret_cast<__m512i*>(lane), mid);
+      for (int l = 0; l < 8; ++l)
+        if ((mixed >> l) & 1) markPassed(marks, lane[l]);
+    }
+    extra += __builtin_popcount(tie) + __builtin_popcount(mixed) - __builtin_popcount(bx) - __builtin_popcount(by) -
+             __builtin_popcount(bz);
+    kx = static_cast<__mmask8>(kx | bx), ky = static_cast<__mmask8>(ky | by), kz = static_cast<__mmask8>(kz | bz);
+  }
+  const __m512d inf = _mm512_set1_pd(kInf);
+  const __mmask8 lx = _mm512_mask_cmpeq_epi64_mask(kx, g.nx, one);  // last step on this axis
+  const __mmask8 ly = _mm512_mask_cmpeq_epi64_mask(ky, g.ny, one);
+  const __mmask8 lz = _mm512_mask_cmpeq_epi64_mask(kz, g.nz, one);
+  g.idx = _mm512_mask_add_epi64(g.idx, kx, g.idx, g.ix);
+  g.idx = _mm512_mask_add_epi64(g.idx, ky, g.idx, g.iy);
+  g.idx = _mm512_mask_add_epi64(g.idx, kz, g.idx, g.iz);
+  g.nx = _mm512_mask_sub_epi64(g.nx, kx, g.nx, one);
+  g.ny = _mm512_mask_sub_epi64(g.ny, ky, g.ny, one);
+  g.nz = _mm512_mask_sub_epi64(g.nz, kz, g.nz, one);
+  g.tx = _mm512_mask_mov_pd(_mm512_mask_add_pd(g.tx, kx, g.tx, g.dtx), lx, inf);
+  g.ty = _mm512_mask_mov_pd(_mm512_mask_add_pd(g.ty, ky, g.ty, g.dty), ly, inf);
+  g.tz = _mm512_mask_mov_pd(_mm512_mask_add_pd(g.tz, kz, g.tz, g.dtz), lz, inf);
+  markLanes(marks, g.idx);
+}
+
+/// 16 walks side by side in two groups of 8 AVX-512 lanes (two groups hide the latency of one
+/// step), refilled from the chunk as lanes finish. Returns the visits beyond 1 + remaining of all
+/// walks.
+__attribute__((target("avx512f"))) std::int64_t walkLanes(const WalkSoA& s, std::uint8_t* marks,
+                                                          std::int64_t sentinel) {
+  Lanes a, b;
+  resetLanes(a, sentinel);
+  resetLanes(b, sentinel);
+  std::size_t next = 0;
+  std::int64_t extra = 0;
+  do {
+    stepLanes(a, s, next, marks, extra);
+    stepLanes(b, s, next, marks, extra);
+  } while (a.active | b.active);
+  return extra;
+}
+
+__attribute__((target("avx512f"))) void walkChunkAvx512(Scratch& sc, const Eigen::Vector3i& dims,
+                                                        std::uint8_t* marks, std::int64_t sentinel, ChunkStats& st) {
+  sc.soa.reset(sc.segs.n);
+  const std::size_t n8 = sc.segs.n / 8 * 8;
+  for (std::size_t b = 0; b < n8; b += 8) prepareLanes(sc.segs, b, dims, sc.soa, st);
+  for (std::size_t b = n8; b < sc.segs.n; ++b) {
+    detail::GridWalk w;
+    if (prepare(sc.segs, b, dims, w, st)) sc.soa.push(w);
+  }
+  st.visits += walkLanes(sc.soa, marks, sentinel);
+}
+#pragma GCC diagnostic pop
+#endif
+
+void walkChunk(Scratch& sc, const Eigen::Vector3i& dims, std::uint8_t* marks, bool simd, ChunkStats& st) {
+#ifdef RANGENAV_VOXEL_AVX512
+  // The lanes multiply voxel indices by the strides in 32 x 32 -> 64 bit products.
+  if (simd && static_cast<std::int64_t>(dims.x()) * dims.y() <= std::numeric_limits<std::int32_t>::max()) {
+    const std::int64_t sentinel = static_cast<std::int64_t>(dims.x()) * dims.y() * dims.z();  // the spare mark
+    walkChunkAvx512(sc, dims, marks, sentinel, st);
+    return;
+  }
+#endif
+  (void)simd;
+  walkChunkScalar(sc, dims, marks, st);
+}
+
+/// Runs fn(c) for c in [0, chunks): on the calling thread for threads == 1, else with oneTBB in
+/// `arena` (threads > 1) or in the caller's arena (threads == 0).
+template <class Fn>
+void forChunks(std::size_t chunks, std::size_t threads, tbb::task_arena* arena, Fn&& fn) {
+  if (threads == 1 || chunks <= 1) {
+    for (std::size_t c = 0; c < chunks; ++c) fn(c);
+    return;
+  }
+  auto run = [&] {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1), [&](const tbb::blocked_range<std::size_t>& r) {
+      for (std::size_t c = r.begin(); c != r.end(); ++c) fn(c);
+    });
+  };
+  if (arena) arena->execute(run);
+  else run();
+}
+
 }  // namespace
+
+namespace detail {
+void setVoxelWalkSimd(bool enabled) { g_simd_enabled.store(enabled); }
+bool voxelWalkSimd() { return g_simd_enabled.load() && cpuHasAvx512(); }
+}  // namespace detail
 
 void validate(const VoxelGridConfig& c, const char* where) {
   if (!(c.resolution_m > 0.0) || !std::isfinite(c.resolution_m))
@@ -47,6 +458,7 @@ VoxelGrid::VoxelGrid(const VoxelGridConfig& cfg) : cfg_(cfg) {
     dims_[a] = std::max(1, static_cast<int>(std::ceil(cfg_.size_m[a] / cfg_.resolution_m - 1e-9)));
   inv_res_ = 1.0 / cfg_.resolution_m;
   voxels_.assign(static_cast<std::size_t>(dims_.x()) * dims_.y() * dims_.z(), Voxel{0.0f, 0});
+  marks_.assign(voxels_.size() + 1, 0);
 }
 
 Eigen::Vector3i VoxelGrid::voxelOf(const Eigen::Vector3d& p) const {
@@ -130,62 +542,143 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
   ScanInsertResult r;
   r.beams = n;
   const std::uint32_t scan = beginScan();
-  const float hit = cfg_.hit_log_odds, miss = cfg_.miss_log_odds;
-  const float lo = cfg_.clamp_min_log_odds, hi = cfg_.clamp_max_log_odds;
   const double max_range = opts.max_range_m;
   const bool limited = std::isfinite(max_range);
-
-  // Pass 1: hits. Marking them first lets "occupied wins within a scan" cost nothing in pass 2.
-  for (std::size_t b = 0; b < n; ++b) {
-    Eigen::Vector3d p, o;
-    if (!point_at(b, p) || !origin_at(b, o)) continue;
-    if (limited && (p - o).squaredNorm() > max_range * max_range) continue;
-    const Eigen::Vector3d q = (p - cfg_.origin_m) * inv_res_;
-    if (!(q.x() >= 0.0 && q.y() >= 0.0 && q.z() >= 0.0 && q.x() < dims_.x() && q.y() < dims_.y() && q.z() < dims_.z()))
-      continue;
-    const Eigen::Vector3i v(std::min(static_cast<int>(q.x()), dims_.x() - 1),
-                            std::min(static_cast<int>(q.y()), dims_.y() - 1),
-                            std::min(static_cast<int>(q.z()), dims_.z() - 1));
-    ++r.hits;
-    Voxel& x = voxels_[index(v)];
-    if (x.last_scan != scan) {
-      x.last_scan = scan;
-      x.log_odds = std::min(x.log_odds + hit, hi);
-      ++r.voxels_hit;
+  const std::size_t chunks = (n + kChunk - 1) / kChunk;
+  std::vector<ChunkStats> stats(chunks);
+  std::uint8_t* const marks = marks_.data();
+  const bool simd = detail::voxelWalkSimd();
+  tbb::enumerable_thread_specific<Scratch> scratch;
+  std::optional<tbb::task_arena> arena;  // one for the three passes
+  if (opts.threads > 1) arena.emplace(static_cast<int>(opts.threads));
+  tbb::task_arena* const arena_ptr = arena ? &*arena : nullptr;
+  // Marks must be all 0 between scans: an exception (allocation) part way leaves none behind.
+  struct MarksGuard {
+    std::vector<std::uint8_t>& marks;
+    bool armed = true;
+    ~MarksGuard() {
+      if (armed) std::fill(marks.begin(), marks.end(), std::uint8_t{0});
     }
-  }
+  } guard{marks_};
 
-  // Pass 2: free space from each origin to its hit (the hit voxels are already stamped).
-  Voxel* const vox = voxels_.data();
-  std::size_t traversed = 0, missed = 0;
-  for (std::size_t b = 0; b < n; ++b) {
-    Eigen::Vector3d p, o;
-    if (!point_at(b, p) || !origin_at(b, o)) {
-      ++r.skipped_invalid;
-      continue;
-    }
-    if (limited) {
-      const double len = (p - o).norm();
-      if (len > max_range) {
-        p = o + (p - o) * (max_range / len);
-        ++r.truncated;
+  // Pass 1: free space. Every walk raises the marks of the voxels it passes to 1; the voxels
+  // holding the hits are listed per chunk.
+  const Eigen::Vector3d dims_d = dims_.cast<double>();
+  forChunks(chunks, opts.threads, arena_ptr, [&](std::size_t c) {
+    Scratch& sc = scratch.local();
+    sc.segs.reset(kChunk);
+    ChunkStats& st = stats[c];
+    const std::size_t b0 = c * kChunk, b1 = std::min(n, (c + 1) * kChunk);
+    st.hit_voxels.reserve(b1 - b0);
+    // Counters and the hit box in plain locals, so that the loop keeps them in registers.
+    std::size_t skipped = 0;
+    int lx = std::numeric_limits<int>::max(), ly = lx, lz = lx, hx = -1, hy = -1, hz = -1;
+    const int mx = dims_.x() - 1, my = dims_.y() - 1, mz = dims_.z() - 1;
+    const std::size_t sx = static_cast<std::size_t>(dims_.x()), sxy = sx * static_cast<std::size_t>(dims_.y());
+    for (std::size_t b = b0; b < b1; ++b) {
+      Eigen::Vector3d p, o;
+      if (!point_at(b, p) || !origin_at(b, o)) {
+        ++skipped;
+        continue;
       }
+      const Eigen::Vector3d q1 = (p - cfg_.origin_m) * inv_res_;
+      if (!(limited && (p - o).squaredNorm() > max_range * max_range) && q1.x() >= 0.0 && q1.y() >= 0.0 &&
+          q1.z() >= 0.0 && q1.x() < dims_d.x() && q1.y() < dims_d.y() && q1.z() < dims_d.z()) {
+        const int vx = std::min(static_cast<int>(q1.x()), mx), vy = std::min(static_cast<int>(q1.y()), my),
+                  vz = std::min(static_cast<int>(q1.z()), mz);
+        lx = std::min(lx, vx), ly = std::min(ly, vy), lz = std::min(lz, vz);
+        hx = std::max(hx, vx), hy = std::max(hy, vy), hz = std::max(hz, vz);
+        st.hit_voxels.push_back(static_cast<std::size_t>(vx) + sx * static_cast<std::size_t>(vy) +
+                                sxy * static_cast<std::size_t>(vz));
+      }
+      if (limited) {
+        const double len = (p - o).norm();
+        if (len > max_range) {
+          p = o + (p - o) * (max_range / len);
+          ++st.truncated;
+          sc.segs.push((o - cfg_.origin_m) * inv_res_, (p - cfg_.origin_m) * inv_res_);
+          continue;
+        }
+      }
+      sc.segs.push((o - cfg_.origin_m) * inv_res_, q1);
     }
-    const bool touched = traverseGridSegment(
-        (o - cfg_.origin_m) * inv_res_, (p - cfg_.origin_m) * inv_res_, dims_,
-        [&](int, int, int, std::size_t idx) {
-          ++traversed;
-          Voxel& x = vox[idx];
-          if (x.last_scan != scan) {
-            x.last_scan = scan;
-            x.log_odds = std::max(x.log_odds + miss, lo);
-            ++missed;
-          }
-        });
-    if (!touched) ++r.outside_box;
+    st.skipped_invalid = skipped;
+    if (!st.hit_voxels.empty()) {
+      st.grow(lx, ly, lz);
+      st.grow(hx, hy, hz);
+    }
+    walkChunk(sc, dims_, marks, simd, st);
+  });
+
+  // Pass 2, after all walks: hits raise their voxel's mark to 2 (occupied wins within the scan).
+  forChunks(chunks, opts.threads, arena_ptr, [&](std::size_t c) {
+    for (std::size_t i : stats[c].hit_voxels) __atomic_store_n(marks + i, std::uint8_t{2}, __ATOMIC_RELAXED);
+  });
+
+  ChunkStats all;
+  std::int64_t visits = 0;
+  for (const ChunkStats& st : stats) {
+    r.skipped_invalid += st.skipped_invalid;
+    r.truncated += st.truncated;
+    r.outside_box += st.outside_box;
+    r.hits += st.hit_voxels.size();
+    visits += st.visits;
+    for (int a = 0; a < 3; ++a) {
+      all.lo[a] = std::min(all.lo[a], st.lo[a]);
+      all.hi[a] = std::max(all.hi[a], st.hi[a]);
+    }
   }
-  r.voxels_traversed = traversed;
-  r.voxels_missed = missed;
+  r.voxels_traversed = static_cast<std::size_t>(visits);
+
+  // Pass 3: one update per marked voxel of the touched box, marks back to 0; slices of constant
+  // k in parallel (they share no voxel).
+  if (all.lo[0] <= all.hi[0]) {
+    const float hit = cfg_.hit_log_odds, miss = cfg_.miss_log_odds;
+    const float lo = cfg_.clamp_min_log_odds, hi = cfg_.clamp_max_log_odds;
+    const std::size_t width = static_cast<std::size_t>(all.hi[0] - all.lo[0] + 1);
+    const std::size_t slices = static_cast<std::size_t>(all.hi[2] - all.lo[2] + 1);
+    std::vector<std::pair<std::size_t, std::size_t>> counts(slices);  // (hit, missed) per slice
+    forChunks(slices, opts.threads, arena_ptr, [&](std::size_t z) {
+      const int k = all.lo[2] + static_cast<int>(z);
+      std::size_t n_hit = 0, n_miss = 0;
+      for (int j = all.lo[1]; j <= all.hi[1]; ++j) {
+        const std::size_t base = index(Eigen::Vector3i(all.lo[0], j, k));
+        std::uint8_t* const m = marks + base;
+        Voxel* const vx = voxels_.data() + base;
+        std::size_t i = 0;
+        while (i < width) {
+          if (i + 8 <= width) {  // skip unmarked runs 8 voxels at a time
+            std::uint64_t word;
+            std::memcpy(&word, m + i, 8);
+            if (word == 0) {
+              i += 8;
+              continue;
+            }
+          }
+          const std::uint8_t mk = m[i];
+          if (mk != 0) {
+            Voxel& x = vx[i];
+            x.last_scan = scan;
+            if (mk & 2) {
+              x.log_odds = std::min(x.log_odds + hit, hi);
+              ++n_hit;
+            } else {
+              x.log_odds = std::max(x.log_odds + miss, lo);
+              ++n_miss;
+            }
+            m[i] = 0;
+          }
+          ++i;
+        }
+      }
+      counts[z] = {n_hit, n_miss};
+    });
+    for (const auto& [h, m] : counts) {
+      r.voxels_hit += h;
+      r.voxels_missed += m;
+    }
+  }
+  guard.armed = false;
   return r;
 }
 
