@@ -164,8 +164,9 @@ struct BaselineGrid {
 
 /// The insertions back to back in every iteration (grid, then OctoMap, then the pre-AVX-512
 /// grid), so that they see the same machine load: the counters are OctoMap's time and the
-/// baseline's over the grid's, from the medians and from the minima of the per-iteration times. range(0): resolution [cm]; range(1):
-/// ScanInsertOptions::threads. The reported time is the grid's (manual time).
+/// baseline's over the grid's, from the medians and from the minima of the per-iteration times.
+/// range(0): resolution [cm]; range(1): ScanInsertOptions::threads. The reported time is the
+/// grid's (manual time).
 void BM_VoxelVsOctomap(benchmark::State& state) {
   const Scene& s = scene();
   const double res = static_cast<double>(state.range(0)) / 100.0;
