@@ -61,8 +61,9 @@ void buildMoveMasks(const NavigationFunction& nf, std::vector<std::uint8_t>& mas
   masks.assign(np, 0);
   const std::uint8_t* p = nf.passable.data();
   std::uint8_t* m = masks.data();
-  // Rows 1 .. height: every neighbour index is inside the padded array.
-  const std::size_t lo = static_cast<std::size_t>(s), hi = np - static_cast<std::size_t>(s);
+  // Row 1 col 1 .. row height col width: every neighbour index (down to i - s - 1, up to
+  // i + s + 1) is inside the padded array. The cells left out are border cells (mask 0).
+  const std::size_t lo = static_cast<std::size_t>(s) + 1, hi = np - static_cast<std::size_t>(s) - 1;
   using U8 = std::uint8_t;
   for (std::size_t i = lo; i < hi; ++i) {  // uint8 throughout: vectorises
     const U8 e = p[i + 1], wv = p[i - 1], n = p[i + s], so = p[i - s];
