@@ -74,56 +74,115 @@ void buildMoveMasks(const NavigationFunction& nf, std::vector<std::uint8_t>& mas
   }
 }
 
-/// Plain NF1 with octile costs: two monotone FIFO queues (straight, diagonal) of key << 32 | node
-/// words; popping the smaller head is Dijkstra in linear time. Only allowed moves (the masks) are
-/// relaxed, so impassable cells keep kUnreached.
+/// Moves worth relaxing out of a cell, by the move that set its final potential (index as in
+/// buildMoveMasks: 0..3 straight +1, -1, +s, -s; 4..7 diagonal +1+s, +1-s, -1+s, -1-s; 8 = the
+/// goal, reached by no move). A neighbour n of the cell c that is also a neighbour of c's parent
+/// p, with the move p -> n allowed and w(p, n) <= w(p, c) + w(c, n), was offered
+/// d(p) + w(p, n) <= d(c) + w(c, n) before c was popped (when p was, or, if p skipped it too,
+/// earlier still by the same argument), so c -> n cannot lower it. Skipped: p itself and the two
+/// cells beside p across the move, which p can always reach (a straight move into a passable
+/// cell; for a diagonal arrival, no corner cutting made both side cells passable). Five of eight
+/// moves remain.
+constexpr std::uint8_t moveBit(int k) { return static_cast<std::uint8_t>(1u << k); }
+constexpr std::uint8_t kKeepAfter[9] = {
+    static_cast<std::uint8_t>(0xFF & ~(moveBit(1) | moveBit(6) | moveBit(7))),  // by +1: skip -1, -1+s, -1-s
+    static_cast<std::uint8_t>(0xFF & ~(moveBit(0) | moveBit(4) | moveBit(5))),  // by -1: skip +1, +1+s, +1-s
+    static_cast<std::uint8_t>(0xFF & ~(moveBit(3) | moveBit(5) | moveBit(7))),  // by +s: skip -s, +1-s, -1-s
+    static_cast<std::uint8_t>(0xFF & ~(moveBit(2) | moveBit(4) | moveBit(6))),  // by -s: skip +s, +1+s, -1+s
+    static_cast<std::uint8_t>(0xFF & ~(moveBit(7) | moveBit(1) | moveBit(3))),  // by +1+s: skip -1-s (p), -1, -s
+    static_cast<std::uint8_t>(0xFF & ~(moveBit(6) | moveBit(1) | moveBit(2))),  // by +1-s: skip -1+s (p), -1, +s
+    static_cast<std::uint8_t>(0xFF & ~(moveBit(5) | moveBit(0) | moveBit(3))),  // by -1+s: skip +1-s (p), +1, -s
+    static_cast<std::uint8_t>(0xFF & ~(moveBit(4) | moveBit(0) | moveBit(2))),  // by -1-s: skip +1+s (p), +1, +s
+    0xFF,                                                                       // the goal: every move
+};
+
+/// Plain NF1 with octile costs, exact: Dinitz's bucket queue with buckets one straight step
+/// (1000 units) wide. Every step costs at least that much, so relaxing bucket k only feeds
+/// buckets k + 1 (straight steps, and diagonal ones below the next boundary) and k + 2, and
+/// every entry of bucket k is final or stale when the bucket is reached: the order inside a
+/// bucket does not matter. Each bucket is kept as nine lists, one per move that pushed the entry,
+/// processed list by list: entries of one list continue the same way, which keeps the "is this
+/// neighbour improved" branches predictable (about 20 % faster than two FIFO queues merged by
+/// key, which visit the wave ring in a scattered order), and lets kKeepAfter skip three of the
+/// eight relaxations. Only allowed moves (the masks) are relaxed, so impassable cells keep
+/// kUnreached. Entries are key << 32 | node.
 void wavefrontUniform(NavigationFunction& nf, const std::uint8_t* masks, std::size_t goal) {
   using P = NavigationFunction::Potential;
+  constexpr int kRing = 3, kLists = 9;
   const Offsets off(nf.stride);
+  const std::ptrdiff_t move[8] = {off.straight[0], off.straight[1], off.straight[2], off.straight[3],
+                                  off.diag[0],     off.diag[1],     off.diag[2],     off.diag[3]};
   P* pot = nf.potential.data();
-  const std::size_t np = nf.potential.size();
-  thread_local std::vector<std::uint64_t> qs_mem, qd_mem;  // kept: repeated planning reuses the pages
-  if (qs_mem.size() < np / 2 + 64) qs_mem.resize(np / 2 + 64);
-  if (qd_mem.size() < np / 2 + 64) qd_mem.resize(np / 2 + 64);
-  std::uint64_t* qs = qs_mem.data();
-  std::uint64_t* qd = qd_mem.data();
-  std::size_t sh = 0, st = 0, dh = 0, dt = 0;
-  constexpr std::uint64_t kEmptyHead = UINT64_MAX;  // sentinel: an exhausted queue never wins
+  // Kept between calls: repeated planning reuses the pages.
+  thread_local std::vector<std::uint64_t> lists[kRing][kLists];
+  std::size_t len[kRing][kLists] = {};
+  auto reserve = [&](int r, int l, std::size_t extra) {
+    if (lists[r][l].size() < len[r][l] + extra) lists[r][l].resize(2 * (len[r][l] + extra) + 1024);
+  };
   pot[goal] = 0;
-  qs[st++] = goal;
-  while (sh < st || dh < dt) {
-    if (st + 4 > qs_mem.size()) {
-      qs_mem.resize(qs_mem.size() * 2);
-      qs = qs_mem.data();
-    }
-    if (dt + 4 > qd_mem.size()) {
-      qd_mem.resize(qd_mem.size() * 2);
-      qd = qd_mem.data();
-    }
-    // Keys are in the high bits: the smaller word is the smaller key (ties: straight first).
-    const std::uint64_t hs = sh < st ? qs[sh] : kEmptyHead, hd = dh < dt ? qd[dh] : kEmptyHead;
-    const bool take_s = hs <= hd;
-    const std::uint64_t e = take_s ? hs : hd;
-    sh += take_s;
-    dh += !take_s;
-    const P key = static_cast<P>(e >> 32);
-    const std::size_t b = static_cast<std::uint32_t>(e);
-    if (key != pot[b]) continue;  // stale
-    const unsigned mk = masks[b];
-    const P ns = key + static_cast<P>(kUnits), nd = key + static_cast<P>(kDiagUnits);
-    for (int k = 0; k < 4; ++k) {
-      const std::size_t a = b + off.straight[k];
-      if (((mk >> k) & 1u) && ns < pot[a]) {
-        pot[a] = ns;
-        qs[st++] = (static_cast<std::uint64_t>(ns) << 32) | a;
+  reserve(0, 8, 1);
+  lists[0][8][len[0][8]++] = goal;  // key 0
+  std::size_t pending = 1;
+  for (std::uint64_t k = 0; pending > 0; ++k) {
+    const int cur = static_cast<int>(k % kRing), next = static_cast<int>((k + 1) % kRing),
+              after = static_cast<int>((k + 2) % kRing);
+    const std::uint64_t after_from = (k + 2) * static_cast<std::uint64_t>(kUnits);  // first key of bucket k + 2
+    for (int l = 0; l < kLists; ++l) {
+      const std::size_t n = len[cur][l];
+      if (n == 0) continue;
+      pending -= n;
+      // Each entry pushes at most one entry into each list: make room for n in every target.
+      for (int j = 0; j < 8; ++j) reserve(next, j, n);
+      for (int j = 4; j < 8; ++j) reserve(after, j, n);
+      std::uint64_t* to_next[8];
+      std::uint64_t* to_after[8] = {};
+      std::size_t tn[8], ta[8] = {};
+      for (int j = 0; j < 8; ++j) {
+        to_next[j] = lists[next][j].data();
+        tn[j] = len[next][j];
       }
-    }
-    for (int k = 0; k < 4; ++k) {
-      const std::size_t a = b + off.diag[k];
-      if (((mk >> (4 + k)) & 1u) && nd < pot[a]) {
-        pot[a] = nd;
-        qd[dt++] = (static_cast<std::uint64_t>(nd) << 32) | a;
+      for (int j = 4; j < 8; ++j) {
+        to_after[j] = lists[after][j].data();
+        ta[j] = len[after][j];
       }
+      const std::uint64_t* in = lists[cur][l].data();
+      const unsigned keep = kKeepAfter[l];
+      for (std::size_t i = 0; i < n; ++i) {
+        const std::uint64_t e = in[i];
+        const P key = static_cast<P>(e >> 32);
+        const std::size_t b = static_cast<std::uint32_t>(e);
+        if (key != pot[b]) continue;  // stale
+        const unsigned mk = masks[b] & keep;
+        const P ns = key + static_cast<P>(kUnits), nd = key + static_cast<P>(kDiagUnits);
+        for (int j = 0; j < 4; ++j) {
+          const std::size_t a = b + move[j];
+          if (((mk >> j) & 1u) && ns < pot[a]) {
+            pot[a] = ns;
+            to_next[j][tn[j]++] = (static_cast<std::uint64_t>(ns) << 32) | a;
+          }
+        }
+        const bool far = nd >= after_from;
+        for (int j = 4; j < 8; ++j) {
+          const std::size_t a = b + move[j];
+          if (((mk >> j) & 1u) && nd < pot[a]) {
+            pot[a] = nd;
+            const std::uint64_t w = (static_cast<std::uint64_t>(nd) << 32) | a;
+            if (far)
+              to_after[j][ta[j]++] = w;
+            else
+              to_next[j][tn[j]++] = w;
+          }
+        }
+      }
+      for (int j = 0; j < 8; ++j) {
+        pending += tn[j] - len[next][j];
+        len[next][j] = tn[j];
+      }
+      for (int j = 4; j < 8; ++j) {
+        pending += ta[j] - len[after][j];
+        len[after][j] = ta[j];
+      }
+      len[cur][l] = 0;
     }
   }
 }

@@ -9,11 +9,11 @@
 /// - Cost of a move from cell a into neighbour b: step length x (1 + clearance_weight * max(0, 1 -
 ///   clearance(b) / preferred_clearance_m) + vision_weight * [b not vision safe]).
 ///   With both weights 0 the potential is the plain NF1 in octile distances (straight step 1,
-///   diagonal step sqrt 2, in integer units of 1/1000 cell: 1000 and 1414), computed exactly with
-///   two FIFO queues (one per step kind: each receives keys in increasing order, so popping the
-///   smaller head is Dijkstra in linear time); it is the octile shortest-path distance to the
-///   goal. With weights, a bucket queue with buckets one straight step wide (exact: every step
-///   costs at least that much).
+///   diagonal step sqrt 2, in integer units of 1/1000 cell: 1000 and 1414), computed exactly
+///   with a bucket queue whose buckets are one straight step wide (Dinitz: every step costs at
+///   least that much, so the order inside a bucket does not matter), each bucket split by the
+///   move that reached the cell; it is the octile shortest-path distance to the goal. With
+///   weights, the same bucket rule with per-cell step costs.
 /// - Path extraction: steepest descent from the start, each step to the neighbour minimising
 ///   potential(nb) + cost(cell -> nb), which strictly decreases the potential down to the goal.
 #include <Eigen/Core>
