@@ -273,11 +273,12 @@ RosMap readRosMap(const std::string& yaml_path) {
 }
 
 void writeRosMap(const std::string& yaml_path, const Grid2D& grid, double origin_yaw_rad, const std::string& image_name,
-                 bool ascii_pgm) {
+                 bool ascii_pgm, const std::string& image_path_override) {
   if (grid.width <= 0 || grid.height <= 0 || grid.cells.size() != static_cast<std::size_t>(grid.width) * grid.height)
     throw InputError(yaml_path + ": cannot write an empty or inconsistent grid");
   const std::string name = image_name.empty() ? stemOf(yaml_path) + ".pgm" : image_name;
-  const std::string image_path = name.front() == '/' ? name : folderOf(yaml_path) + name;
+  const std::string image_path =
+      !image_path_override.empty() ? image_path_override : name.front() == '/' ? name : folderOf(yaml_path) + name;
   writeFileAtomically(image_path, encodePgm(pgmFromGrid(grid), ascii_pgm));
   std::ostringstream y;
   y.precision(17);

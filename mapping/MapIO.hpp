@@ -74,9 +74,11 @@ RosMap readRosMap(const std::string& yaml_path);
 
 /// Writes `grid` as `<yaml_path>` plus an image beside it (`image_name`, default: the YAML file's
 /// stem + ".pgm"), trinary, as map_saver does: occupied 0, free 254, unknown 205,
-/// occupied_thresh 0.65, free_thresh 0.196. Both files are written atomically.
+/// occupied_thresh 0.65, free_thresh 0.196. Both files are written atomically. `image_path`,
+/// when given, is where the image bytes go instead (a staged temporary of the image the YAML
+/// names), so that a caller staging its outputs never touches the final image before commit.
 void writeRosMap(const std::string& yaml_path, const Grid2D& grid, double origin_yaw_rad = 0.0,
-                 const std::string& image_name = "", bool ascii_pgm = false);
+                 const std::string& image_name = "", bool ascii_pgm = false, const std::string& image_path = "");
 
 /// Converts an image (rows top-down) to a grid with the given meta data.
 Grid2D gridFromPgm(const PgmImage& image, const RosMapMeta& meta);

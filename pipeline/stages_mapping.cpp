@@ -273,16 +273,11 @@ public:
     const bool planned = d.cspace != nullptr;
     if (!planned && (!safe_map_.empty() || !path_.empty()) && (givenSafe_ || givenPath_))
       throw InputError(d.source + ": writers.grid: safe_map/path need planning.plan upstream");
-    // The map: writeRosMap writes the PGM beside the YAML under the name it records in the YAML, so
-    // the YAML goes to its staged temporary and the PGM is moved to its own staged temporary at once.
+    // The map: the YAML names the final PGM beside it; both are written to staged temporaries.
     const std::string yaml = ctx.resolveOutput(filename_);
     const std::string pgm = yaml.substr(0, yaml.size() - 5) + ".pgm";
-    const std::string pgm_name = std::filesystem::path(pgm).filename().string();
-    const std::string yaml_tmp = ctx.stageOutput(yaml);
-    const std::string pgm_tmp = ctx.stageOutput(pgm);
-    const std::string written = (std::filesystem::path(yaml_tmp).parent_path() / pgm_name).string();
-    writeRosMap(yaml_tmp, grid, 0.0, pgm_name);
-    std::filesystem::rename(written, pgm_tmp);
+    writeRosMap(ctx.stageOutput(yaml), grid, 0.0, std::filesystem::path(pgm).filename().string(), false,
+                ctx.stageOutput(pgm));
     if (planned && !safe_map_.empty()) writeSafeMap(ctx.stageOutput(ctx.resolveOutput(safe_map_)), *d.cspace);
     if (planned && !path_.empty()) {
       nlohmann::json cells = nlohmann::json::array(), points = nlohmann::json::array();

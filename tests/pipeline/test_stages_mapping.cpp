@@ -2,6 +2,8 @@
 // on a simulated wall and a hand-made grid, and the example pipeline on a simulated room.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
 #include <cmath>
 
 #include "calibration/ModelConfig.hpp"
@@ -163,6 +165,15 @@ TEST(StagesMapping, GridWriterWritesMapSafeMapAndPath) {
   auto plan = test::configuredStage("planning.plan", "{start_m: [-0.45, 0.25], goal_m: [2.75, 0.35], robot_radius_m: 0.2}");
   const DataPtr planned = test::runStage(*plan, d);
   auto w = test::configuredStage("writers.grid", "{filename: m.map.yaml, safe_map: m.safe.pgm, path: m.path.json}");
+  {
+    // A run that never commits leaves an earlier run's map image as it was.
+    test::writeText(dir + "/m.map.pgm", "earlier run");
+    StagedOutputs outs;
+    StageContext ctx(dir, "m", "test.yaml", outs);
+    w->process({planned}, ctx);
+  }
+  EXPECT_EQ(test::slurp(dir + "/m.map.pgm"), "earlier run");
+  std::filesystem::remove(dir + "/m.map.pgm");
   {
     StagedOutputs outs;
     StageContext ctx(dir, "m", "test.yaml", outs);
