@@ -582,7 +582,10 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
         continue;
       }
       const Eigen::Vector3d q1 = (p - cfg_.origin_m) * inv_res_;
-      if (!(limited && (p - o).squaredNorm() > max_range * max_range) && q1.x() >= 0.0 && q1.y() >= 0.0 &&
+      // One test decides both: a beam longer than max_range marks no hit and is cut to max_range.
+      const double len2 = (p - o).squaredNorm();
+      const bool too_long = limited && len2 > max_range * max_range;
+      if (!too_long && q1.x() >= 0.0 && q1.y() >= 0.0 &&
           q1.z() >= 0.0 && q1.x() < dims_d.x() && q1.y() < dims_d.y() && q1.z() < dims_d.z()) {
         const int vx = std::min(static_cast<int>(q1.x()), mx), vy = std::min(static_cast<int>(q1.y()), my),
                   vz = std::min(static_cast<int>(q1.z()), mz);
@@ -591,14 +594,11 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
         st.hit_voxels.push_back(static_cast<std::size_t>(vx) + sx * static_cast<std::size_t>(vy) +
                                 sxy * static_cast<std::size_t>(vz));
       }
-      if (limited) {
-        const double len = (p - o).norm();
-        if (len > max_range) {
-          p = o + (p - o) * (max_range / len);
-          ++st.truncated;
-          sc.segs.push((o - cfg_.origin_m) * inv_res_, (p - cfg_.origin_m) * inv_res_);
-          continue;
-        }
+      if (too_long) {
+        p = o + (p - o) * (max_range / std::sqrt(len2));
+        ++st.truncated;
+        sc.segs.push((o - cfg_.origin_m) * inv_res_, (p - cfg_.origin_m) * inv_res_);
+        continue;
       }
       sc.segs.push((o - cfg_.origin_m) * inv_res_, q1);
     }

@@ -45,10 +45,8 @@ namespace {
 struct Offsets {
   std::ptrdiff_t straight[4];
   std::ptrdiff_t diag[4];
-  std::ptrdiff_t side_a[4];
-  std::ptrdiff_t side_b[4];
   explicit Offsets(std::ptrdiff_t s)
-      : straight{1, -1, s, -s}, diag{1 + s, 1 - s, -1 + s, -1 - s}, side_a{1, 1, -1, -1}, side_b{s, -s, s, -s} {}
+      : straight{1, -1, s, -s}, diag{1 + s, 1 - s, -1 + s, -1 - s} {}
 };
 
 /// The allowed moves out of every padded cell as a byte: bit k (k < 4) the straight move
@@ -326,7 +324,7 @@ void computeNavigationFunction(const CSpace& cs, Eigen::Vector2i goal, const Wav
   const bool keys_fit = static_cast<double>(np) * kDiagUnits < 4.0e9;
   std::fill(nf.potential.begin(), nf.potential.end(), NavigationFunction::kUnreached);
   if (!nf.passable[gi]) return;
-  // The FIFO keys hold 32 bits: a potential is at most (cells - 1) diagonal steps (keys_fit).
+  // The bucket entries hold 32-bit keys: a potential is at most (cells - 1) diagonal steps (keys_fit).
   thread_local std::vector<std::uint8_t> masks;
   buildMoveMasks(nf, masks);
   if (uniform && keys_fit) {
