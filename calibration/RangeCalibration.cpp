@@ -7,22 +7,14 @@
 #include <limits>
 
 #include "core/Error.hpp"
+#include "calibration/Median.hpp"
 #include "core/Geometry.hpp"
 
 namespace rangenav {
 
 namespace {
 
-/// Median of a non-empty list (mean of the two middle values for an even count).
-double medianOf(std::vector<double> v) {
-  const std::size_t n = v.size();
-  const std::size_t mid = n / 2;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid), v.end());
-  const double hi = v[mid];
-  if (n % 2 == 1) return hi;
-  const double lo = *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid));
-  return 0.5 * (lo + hi);
-}
+using calibration_detail::medianOf;
 
 /// The median of raw ranges, resolved below one range unit when they are integers: a plain median
 /// of integer data is an integer, and its rounding error (up to half a unit) repeats from image

@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "calibration/LevenbergMarquardt.hpp"
+#include "calibration/Median.hpp"
 #include "core/Error.hpp"
 
 namespace rangenav {
@@ -28,14 +29,7 @@ std::string num(double v, int precision = 4) {
 
 std::string at(double row, double col) { return "(row " + num(row, 6) + ", col " + num(col, 6) + ")"; }
 
-double median(std::vector<double> v) {
-  const std::size_t n = v.size();
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n / 2), v.end());
-  const double hi = v[n / 2];
-  if (n % 2) return hi;
-  const double lo = *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n / 2));
-  return 0.5 * (lo + hi);
-}
+using calibration_detail::medianOf;
 
 /// One window position: its statistics and the bright blob in it.
 struct Window {
@@ -67,7 +61,7 @@ Window analyse(const IntensityImage& im, int ir, int ic, const TargetRefineOptio
     border.push_back(I(k, 0));
     border.push_back(I(k, w - 1));
   }
-  win.background = median(border);
+  win.background = medianOf(border);
   std::vector<double> dev;
   double ss = 0;
   for (double b : border) {
@@ -75,7 +69,7 @@ Window analyse(const IntensityImage& im, int ir, int ic, const TargetRefineOptio
     ss += (b - win.background) * (b - win.background);
   }
   win.border_rms = std::sqrt(ss / static_cast<double>(border.size()));
-  win.noise = std::max(1.4826 * median(dev), o.noise_floor);
+  win.noise = std::max(1.4826 * medianOf(dev), o.noise_floor);
 
   // A peak above the background?
   double mx = -std::numeric_limits<double>::infinity();
