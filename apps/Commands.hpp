@@ -48,4 +48,7 @@ void runBatchCommand(const BatchCliOptions& batch, const std::string& pipeline, 
 /// Parses "none" or a number for --invalid-value; "" keeps the default (0).
 std::optional<double> parseInvalidValue(const std::string& text);
 
+/// The path without its last extension ("dir/a.b.pgm" -> "dir/a.b"; unchanged without one).
+std::string stemOf(const std::string& path);
+
 }  // namespace rangenav::cli

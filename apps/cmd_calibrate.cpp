@@ -86,7 +86,6 @@ void printParameters(const ScannerParams& p, const std::map<std::string, double>
   }
 }
 
-/// Creates a directory (true) unless it exists (false).
 /// -o/--output (the model YAML) and --report (the step's JSON report), shared by every step.
 void addStepOutputOptions(CLI::App& c, std::string& out, std::string& report, const std::string& report_help) {
   c.add_option("-o,--output", out, "Output model YAML")->required();
@@ -103,6 +102,7 @@ void writeStepOutputs(const ScannerParams& p, const std::string& out, const std:
   std::printf("  -> %s%s\n", out.c_str(), report.empty() ? "" : (", " + report).c_str());
 }
 
+/// Creates a directory (true) unless it exists (false).
 bool makeDir(const std::string& d) {
   if (::mkdir(d.c_str(), 0755) == 0) return true;
   if (errno != EEXIST) throw IoError(d + ": cannot create directory");

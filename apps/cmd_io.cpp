@@ -27,14 +27,14 @@ std::optional<double> parseInvalidValue(const std::string& text) {
   }
 }
 
-namespace {
-
 std::string stemOf(const std::string& path) {
   const auto dot = path.find_last_of('.');
   const auto slash = path.find_last_of('/');
   if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return path;
   return path.substr(0, dot);
 }
+
+namespace {
 
 ScannerParams modelWithKind(const std::string& model, const std::string& as) {
   ScannerParams p = loadModel(model);

@@ -18,13 +18,6 @@ bool endsWith(const std::string& s, const std::string& tail) {
   return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
 }
 
-std::string stemOf(const std::string& path) {
-  const auto dot = path.find_last_of('.');
-  const auto slash = path.find_last_of('/');
-  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return path;
-  return path.substr(0, dot);
-}
-
 /// The intensity channel of a range image: USF words (upper bits), the PCD `intensity` field,
 /// or for PGM the companion `<stem>.intensity.pgm` (or that file itself).
 IntensityImage loadIntensity(const std::string& path) {
@@ -40,12 +33,14 @@ IntensityImage loadIntensity(const std::string& path) {
         throw InputError(path + ": a PGM range image has no intensity channel; expected it beside it in " + file);
       }
     }
-    const RangeImage range = readRangeImage(path);
     const RangeImage inten = readRangeImage(file, RangeReadOptions{std::nullopt});
-    if (inten.rows != range.rows || inten.cols != range.cols)
-      throw InputError(file + ": intensity image of " + std::to_string(inten.rows) + "x" + std::to_string(inten.cols) +
-                       " pixels beside a " + std::to_string(range.rows) + "x" + std::to_string(range.cols) +
-                       " range image " + path);
+    if (file != path) {  // the companion must match the range image it stands beside
+      const RangeImage range = readRangeImage(path);
+      if (inten.rows != range.rows || inten.cols != range.cols)
+        throw InputError(file + ": intensity image of " + std::to_string(inten.rows) + "x" +
+                         std::to_string(inten.cols) + " pixels beside a " + std::to_string(range.rows) + "x" +
+                         std::to_string(range.cols) + " range image " + path);
+    }
     out.rows = inten.rows;
     out.cols = inten.cols;
     out.value = inten.range;
