@@ -3,6 +3,7 @@
 /// A calibrated, organized point cloud in the scanner frame, free of PCL so the model and
 /// simulator stay light. Invalid pixels hold NaN coordinates. Layout matches the first four
 /// floats of pcl::PointXYZI's data so that conversion is a plain copy per point.
+#include <cmath>
 #include <cstddef>
 #include <vector>
 
@@ -14,6 +15,9 @@ struct CloudPoint {
 };
 
 static_assert(sizeof(CloudPoint) == 4 * sizeof(float), "CloudPoint must be four packed floats");
+
+/// True when x, y and z are all finite (invalid pixels are NaN points).
+inline bool isFinite(const CloudPoint& p) { return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z); }
 
 struct OrganizedCloud {
   int rows = 0;

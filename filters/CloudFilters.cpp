@@ -24,7 +24,6 @@ namespace {
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
-bool finite(const CloudPoint& p) { return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z); }
 
 /// Dense PCL copy of the finite points; `index[i]` is the source index of PCL point i.
 /// The points c.points[index[k]], k = 0.., as an unorganized dense PCL cloud.
@@ -48,7 +47,7 @@ pcl::PointCloud<pcl::PointXYZI>::Ptr gather(const OrganizedCloud& c, const std::
 pcl::PointCloud<pcl::PointXYZI>::Ptr denseCopy(const OrganizedCloud& c, std::vector<std::size_t>& index) {
   index.clear();
   for (std::size_t i = 0; i < c.points.size(); ++i)
-    if (finite(c.points[i])) index.push_back(i);
+    if (isFinite(c.points[i])) index.push_back(i);
   return gather(c, index);
 }
 
@@ -166,7 +165,7 @@ struct VoxelJob {
 VoxelGridExtent voxelGridExtent(const OrganizedCloud& cloud, double leaf_m) {
   std::vector<std::size_t> idx;
   for (std::size_t i = 0; i < cloud.points.size(); ++i)
-    if (finite(cloud.points[i])) idx.push_back(i);
+    if (isFinite(cloud.points[i])) idx.push_back(i);
   return extentOf(cloud, idx, 1.0f / static_cast<float>(leaf_m));
 }
 
@@ -178,7 +177,7 @@ VoxelResult voxelDownsample(const OrganizedCloud& cloud, const VoxelOptions& o) 
   const float inv = 1.0f / static_cast<float>(o.leaf_m);
   std::vector<std::size_t> idx;
   for (std::size_t i = 0; i < cloud.points.size(); ++i) {
-    if (!finite(cloud.points[i])) continue;
+    if (!isFinite(cloud.points[i])) continue;
     for (const float v : {cloud.points[i].x, cloud.points[i].y, cloud.points[i].z})
       if (std::fabs(static_cast<double>(v) * inv) > static_cast<double>(std::numeric_limits<std::int32_t>::max()))
         throw InputError("filters.voxel: point " + std::to_string(i) + " lies " + std::to_string(v) +

@@ -22,7 +22,6 @@ namespace {
 
 std::string key(const char* where, const char* name) { return std::string(where) + ": " + name; }
 
-bool finite(const CloudPoint& p) { return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z); }
 
 constexpr std::size_t kChunk = 2048;  ///< beams per work item
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -689,7 +688,7 @@ ScanInsertResult VoxelGrid::insertScan(const OrganizedCloud& cloud, const Eigen:
       cloud.size(),
       [&](std::size_t b, Eigen::Vector3d& p) {
         const CloudPoint& c = cloud.points[b];
-        if (!finite(c)) return false;
+        if (!isFinite(c)) return false;
         p = Eigen::Vector3d(c.x, c.y, c.z);
         return true;
       },
@@ -709,7 +708,7 @@ ScanInsertResult VoxelGrid::insertScan(const OrganizedCloud& cloud, const std::v
       cloud.size(),
       [&](std::size_t b, Eigen::Vector3d& p) {
         const CloudPoint& c = cloud.points[b];
-        if (!finite(c)) return false;
+        if (!isFinite(c)) return false;
         p = Eigen::Vector3d(c.x, c.y, c.z);
         return true;
       },
@@ -733,7 +732,7 @@ ScanInsertResult VoxelGrid::insertScan(const OrganizedCloud& cloud, const std::v
       cloud.size(),
       [&](std::size_t b, Eigen::Vector3d& p) {
         const CloudPoint& c = cloud.points[b];
-        if (!finite(c)) return false;
+        if (!isFinite(c)) return false;
         p = R * Eigen::Vector3d(c.x, c.y, c.z) + t;
         return true;
       },

@@ -200,7 +200,7 @@ public:
     auto out = copyOf(firstInput(in));
     OrganizedCloud t = c;
     for (auto& p : t.points) {
-      if (!(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z))) continue;
+      if (!isFinite(p)) continue;
       const Eigen::Vector3d q = T_world_sensor_ * Eigen::Vector3d(p.x, p.y, p.z);
       p.x = static_cast<float>(q.x());
       p.y = static_cast<float>(q.y());

@@ -38,7 +38,6 @@ constexpr Rgb8 kPalette[12] = {{68, 119, 170}, {238, 102, 119}, {34, 136, 51},  
                                {102, 204, 238}, {170, 51, 119},  {51, 34, 136},  {68, 170, 153},
                                {153, 153, 51},  {136, 34, 85},   {238, 119, 51}, {204, 51, 17}};
 
-bool finite(const CloudPoint& p) { return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z); }
 
 /// Orthonormal camera frame of a view: forward (into the scene), up, and right = forward x up.
 struct ViewFrame {
@@ -327,7 +326,7 @@ void renderCloud(const OrganizedCloud& cloud, const RenderOptions& o, const std:
   std::vector<std::size_t> keep;
   keep.reserve(cloud.size());
   for (std::size_t i = 0; i < cloud.size(); ++i)
-    if (finite(cloud.points[i]) && (o.color != ColorBy::Residual || std::isfinite((*residual_m)[i]))) keep.push_back(i);
+    if (isFinite(cloud.points[i]) && (o.color != ColorBy::Residual || std::isfinite((*residual_m)[i]))) keep.push_back(i);
   if (keep.empty()) throw InputError(what + ": the cloud has no finite point to draw");
 
   vtkNew<vtkPoints> pts;
