@@ -11,7 +11,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "mapping/VoxelGrid.hpp"
@@ -46,13 +48,19 @@ VoxelGridConfig roomGrid(double res) {
 }
 
 /// range(0): resolution [cm]; range(1): ScanInsertOptions::threads (1 = one core, 0 = oneTBB's
-/// default); range(2): 1 = AVX-512 walk where the CPU has it, 0 = scalar walk.
+/// default); range(2): the walk kernel (VoxelWalkKernel: 0 auto, 1 scalar, 2 AVX2, 3 AVX-512;
+/// skipped where the CPU lacks it); range(3): InsertMode (0 exact, 1 discretized).
 void BM_VoxelInsert(benchmark::State& state) {
   const Scene& s = scene();
   const double res = static_cast<double>(state.range(0)) / 100.0;
   ScanInsertOptions opts;
   opts.threads = static_cast<std::size_t>(state.range(1));
-  detail::setVoxelWalkSimd(state.range(2) != 0);
+  opts.kernel = static_cast<VoxelWalkKernel>(state.range(2));
+  opts.mode = static_cast<InsertMode>(state.range(3));
+  if (!voxelWalkKernelSupported(opts.kernel)) {
+    state.SkipWithError((std::string("no ") + toString(opts.kernel) + " walk on this CPU").c_str());
+    return;
+  }
   VoxelGrid grid(roomGrid(res));
   ScanInsertResult r;
   for (auto _ : state) {
@@ -62,12 +70,11 @@ void BM_VoxelInsert(benchmark::State& state) {
     r = grid.insertScan(s.cloud, s.origin, opts);
     benchmark::DoNotOptimize(r);
   }
-  detail::setVoxelWalkSimd(true);
-  state.counters["simd"] = detail::voxelWalkSimd() && state.range(2) != 0 ? 1 : 0;
-  state.counters["rays"] = static_cast<double>(s.cloud.size());
+  state.SetLabel(std::string("kernel=") + toString(r.kernel) + (opts.mode == InsertMode::Exact ? " exact" : " discretized"));
+  state.counters["rays"] = static_cast<double>(r.rays);
   state.counters["voxel_visits"] = static_cast<double>(r.voxels_traversed);
-  state.counters["rays_per_s"] = benchmark::Counter(static_cast<double>(s.cloud.size()),
-                                                    benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["beams_per_s"] = benchmark::Counter(static_cast<double>(s.cloud.size()),
+                                                     benchmark::Counter::kIsIterationInvariantRate);
 }
 
 void BM_OctomapInsert(benchmark::State& state) {
@@ -162,75 +169,105 @@ struct BaselineGrid {
   }
 };
 
-/// The insertions back to back in every iteration (grid, then OctoMap, then the pre-AVX-512
-/// grid), so that they see the same machine load: the counters are OctoMap's time and the
-/// baseline's over the grid's, from the medians and from the minima of the per-iteration times.
-/// range(0): resolution [cm]; range(1): ScanInsertOptions::threads. The reported time is the
-/// grid's (manual time).
+/// The insertions back to back in every iteration (grid, then OctoMap's full insertion, then the
+/// pre-AVX-512 grid; with range(2) = 1 also OctoMap's discretized insertion), so that they see
+/// the same machine load: the counters are the others' times over the grid's, from the medians
+/// and from the minima of the per-iteration times. range(0): resolution [cm]; range(1):
+/// ScanInsertOptions::threads; range(2): InsertMode (0 exact, 1 discretized). The reported time
+/// is the grid's (manual time); the label names the walk kernel that ran. Per-iteration times are
+/// thread CPU times with one thread (the machine is shared), wall times with several. range(3):
+/// the walk kernel (VoxelWalkKernel; 2 = AVX2, the figure for CPUs without AVX-512).
 void BM_VoxelVsOctomap(benchmark::State& state) {
   const Scene& s = scene();
   const double res = static_cast<double>(state.range(0)) / 100.0;
   ScanInsertOptions opts;
   opts.threads = static_cast<std::size_t>(state.range(1));
+  opts.mode = static_cast<InsertMode>(state.range(2));
+  opts.kernel = static_cast<VoxelWalkKernel>(state.range(3));
+  if (!voxelWalkKernelSupported(opts.kernel)) {
+    state.SkipWithError((std::string("no ") + toString(opts.kernel) + " walk on this CPU").c_str());
+    return;
+  }
+  const bool discretized = opts.mode == InsertMode::Discretized;
   const octomap::point3d origin(static_cast<float>(s.origin.x()), static_cast<float>(s.origin.y()),
                                 static_cast<float>(s.origin.z()));
   VoxelGrid grid(roomGrid(res));
   BaselineGrid base(roomGrid(res));
-  std::vector<double> ours, theirs, before;
-  using Clock = std::chrono::steady_clock;
+  std::vector<double> ours, theirs, theirs_disc, before;
+  // One thread: the thread's CPU time (the shared machine's load does not enter); several: wall time.
+  struct Clock {
+    bool cpu;
+    double now() const {
+      timespec ts{};
+      clock_gettime(cpu ? CLOCK_THREAD_CPUTIME_ID : CLOCK_MONOTONIC, &ts);
+      return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+    }
+  } clock{opts.threads == 1};
+  ScanInsertResult r;
   for (auto _ : state) {
     grid.clear();
-    const auto t0 = Clock::now();
-    ScanInsertResult r = grid.insertScan(s.cloud, s.origin, opts);
-    const auto t1 = Clock::now();
+    const double t0 = clock.now();
+    r = grid.insertScan(s.cloud, s.origin, opts);
+    const double t1 = clock.now();
     benchmark::DoNotOptimize(r);
     auto tree = std::make_unique<octomap::OcTree>(res);
-    const auto t2 = Clock::now();
+    const double t2 = clock.now();
     tree->insertPointCloud(s.octo, origin);
-    const auto t3 = Clock::now();
+    const double t3 = clock.now();
     base.clear();
-    const auto t4 = Clock::now();
+    const double t4 = clock.now();
     benchmark::DoNotOptimize(base.insert(s.cloud, s.origin));
-    const auto t5 = Clock::now();
-    ours.push_back(std::chrono::duration<double>(t1 - t0).count());
-    theirs.push_back(std::chrono::duration<double>(t3 - t2).count());
-    before.push_back(std::chrono::duration<double>(t5 - t4).count());
+    const double t5 = clock.now();
+    if (discretized) {
+      auto tree_d = std::make_unique<octomap::OcTree>(res);
+      const double t6 = clock.now();
+      tree_d->insertPointCloud(s.octo, origin, -1.0, false, true);
+      const double t7 = clock.now();
+      theirs_disc.push_back(t7 - t6);
+    }
+    ours.push_back(t1 - t0);
+    theirs.push_back(t3 - t2);
+    before.push_back(t5 - t4);
     state.SetIterationTime(ours.back());
   }
   auto median = [](std::vector<double> v) {
     std::sort(v.begin(), v.end());
     return v[v.size() / 2];
   };
+  auto minimum = [](const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); };
+  state.SetLabel(std::string("kernel=") + toString(r.kernel) + (discretized ? " discretized" : " exact"));
+  state.counters["rays"] = static_cast<double>(r.rays);
   state.counters["octomap_ms"] = 1e3 * median(theirs);
   state.counters["speedup_median"] = median(theirs) / median(ours);
-  const double ours_min = *std::min_element(ours.begin(), ours.end());
-  state.counters["speedup_min"] = *std::min_element(theirs.begin(), theirs.end()) / ours_min;
+  state.counters["speedup_min"] = minimum(theirs) / minimum(ours);
   state.counters["baseline_ms"] = 1e3 * median(before);
   state.counters["vs_baseline_median"] = median(before) / median(ours);
-  state.counters["vs_baseline_min"] = *std::min_element(before.begin(), before.end()) / ours_min;
+  state.counters["vs_baseline_min"] = minimum(before) / minimum(ours);
+  if (discretized) {
+    state.counters["octomap_disc_ms"] = 1e3 * median(theirs_disc);
+    state.counters["vs_octomap_disc_median"] = median(theirs_disc) / median(ours);
+  }
 }
 
 }  // namespace
 
 BENCHMARK(BM_VoxelInsert)
-    ->ArgNames({"cm", "threads", "simd"})
-    ->Args({5, 1, 1})
-    ->Args({10, 1, 1})
-    ->Args({5, 1, 0})
-    ->Args({10, 1, 0})
-    ->Args({5, 2, 1})
-    ->Args({10, 2, 1})
-    ->Args({5, 2, 0})
-    ->Args({10, 2, 0})
+    ->ArgNames({"cm", "threads", "kernel", "mode"})
+    ->ArgsProduct({{5, 10}, {1}, {1, 2, 3}, {0}})
+    ->Args({5, 1, 0, 1})
+    ->Args({10, 1, 0, 1})
+    ->Args({5, 2, 0, 0})
+    ->Args({10, 2, 0, 0})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 BENCHMARK(BM_OctomapInsert)->Arg(5)->Arg(10)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_VoxelVsOctomap)
-    ->ArgNames({"cm", "threads"})
-    ->Args({5, 1})
-    ->Args({10, 1})
-    ->Args({5, 2})
-    ->Args({10, 2})
-    ->Iterations(15)
+    ->ArgNames({"cm", "threads", "mode", "kernel"})
+    ->ArgsProduct({{5, 10}, {1}, {0, 1}, {0, 2}})
+    ->Args({5, 1, 0, 1})
+    ->Args({10, 1, 0, 1})
+    ->Args({5, 2, 0, 0})
+    ->Args({10, 2, 0, 0})
+    ->Iterations(9)
     ->UseManualTime()
     ->Unit(benchmark::kMillisecond);

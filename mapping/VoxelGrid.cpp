@@ -5,7 +5,6 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
-#include <atomic>
 #include <cstring>
 #include <optional>
 #include <string>
@@ -26,15 +25,14 @@ std::string key(const char* where, const char* name) { return std::string(where)
 constexpr std::size_t kChunk = 2048;  ///< beams per work item
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-std::atomic<bool> g_simd_enabled{true};
-
-bool cpuHasAvx512() {
+bool cpuHas(VoxelWalkKernel k) {
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-  static const bool has = __builtin_cpu_supports("avx512f");
-  return has;
-#else
-  return false;
+  static const bool avx512 = __builtin_cpu_supports("avx512f");
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  if (k == VoxelWalkKernel::Avx512) return avx512;
+  if (k == VoxelWalkKernel::Avx2) return avx2;
 #endif
+  return k == VoxelWalkKernel::Scalar || k == VoxelWalkKernel::Auto;
 }
 
 /// The beams of one chunk in grid units (voxel (i,j,k) is the unit cube at (i,j,k)), one array
@@ -387,17 +385,273 @@ __attribute__((target("avx512f"))) void walkChunkAvx512(Scratch& sc, const Eigen
 #pragma GCC diagnostic pop
 #endif
 
-void walkChunk(Scratch& sc, const Eigen::Vector3i& dims, std::uint8_t* marks, bool simd, ChunkStats& st) {
-#ifdef RANGENAV_VOXEL_AVX512
-  // The lanes multiply voxel indices by the strides in 32 x 32 -> 64 bit products.
-  if (simd && static_cast<std::int64_t>(dims.x()) * dims.y() <= std::numeric_limits<std::int32_t>::max()) {
-    const std::int64_t sentinel = static_cast<std::int64_t>(dims.x()) * dims.y() * dims.z();  // the spare mark
-    walkChunkAvx512(sc, dims, marks, sentinel, st);
-    return;
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define RANGENAV_VOXEL_AVX2 1
+
+/// GridWalk::init of segments b .. b+3 in AVX2 lanes: the same double operations in the same
+/// order (no FMA: the target has none, so nothing is contracted); appends the walks of the
+/// segments that touch the box to `out` and counts them in `st`.
+__attribute__((target("avx2"))) void prepareLanesAvx2(const Segments& s, std::size_t b, const Eigen::Vector3i& dims,
+                                                     WalkSoA& out, ChunkStats& st) {
+  const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0), inf = _mm256_set1_pd(kInf);
+  const __m256d all = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
+  __m256d q0[3], q1[3], d[3];
+  __m256d ok = all;
+  for (int a = 0; a < 3; ++a) {
+    q0[a] = _mm256_loadu_pd(s.c[a].data() + b);
+    q1[a] = _mm256_loadu_pd(s.c[a + 3].data() + b);
+    // finite: x - x == 0 fails for inf and NaN
+    ok = _mm256_and_pd(ok, _mm256_cmp_pd(_mm256_sub_pd(q0[a], q0[a]), zero, _CMP_EQ_OQ));
+    ok = _mm256_and_pd(ok, _mm256_cmp_pd(_mm256_sub_pd(q1[a], q1[a]), zero, _CMP_EQ_OQ));
+    d[a] = _mm256_sub_pd(q1[a], q0[a]);
   }
+  __m256d t0 = zero, t1 = one;
+  for (int a = 0; a < 3; ++a) {
+    const __m256d na = _mm256_set1_pd(static_cast<double>(dims[a]));
+    const __m256d flat = _mm256_cmp_pd(d[a], zero, _CMP_EQ_OQ);
+    // a flat axis must start inside [0, n)
+    const __m256d out_flat =
+        _mm256_and_pd(flat, _mm256_or_pd(_mm256_cmp_pd(q0[a], zero, _CMP_LT_OQ), _mm256_cmp_pd(q0[a], na, _CMP_GE_OQ)));
+    ok = _mm256_andnot_pd(out_flat, ok);
+    const __m256d ta0 = _mm256_div_pd(_mm256_sub_pd(zero, q0[a]), d[a]);
+    const __m256d tb0 = _mm256_div_pd(_mm256_sub_pd(na, q0[a]), d[a]);
+    const __m256d sw = _mm256_cmp_pd(ta0, tb0, _CMP_GT_OQ);
+    const __m256d ta = _mm256_blendv_pd(ta0, tb0, sw), tb = _mm256_blendv_pd(tb0, ta0, sw);
+    t0 = _mm256_blendv_pd(t0, ta, _mm256_andnot_pd(flat, _mm256_cmp_pd(t0, ta, _CMP_LT_OQ)));  // max
+    t1 = _mm256_blendv_pd(t1, tb, _mm256_andnot_pd(flat, _mm256_cmp_pd(tb, t1, _CMP_LT_OQ)));  // min
+  }
+  ok = _mm256_andnot_pd(_mm256_cmp_pd(t0, t1, _CMP_GT_OQ), ok);
+  const int okm = _mm256_movemask_pd(ok);
+  st.outside_box += static_cast<std::size_t>(4 - __builtin_popcount(static_cast<unsigned>(okm)));
+  if (!okm) return;
+  const __m256d t0z = _mm256_cmp_pd(t0, zero, _CMP_EQ_OQ), t1o = _mm256_cmp_pd(t1, one, _CMP_EQ_OQ);
+  alignas(32) double v[3][4], e[3][4], stp[3][4], left[3][4], tm[3][4], td[3][4];
+  for (int a = 0; a < 3; ++a) {
+    const __m256d qs = _mm256_blendv_pd(_mm256_add_pd(q0[a], _mm256_mul_pd(t0, d[a])), q0[a], t0z);
+    const __m256d qe = _mm256_blendv_pd(_mm256_add_pd(q0[a], _mm256_mul_pd(t1, d[a])), q1[a], t1o);
+    const __m256d hi = _mm256_set1_pd(static_cast<double>(dims[a] - 1));
+    // clamp(floor(q), 0, n - 1), in doubles (exact for these small integers)
+    const __m256d vs = _mm256_min_pd(_mm256_max_pd(_mm256_round_pd(qs, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC), zero), hi);
+    const __m256d ve = _mm256_min_pd(_mm256_max_pd(_mm256_round_pd(qe, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC), zero), hi);
+    const __m256d up = _mm256_cmp_pd(d[a], zero, _CMP_GT_OQ), down = _mm256_cmp_pd(d[a], zero, _CMP_LT_OQ);
+    const __m256d sgn = _mm256_or_pd(_mm256_and_pd(up, one), _mm256_and_pd(down, _mm256_set1_pd(-1.0)));
+    const __m256d l = _mm256_or_pd(_mm256_and_pd(up, _mm256_sub_pd(ve, vs)), _mm256_and_pd(down, _mm256_sub_pd(vs, ve)));
+    const __m256d moves = _mm256_cmp_pd(l, zero, _CMP_GT_OQ);  // also false for flat axes (l = 0)
+    const __m256d face = _mm256_add_pd(vs, _mm256_and_pd(up, one));
+    const __m256d absd = _mm256_andnot_pd(_mm256_set1_pd(-0.0), d[a]);
+    _mm256_store_pd(v[a], vs);
+    _mm256_store_pd(e[a], ve);
+    _mm256_store_pd(stp[a], sgn);
+    _mm256_store_pd(left[a], _mm256_and_pd(moves, l));
+    _mm256_store_pd(tm[a], _mm256_blendv_pd(inf, _mm256_div_pd(_mm256_sub_pd(face, q0[a]), d[a]), moves));
+    _mm256_store_pd(td[a], _mm256_blendv_pd(inf, _mm256_div_pd(one, absd), moves));
+  }
+  const std::int64_t stride1 = dims[0], stride2 = static_cast<std::int64_t>(dims[0]) * dims[1];
+  for (int l = 0; l < 4; ++l) {
+    if (!((okm >> l) & 1)) continue;
+    const std::size_t n = out.n;
+    int vi[3], li[3], si[3];
+    for (int a = 0; a < 3; ++a) {
+      vi[a] = static_cast<int>(v[a][l]);
+      li[a] = static_cast<int>(left[a][l]);
+      si[a] = static_cast<int>(stp[a][l]);
+    }
+    out.tx[n] = tm[0][l], out.ty[n] = tm[1][l], out.tz[n] = tm[2][l];
+    out.dtx[n] = td[0][l], out.dty[n] = td[1][l], out.dtz[n] = td[2][l];
+    out.idx[n] = vi[0] + stride1 * vi[1] + stride2 * vi[2];
+    out.ix[n] = si[0], out.iy[n] = si[1] * stride1, out.iz[n] = si[2] * stride2;
+    out.nx[n] = li[0], out.ny[n] = li[1], out.nz[n] = li[2];
+    out.n = n + 1;
+    st.visits += 1 + li[0] + li[1] + li[2];
+    st.grow(vi[0], vi[1], vi[2]);
+    st.grow(vi[0] + si[0] * li[0], vi[1] + si[1] * li[1], vi[2] + si[2] * li[2]);
+  }
+  (void)e;
+}
+
+/// 4 walks in AVX2 lanes: the fields of GridWalk that change per step, in registers; the
+/// constant ones (dt*, i*) are read from LaneMem4 (L1) every step, which keeps two groups of
+/// lanes within the 16 vector registers. A lane whose walk ended holds the index of its last
+/// voxel (already marked), a lane with no walk left the spare slot, so that all 4 lanes can be
+/// stored every step.
+struct Lanes4 {
+  __m256d tx, ty, tz;
+  __m256i idx, nx, ny, nz;
+};
+
+/// All fields of the 4 lanes in memory, for refilling single lanes.
+struct alignas(32) LaneMem4 {
+  double tx[4], ty[4], tz[4], dtx[4], dty[4], dtz[4];
+  std::int64_t idx[4], ix[4], iy[4], iz[4], nx[4], ny[4], nz[4];
+};
+
+__attribute__((target("avx2"), always_inline)) inline void loadLanes(Lanes4& g, const LaneMem4& m) {
+  g.tx = _mm256_load_pd(m.tx), g.ty = _mm256_load_pd(m.ty), g.tz = _mm256_load_pd(m.tz);
+  g.idx = _mm256_load_si256(reinterpret_cast<const __m256i*>(m.idx));
+  g.nx = _mm256_load_si256(reinterpret_cast<const __m256i*>(m.nx));
+  g.ny = _mm256_load_si256(reinterpret_cast<const __m256i*>(m.ny));
+  g.nz = _mm256_load_si256(reinterpret_cast<const __m256i*>(m.nz));
+}
+
+__attribute__((target("avx2"), always_inline)) inline void storeLanes(const Lanes4& g, LaneMem4& m) {
+  _mm256_store_pd(m.tx, g.tx), _mm256_store_pd(m.ty, g.ty), _mm256_store_pd(m.tz, g.tz);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(m.idx), g.idx);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(m.nx), g.nx);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(m.ny), g.ny);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(m.nz), g.nz);
+}
+
+/// Puts the next walks of the chunk into the lanes of `lanes_mask` whose walk ended, marking
+/// their first voxel (walks of a single voxel are done at once); lanes for which none is left
+/// get the spare slot and join `dead`.
+inline void refillLanes4(LaneMem4& m, int lanes_mask, const WalkSoA& s, std::size_t& next, std::uint8_t* marks,
+                         std::int64_t sentinel, int& dead) {
+  for (int l = 0; l < 4; ++l) {
+    if (!((lanes_mask >> l) & 1)) continue;
+    bool placed = false;
+    while (next < s.n) {
+      const std::size_t w = next++;
+      markPassed(marks, s.idx[w]);
+      if ((s.nx[w] | s.ny[w] | s.nz[w]) == 0) continue;  // a single voxel
+      m.tx[l] = s.tx[w], m.ty[l] = s.ty[w], m.tz[l] = s.tz[w];
+      m.dtx[l] = s.dtx[w], m.dty[l] = s.dty[w], m.dtz[l] = s.dtz[w];
+      m.idx[l] = s.idx[w], m.ix[l] = s.ix[w], m.iy[l] = s.iy[w], m.iz[l] = s.iz[w];
+      m.nx[l] = s.nx[w], m.ny[l] = s.ny[w], m.nz[l] = s.nz[w];
+      placed = true;
+      break;
+    }
+    if (!placed) {
+      m.tx[l] = m.ty[l] = m.tz[l] = m.dtx[l] = m.dty[l] = m.dtz[l] = kInf;
+      m.idx[l] = sentinel;
+      m.ix[l] = m.iy[l] = m.iz[l] = m.nx[l] = m.ny[l] = m.nz[l] = 0;
+      dead |= 1 << l;
+    }
+  }
+}
+
+__attribute__((target("avx2"), always_inline)) inline void markLanes4(std::uint8_t* marks, __m256i idx) {
+  const __m128i lo = _mm256_castsi256_si128(idx), hi = _mm256_extracti128_si256(idx, 1);
+  markPassed(marks, _mm_cvtsi128_si64(lo));
+  markPassed(marks, _mm_extract_epi64(lo, 1));
+  markPassed(marks, _mm_cvtsi128_si64(hi));
+  markPassed(marks, _mm_extract_epi64(hi, 1));
+}
+
+/// One step in every walking lane with the arithmetic of GridWalk::step (as stepLanes above,
+/// in AVX2 lanes); returns the mask of lanes whose walk has ended.
+__attribute__((target("avx2"), always_inline)) inline int stepLanes4(Lanes4& g, const LaneMem4& c,
+                                                                   std::uint8_t* marks, std::int64_t& extra) {
+  const __m256i ix = _mm256_load_si256(reinterpret_cast<const __m256i*>(c.ix));
+  const __m256i iy = _mm256_load_si256(reinterpret_cast<const __m256i*>(c.iy));
+  const __m256i iz = _mm256_load_si256(reinterpret_cast<const __m256i*>(c.iz));
+  const __m256i izero = _mm256_setzero_si256();
+  const __m256i left = _mm256_or_si256(g.nx, _mm256_or_si256(g.ny, g.nz));
+  const __m256d active = _mm256_castsi256_pd(_mm256_xor_si256(_mm256_cmpeq_epi64(left, izero), _mm256_set1_epi64x(-1)));
+  __m256d kx = _mm256_and_pd(_mm256_cmp_pd(g.tx, g.ty, _CMP_LT_OQ), _mm256_cmp_pd(g.tx, g.tz, _CMP_LT_OQ));
+  __m256d ky = _mm256_and_pd(_mm256_cmp_pd(g.ty, g.tx, _CMP_LT_OQ), _mm256_cmp_pd(g.ty, g.tz, _CMP_LT_OQ));
+  __m256d kz = _mm256_and_pd(_mm256_cmp_pd(g.tz, g.tx, _CMP_LT_OQ), _mm256_cmp_pd(g.tz, g.ty, _CMP_LT_OQ));
+  const __m256d tie = _mm256_andnot_pd(_mm256_or_pd(kx, _mm256_or_pd(ky, kz)), active);
+  const int tiem = _mm256_movemask_pd(tie);
+  if (__builtin_expect(tiem != 0, 0)) {
+    const __m256d m = _mm256_min_pd(g.tx, _mm256_min_pd(g.ty, g.tz));
+    const __m256d bx = _mm256_and_pd(tie, _mm256_cmp_pd(g.tx, m, _CMP_EQ_OQ));
+    const __m256d by = _mm256_and_pd(tie, _mm256_cmp_pd(g.ty, m, _CMP_EQ_OQ));
+    const __m256d bz = _mm256_and_pd(tie, _mm256_cmp_pd(g.tz, m, _CMP_EQ_OQ));
+    const __m256i ux = _mm256_and_si256(_mm256_castpd_si256(bx), _mm256_cmpgt_epi64(ix, izero));
+    const __m256i uy = _mm256_and_si256(_mm256_castpd_si256(by), _mm256_cmpgt_epi64(iy, izero));
+    const __m256i uz = _mm256_and_si256(_mm256_castpd_si256(bz), _mm256_cmpgt_epi64(iz, izero));
+    const __m256i up = _mm256_or_si256(ux, _mm256_or_si256(uy, uz));
+    const __m256i down = _mm256_or_si256(_mm256_andnot_si256(ux, _mm256_castpd_si256(bx)),
+                                         _mm256_or_si256(_mm256_andnot_si256(uy, _mm256_castpd_si256(by)),
+                                                         _mm256_andnot_si256(uz, _mm256_castpd_si256(bz))));
+    const int mixed = _mm256_movemask_pd(_mm256_castsi256_pd(_mm256_and_si256(up, down)));
+    if (mixed) {  // the voxel after the up steps, before the down steps
+      const __m256i mid = _mm256_add_epi64(
+          g.idx, _mm256_add_epi64(_mm256_and_si256(ux, ix),
+                                  _mm256_add_epi64(_mm256_and_si256(uy, iy), _mm256_and_si256(uz, iz))));
+      alignas(32) std::int64_t lane[4];
+      _mm256_store_si256(reinterpret_cast<__m256i*>(lane), mid);
+      for (int l = 0; l < 4; ++l)
+        if ((mixed >> l) & 1) markPassed(marks, lane[l]);
+    }
+    extra += __builtin_popcount(static_cast<unsigned>(tiem)) + __builtin_popcount(static_cast<unsigned>(mixed)) -
+             __builtin_popcount(static_cast<unsigned>(_mm256_movemask_pd(bx))) -
+             __builtin_popcount(static_cast<unsigned>(_mm256_movemask_pd(by))) -
+             __builtin_popcount(static_cast<unsigned>(_mm256_movemask_pd(bz)));
+    kx = _mm256_or_pd(kx, bx), ky = _mm256_or_pd(ky, by), kz = _mm256_or_pd(kz, bz);
+  }
+  const __m256i one = _mm256_set1_epi64x(1);
+  const __m256d inf = _mm256_set1_pd(kInf);
+  const __m256i kxi = _mm256_castpd_si256(kx), kyi = _mm256_castpd_si256(ky), kzi = _mm256_castpd_si256(kz);
+  // last step on an axis: its crossing time becomes infinity
+  const __m256d lx = _mm256_and_pd(kx, _mm256_castsi256_pd(_mm256_cmpeq_epi64(g.nx, one)));
+  const __m256d ly = _mm256_and_pd(ky, _mm256_castsi256_pd(_mm256_cmpeq_epi64(g.ny, one)));
+  const __m256d lz = _mm256_and_pd(kz, _mm256_castsi256_pd(_mm256_cmpeq_epi64(g.nz, one)));
+  g.idx = _mm256_add_epi64(g.idx, _mm256_add_epi64(_mm256_and_si256(kxi, ix),
+                                                   _mm256_add_epi64(_mm256_and_si256(kyi, iy), _mm256_and_si256(kzi, iz))));
+  g.nx = _mm256_add_epi64(g.nx, kxi);  // the masks are -1 where the axis steps
+  g.ny = _mm256_add_epi64(g.ny, kyi);
+  g.nz = _mm256_add_epi64(g.nz, kzi);
+  g.tx = _mm256_blendv_pd(_mm256_blendv_pd(g.tx, _mm256_add_pd(g.tx, _mm256_load_pd(c.dtx)), kx), inf, lx);
+  g.ty = _mm256_blendv_pd(_mm256_blendv_pd(g.ty, _mm256_add_pd(g.ty, _mm256_load_pd(c.dty)), ky), inf, ly);
+  g.tz = _mm256_blendv_pd(_mm256_blendv_pd(g.tz, _mm256_add_pd(g.tz, _mm256_load_pd(c.dtz)), kz), inf, lz);
+  markLanes4(marks, g.idx);
+  const __m256i left2 = _mm256_or_si256(g.nx, _mm256_or_si256(g.ny, g.nz));
+  return _mm256_movemask_pd(_mm256_castsi256_pd(_mm256_cmpeq_epi64(left2, izero)));
+}
+
+/// 8 walks side by side in two groups of 4 AVX2 lanes (two groups hide the latency of one step),
+/// refilled from the chunk as lanes finish. Returns the visits beyond 1 + remaining of all walks.
+__attribute__((target("avx2"))) std::int64_t walkLanesAvx2(const WalkSoA& s, std::uint8_t* marks,
+                                                          std::int64_t sentinel) {
+  LaneMem4 ma, mb;
+  int dead_a = 0, dead_b = 0;
+  std::size_t next = 0;
+  refillLanes4(ma, 0xF, s, next, marks, sentinel, dead_a);
+  refillLanes4(mb, 0xF, s, next, marks, sentinel, dead_b);
+  std::int64_t extra = 0;
+  Lanes4 a, b;
+  while ((dead_a & dead_b) != 0xF) {
+    loadLanes(a, ma);
+    loadLanes(b, mb);
+    int done_a, done_b;
+    do {
+      done_a = stepLanes4(a, ma, marks, extra) & ~dead_a;
+      done_b = stepLanes4(b, mb, marks, extra) & ~dead_b;
+    } while (!(done_a | done_b));
+    storeLanes(a, ma);
+    storeLanes(b, mb);
+    if (done_a) refillLanes4(ma, done_a, s, next, marks, sentinel, dead_a);
+    if (done_b) refillLanes4(mb, done_b, s, next, marks, sentinel, dead_b);
+  }
+  return extra;
+}
+
+__attribute__((target("avx2"))) void walkChunkAvx2(Scratch& sc, const Eigen::Vector3i& dims, std::uint8_t* marks,
+                                                   std::int64_t sentinel, ChunkStats& st) {
+  sc.soa.reset(sc.segs.n);
+  const std::size_t n4 = sc.segs.n / 4 * 4;
+  for (std::size_t b = 0; b < n4; b += 4) prepareLanesAvx2(sc.segs, b, dims, sc.soa, st);
+  for (std::size_t b = n4; b < sc.segs.n; ++b) {
+    detail::GridWalk w;
+    if (prepare(sc.segs, b, dims, w, st)) sc.soa.push(w);
+  }
+  st.visits += walkLanesAvx2(sc.soa, marks, sentinel);
+}
 #endif
-  (void)simd;
-  walkChunkScalar(sc, dims, marks, st);
+
+/// Walks the segments of a chunk with `kernel` (resolved, supported).
+void walkChunk(Scratch& sc, const Eigen::Vector3i& dims, std::uint8_t* marks, VoxelWalkKernel kernel, ChunkStats& st) {
+  const std::int64_t sentinel = static_cast<std::int64_t>(dims.x()) * dims.y() * dims.z();  // the spare mark
+  switch (kernel) {
+#ifdef RANGENAV_VOXEL_AVX512
+    case VoxelWalkKernel::Avx512: walkChunkAvx512(sc, dims, marks, sentinel, st); return;
+#endif
+#ifdef RANGENAV_VOXEL_AVX2
+    case VoxelWalkKernel::Avx2: walkChunkAvx2(sc, dims, marks, sentinel, st); return;
+#endif
+    default: walkChunkScalar(sc, dims, marks, st); return;
+  }
 }
 
 /// Runs fn(c) for c in [0, chunks): on the calling thread for threads == 1, else with oneTBB in
@@ -419,10 +673,38 @@ void forChunks(std::size_t chunks, std::size_t threads, tbb::task_arena* arena, 
 
 }  // namespace
 
-namespace detail {
-void setVoxelWalkSimd(bool enabled) { g_simd_enabled.store(enabled); }
-bool voxelWalkSimd() { return g_simd_enabled.load() && cpuHasAvx512(); }
-}  // namespace detail
+const char* toString(VoxelWalkKernel k) {
+  switch (k) {
+    case VoxelWalkKernel::Auto: return "auto";
+    case VoxelWalkKernel::Scalar: return "scalar";
+    case VoxelWalkKernel::Avx2: return "avx2";
+    case VoxelWalkKernel::Avx512: return "avx512";
+  }
+  return "?";
+}
+
+bool voxelWalkKernelSupported(VoxelWalkKernel k) { return cpuHas(k); }
+
+VoxelWalkKernel voxelWalkKernelAuto() {
+  if (cpuHas(VoxelWalkKernel::Avx512)) return VoxelWalkKernel::Avx512;
+  if (cpuHas(VoxelWalkKernel::Avx2)) return VoxelWalkKernel::Avx2;
+  return VoxelWalkKernel::Scalar;
+}
+
+namespace {
+/// The kernel an insertion into a grid of `dims` runs: the requested one (ConfigError if the CPU
+/// lacks it), Auto resolved; the lane kernels need voxel indices that fit their integer
+/// products (beyond that the scalar walk runs, same voxels).
+VoxelWalkKernel resolveKernel(VoxelWalkKernel k, const Eigen::Vector3i& dims) {
+  if (!cpuHas(k))
+    throw ConfigError(std::string("ScanInsertOptions: voxel walk kernel '") + toString(k) +
+                      "' is not supported on this CPU or build");
+  if (k == VoxelWalkKernel::Auto) k = voxelWalkKernelAuto();
+  const std::int64_t plane = static_cast<std::int64_t>(dims.x()) * dims.y();
+  if (k == VoxelWalkKernel::Avx512 && plane > std::numeric_limits<std::int32_t>::max()) return VoxelWalkKernel::Scalar;
+  return k;
+}
+}  // namespace
 
 void validate(const VoxelGridConfig& c, const char* where) {
   if (!(c.resolution_m > 0.0) || !std::isfinite(c.resolution_m))
@@ -538,15 +820,16 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
                                        const ScanInsertOptions& opts) {
   if (!(opts.max_range_m > 0.0))
     throw ConfigError("ScanInsertOptions: max_range_m must be > 0 [m] (infinity for no limit)");
+  const VoxelWalkKernel kernel = resolveKernel(opts.kernel, dims_);
   ScanInsertResult r;
   r.beams = n;
+  r.kernel = kernel;
   const std::uint32_t scan = beginScan();
   const double max_range = opts.max_range_m;
   const bool limited = std::isfinite(max_range);
   const std::size_t chunks = (n + kChunk - 1) / kChunk;
   std::vector<ChunkStats> stats(chunks);
   std::uint8_t* const marks = marks_.data();
-  const bool simd = detail::voxelWalkSimd();
   tbb::enumerable_thread_specific<Scratch> scratch;
   std::optional<tbb::task_arena> arena;  // one for the three passes
   if (opts.threads > 1) arena.emplace(static_cast<int>(opts.threads));
@@ -563,7 +846,72 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
   // Pass 1: free space. Every walk raises the marks of the voxels it passes to 1; the voxels
   // holding the hits are listed per chunk.
   const Eigen::Vector3d dims_d = dims_.cast<double>();
-  forChunks(chunks, opts.threads, arena_ptr, [&](std::size_t c) {
+  if (opts.mode == InsertMode::Discretized) {
+    // One ray per distinct endpoint voxel: a serial pass groups the beams by the voxel their
+    // point lies in (the first beam of a group, in index order, gives the ray's origin, so the
+    // rays do not depend on the thread count); beams ending outside the box have no voxel here
+    // and are walked each. Then the rays are walked in chunks as the beams are in Exact mode.
+    std::vector<Eigen::Vector3d>& ray0 = ray_scratch_[0];
+    std::vector<Eigen::Vector3d>& ray1 = ray_scratch_[1];
+    std::vector<std::size_t>& ends = end_scratch_;
+    ray0.clear(), ray1.clear(), ends.clear();
+    std::size_t skipped = 0;
+    const double res = cfg_.resolution_m;
+    for (std::size_t b = 0; b < n; ++b) {
+      Eigen::Vector3d p, o;
+      if (!point_at(b, p) || !origin_at(b, o)) {
+        ++skipped;
+        continue;
+      }
+      const Eigen::Vector3d q1 = (p - cfg_.origin_m) * inv_res_;
+      const Eigen::Vector3d q0 = (o - cfg_.origin_m) * inv_res_;
+      if (q1.x() >= 0.0 && q1.y() >= 0.0 && q1.z() >= 0.0 && q1.x() < dims_d.x() && q1.y() < dims_d.y() &&
+          q1.z() < dims_d.z()) {
+        const Eigen::Vector3i v(std::min(static_cast<int>(q1.x()), dims_.x() - 1),
+                                std::min(static_cast<int>(q1.y()), dims_.y() - 1),
+                                std::min(static_cast<int>(q1.z()), dims_.z() - 1));
+        const std::size_t i = index(v);
+        if (marks[i]) continue;  // this voxel has its ray already
+        marks[i] = 4;
+        ends.push_back(i);
+        ray0.push_back(q0);
+        ray1.push_back(v.cast<double>() + Eigen::Vector3d::Constant(0.5));  // the voxel centre
+      } else {
+        ends.push_back(std::numeric_limits<std::size_t>::max());
+        ray0.push_back(q0);
+        ray1.push_back(q1);
+      }
+    }
+    for (std::size_t i : ends)
+      if (i != std::numeric_limits<std::size_t>::max()) marks[i] = 0;  // back to "not passed"
+    const std::size_t rays = ray0.size();
+    r.rays = rays;
+    const std::size_t ray_chunks = (rays + kChunk - 1) / kChunk;
+    stats.assign(std::max<std::size_t>(ray_chunks, 1), ChunkStats{});
+    stats[0].skipped_invalid = skipped;
+    forChunks(ray_chunks, opts.threads, arena_ptr, [&](std::size_t c) {
+      Scratch& sc = scratch.local();
+      sc.segs.reset(kChunk);
+      ChunkStats& st = stats[c];
+      const std::size_t b0 = c * kChunk, b1 = std::min(rays, (c + 1) * kChunk);
+      for (std::size_t b = b0; b < b1; ++b) {
+        const Eigen::Vector3d& q0 = ray0[b];
+        Eigen::Vector3d q1 = ray1[b];
+        const double len2 = (q1 - q0).squaredNorm() * (res * res);
+        if (limited && len2 > max_range * max_range) {
+          q1 = q0 + (q1 - q0) * (max_range / std::sqrt(len2));
+          ++st.truncated;
+        } else if (ends[b] != std::numeric_limits<std::size_t>::max()) {
+          st.hit_voxels.push_back(ends[b]);
+          const int k = static_cast<int>(ends[b] / (static_cast<std::size_t>(dims_.x()) * dims_.y()));
+          const std::size_t rest = ends[b] - static_cast<std::size_t>(k) * dims_.x() * dims_.y();
+          st.grow(static_cast<int>(rest % dims_.x()), static_cast<int>(rest / dims_.x()), k);
+        }
+        sc.segs.push(q0, q1);
+      }
+      walkChunk(sc, dims_, marks, kernel, st);
+    });
+  } else forChunks(chunks, opts.threads, arena_ptr, [&](std::size_t c) {
     Scratch& sc = scratch.local();
     sc.segs.reset(kChunk);
     ChunkStats& st = stats[c];
@@ -606,11 +954,11 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
       st.grow(lx, ly, lz);
       st.grow(hx, hy, hz);
     }
-    walkChunk(sc, dims_, marks, simd, st);
+    walkChunk(sc, dims_, marks, kernel, st);
   });
 
   // Pass 2, after all walks: hits raise their voxel's mark to 2 (occupied wins within the scan).
-  forChunks(chunks, opts.threads, arena_ptr, [&](std::size_t c) {
+  forChunks(stats.size(), opts.threads, arena_ptr, [&](std::size_t c) {
     for (std::size_t i : stats[c].hit_voxels) __atomic_store_n(marks + i, std::uint8_t{2}, __ATOMIC_RELAXED);
   });
 
@@ -628,6 +976,7 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
     }
   }
   r.voxels_traversed = static_cast<std::size_t>(visits);
+  if (opts.mode == InsertMode::Exact) r.rays = n - r.skipped_invalid;
 
   // Pass 3: one update per marked voxel of the touched box, marks back to 0; slices of constant
   // k in parallel (they share no voxel).

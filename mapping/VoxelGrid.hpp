@@ -21,10 +21,12 @@
 ///   >= occupied_threshold, Empty otherwise.
 /// Exactness: the walk visits every voxel that holds a point of the segment and no other, up to
 /// double rounding for segments passing within ~1e-12 voxel of an edge or corner. Its cost is one
-/// step per voxel per beam. insertScan walks the beams of a chunk side by side (8 at a time in
-/// AVX-512 lanes where the CPU has it, chosen at run time; the same double arithmetic as
-/// traverseGridSegment, so the same voxels) and, with ScanInsertOptions::threads != 1, chunks in
-/// parallel (oneTBB). Within a scan every walk only raises a per-voxel scan mark (1 = passed,
+/// step per voxel per beam. insertScan walks the beams of a chunk side by side (16 at a time in
+/// AVX-512 lanes, or 8 in AVX2 lanes, chosen at run time like the conversion kernels; the same
+/// double arithmetic as traverseGridSegment, so the same voxels) and, with
+/// ScanInsertOptions::threads != 1, chunks in parallel (oneTBB).
+/// ScanInsertOptions::mode = Discretized walks one ray per distinct endpoint voxel instead of
+/// every beam (OctoMap's discretize): far fewer rays, a coarser carving of free space. Within a scan every walk only raises a per-voxel scan mark (1 = passed,
 /// 2 = hit); one pass over the box the scan touched then applies the updates, so the result does
 /// not depend on the beam order or on the thread count.
 /// Beams whose point or origin is not finite (NaN: no return) are skipped. Beams longer than
@@ -63,10 +65,35 @@ struct VoxelGridConfig {
 /// Throws ConfigError naming `where` and the offending key when a value is out of range.
 void validate(const VoxelGridConfig& cfg, const char* where = "VoxelGridConfig");
 
+/// Which beams an insertion walks.
+enum class InsertMode : std::uint8_t {
+  /// Every beam is walked from its origin to its point: the voxels OctoMap's full
+  /// insertPointCloud marks (discretize = false).
+  Exact = 0,
+  /// One ray per distinct endpoint voxel: the beams of a scan are grouped by the voxel (on the
+  /// unbounded lattice of the grid) their point lies in, and one ray is walked per group, from
+  /// the origin of the group's first beam (lowest index) to the centre of that voxel. OctoMap's
+  /// insertPointCloud with discretize = true. max_range_m applies to that ray.
+  Discretized = 1,
+};
+
+/// The voxel walk kernels. Auto picks, at run time, AVX-512 where the CPU has it, else AVX2,
+/// else the scalar walk; all give the same voxels (the same double arithmetic).
+enum class VoxelWalkKernel : std::uint8_t { Auto = 0, Scalar = 1, Avx2 = 2, Avx512 = 3 };
+
+/// "auto", "scalar", "avx2", "avx512".
+const char* toString(VoxelWalkKernel k);
+/// Whether this CPU and build can run the kernel (Auto and Scalar: always).
+bool voxelWalkKernelSupported(VoxelWalkKernel k);
+/// The kernel Auto resolves to on this CPU (for a grid of moderate size; see insertScan).
+VoxelWalkKernel voxelWalkKernelAuto();
+
 /// Options of one scan insertion.
 struct ScanInsertOptions {
   double max_range_m = std::numeric_limits<double>::infinity();  ///< [m] beams longer than this are carved up to it, no hit
   std::size_t threads = 1;  ///< threads of the insertion (oneTBB): 1 = the calling thread only, 0 = oneTBB's default; same result for any count
+  InsertMode mode = InsertMode::Exact;                ///< every beam, or one ray per distinct endpoint voxel
+  VoxelWalkKernel kernel = VoxelWalkKernel::Auto;     ///< a kernel other than Auto that the CPU lacks: ConfigError
 };
 
 /// What one insertion did.
@@ -79,6 +106,8 @@ struct ScanInsertResult {
   std::size_t voxels_traversed = 0;  ///< voxel visits of the traversals (with repeats across beams)
   std::size_t voxels_hit = 0;        ///< distinct voxels updated as hit
   std::size_t voxels_missed = 0;     ///< distinct voxels updated as miss
+  std::size_t rays = 0;              ///< rays walked: beams touching the box (Exact) or distinct endpoint voxels (Discretized)
+  VoxelWalkKernel kernel = VoxelWalkKernel::Scalar;  ///< the walk that ran
 };
 
 /// Voxel counts per state.
@@ -180,6 +209,8 @@ private:
   std::vector<Voxel> voxels_;
   std::vector<std::uint8_t> marks_;  ///< per-scan marks (0 none, 1 passed, 2 hit), all 0 between scans; one spare slot at the end
   std::uint32_t scans_ = 0;  ///< scans inserted (stamps run from 1)
+  std::vector<Eigen::Vector3d> ray_scratch_[2];  ///< Discretized: ray starts and ends [grid units], kept for the next scan
+  std::vector<std::size_t> end_scratch_;         ///< Discretized: end voxel of each ray (max: outside the box)
 };
 
 // ------------------------------------------------------------------------------------------------
@@ -312,11 +343,6 @@ struct GridWalk {
     visit(i, j, k, static_cast<std::size_t>(idx));
   }
 };
-
-/// Tests only: false makes insertScan use the scalar walk even where AVX-512 is available.
-void setVoxelWalkSimd(bool enabled);
-/// Whether insertScan walks beams in AVX-512 lanes (CPU support and setVoxelWalkSimd).
-bool voxelWalkSimd();
 
 }  // namespace detail
 

@@ -115,4 +115,28 @@ TEST_P(OctomapCompare, FusedScansAgree) {
   EXPECT_GE(a.fraction(), 0.99);
 }
 
+TEST_P(OctomapCompare, DiscretizedScanMatchesOctomapDiscretize) {
+  // InsertMode::Discretized against OctoMap's insertPointCloud(..., discretize = true): one ray
+  // per distinct endpoint voxel, to that voxel's centre.
+  const double res = GetParam();
+  const test::Room room;
+  const Eigen::Vector3d o(0.125, 0.25, 1.0);
+  const OrganizedCloud scan = test::scanRoom(room, o, 240, 320);
+  VoxelGrid g(roomGrid(res));
+  ScanInsertOptions opts;
+  opts.mode = InsertMode::Discretized;
+  const ScanInsertResult r = g.insertScan(scan, o, opts);
+  octomap::OcTree tree(res);
+  tree.insertPointCloud(toOctomap(scan), octomap::point3d(float(o.x()), float(o.y()), float(o.z())), -1.0, false, true);
+  const Agreement a = compare(g, tree);
+  report("one scan, discretized", res, a);
+  RecordProperty("agreement_ppm", static_cast<int>(1e6 * a.fraction()));
+  EXPECT_LT(r.rays, scan.size() / 3);
+  EXPECT_EQ(r.hits, r.rays);  // every point lies in the box
+  EXPECT_GT(a.known, 20000u);
+  EXPECT_EQ(a.occupied_theirs, r.voxels_hit);
+  EXPECT_EQ(a.occ_ours_free_theirs + a.free_ours_occ_theirs, 0u);
+  EXPECT_GE(a.fraction(), 0.999);
+}
+
 INSTANTIATE_TEST_SUITE_P(Resolutions, OctomapCompare, ::testing::Values(0.1, 0.05));

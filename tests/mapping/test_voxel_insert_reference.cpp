@@ -2,11 +2,13 @@
 // each beam by listing every face crossing time directly ((face - q0) / d per face, not the
 // incremental crossing times of the Amanatides-Woo walk), sorts them, groups equal times with
 // the documented edge/corner convention, and replays the documented fusion rule per voxel. The
-// grid must agree voxel for voxel (state and log-odds) and count for count, with the AVX-512 walk
-// and the scalar one, on one thread and on several.
+// grid must agree voxel for voxel (state and log-odds) and count for count, with every walk
+// kernel the CPU has (scalar, AVX2, AVX-512), on one thread and on several.
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
+#include <map>
 #include <cmath>
 #include <random>
 #include <set>
@@ -215,20 +217,22 @@ void expectSameCounts(const ScanInsertResult& a, const ScanInsertResult& b) {
 }
 
 struct Variant {
-  bool simd;
+  VoxelWalkKernel kernel;
   std::size_t threads;
 };
 
 class InsertReference : public ::testing::TestWithParam<Variant> {
 protected:
-  void TearDown() override { detail::setVoxelWalkSimd(true); }
+  void SetUp() override {
+    if (!voxelWalkKernelSupported(GetParam().kernel))
+      GTEST_SKIP() << "this CPU has no " << toString(GetParam().kernel) << " walk";
+  }
 };
 
 }  // namespace
 
 TEST_P(InsertReference, RandomBeamsMatchTheReferenceVoxelForVoxel) {
   const Variant var = GetParam();
-  detail::setVoxelWalkSimd(var.simd);
   VoxelGridConfig c;
   c.origin_m = Eigen::Vector3d(-1.0, -0.5, -0.25);
   c.size_m = Eigen::Vector3d(2.875, 2.125, 1.375);  // 23 x 17 x 11 voxels
@@ -241,8 +245,12 @@ TEST_P(InsertReference, RandomBeamsMatchTheReferenceVoxelForVoxel) {
     const Scan s = randomScan(rng, c, 5000 + 37 * scan);  // several chunks, a ragged last lane group
     ScanInsertOptions o;
     o.threads = var.threads;
+    o.kernel = var.kernel;
     o.max_range_m = scan % 2 ? 1.7 : std::numeric_limits<double>::infinity();
     const ScanInsertResult r = g.insertScan(s.cloud, s.origins, o);
+    if (var.kernel != VoxelWalkKernel::Auto) {
+      EXPECT_EQ(r.kernel, var.kernel);
+    }
     ref.insert(s.points, s.origins, o.max_range_m);
     SCOPED_TRACE("scan " + std::to_string(scan));
     expectSameCounts(r, ref.last);
@@ -255,7 +263,6 @@ TEST_P(InsertReference, RandomBeamsMatchTheReferenceVoxelForVoxel) {
 TEST_P(InsertReference, SingleOriginFanMatchesTheReference) {
   // One origin and long beams (the benchmark's shape) on a larger, non-binary grid.
   const Variant var = GetParam();
-  detail::setVoxelWalkSimd(var.simd);
   VoxelGridConfig c;
   c.origin_m = Eigen::Vector3d(-3.5, -3.0, -0.5);
   c.size_m = Eigen::Vector3d(8.0, 6.5, 3.5);
@@ -278,15 +285,82 @@ TEST_P(InsertReference, SingleOriginFanMatchesTheReference) {
   s.cloud.cols = static_cast<int>(s.points.size());
   ScanInsertOptions opt;
   opt.threads = var.threads;
+  opt.kernel = var.kernel;
   const ScanInsertResult r = g.insertScan(s.cloud, o, opt);
   ref.insert(s.points, s.origins, opt.max_range_m);
   expectSameCounts(r, ref.last);
   expectSameGrid(g, ref);
 }
 
+/// The rays of InsertMode::Discretized built the documented way, independently of the grid: beams
+/// grouped by the voxel their point lies in (std::map), the first beam of a group giving the
+/// origin, the ray ending at that voxel's centre; beams ending outside the box (or not finite)
+/// kept as they are.
+Scan discretizedRays(const Scan& s, const VoxelGridConfig& c, const Eigen::Vector3i& dims, std::size_t& invalid) {
+  Scan out;
+  std::map<std::array<int, 3>, bool> seen;
+  invalid = 0;
+  for (std::size_t b = 0; b < s.points.size(); ++b) {
+    const Eigen::Vector3d& p = s.points[b];
+    if (!p.allFinite() || !s.origins[b].allFinite()) {
+      ++invalid;
+      continue;
+    }
+    const Eigen::Vector3d q = (p - c.origin_m) / c.resolution_m;
+    Eigen::Vector3d e = p;
+    if ((q.array() >= 0.0).all() && (q.array() < dims.cast<double>().array()).all()) {
+      const std::array<int, 3> key{static_cast<int>(std::floor(q.x())), static_cast<int>(std::floor(q.y())),
+                                   static_cast<int>(std::floor(q.z()))};
+      if (!seen.emplace(key, true).second) continue;
+      e = c.origin_m + c.resolution_m * Eigen::Vector3d(key[0] + 0.5, key[1] + 0.5, key[2] + 0.5);
+    }
+    out.points.push_back(e);
+    out.origins.push_back(s.origins[b]);
+  }
+  return out;
+}
+
+TEST_P(InsertReference, DiscretizedMatchesTheReferenceOnEndpointVoxelCentres) {
+  const Variant var = GetParam();
+  VoxelGridConfig c;
+  c.origin_m = Eigen::Vector3d(-1.0, -0.5, -0.25);
+  c.size_m = Eigen::Vector3d(2.875, 2.125, 1.375);  // 23 x 17 x 11 voxels, binary fractions: exact grid units
+  c.resolution_m = 0.125;
+  VoxelGrid g(c);
+  ReferenceGrid ref(c, g.dims());
+  std::mt19937 rng(99);
+  for (int scan = 0; scan < 3; ++scan) {
+    const Scan s = randomScan(rng, c, 6000 + 101 * scan);
+    ScanInsertOptions o;
+    o.threads = var.threads;
+    o.kernel = var.kernel;
+    o.mode = InsertMode::Discretized;
+    o.max_range_m = scan == 1 ? 1.3 : std::numeric_limits<double>::infinity();
+    const ScanInsertResult r = g.insertScan(s.cloud, s.origins, o);
+    std::size_t invalid = 0;
+    const Scan rays = discretizedRays(s, c, g.dims(), invalid);
+    ref.insert(rays.points, rays.origins, o.max_range_m);
+    SCOPED_TRACE("scan " + std::to_string(scan));
+    EXPECT_EQ(r.beams, s.points.size());
+    EXPECT_EQ(r.skipped_invalid, invalid);
+    EXPECT_EQ(r.rays, rays.points.size());
+    EXPECT_LT(r.rays + 500, s.points.size() - invalid);  // beams share endpoint voxels
+    EXPECT_EQ(r.truncated, ref.last.truncated);
+    EXPECT_EQ(r.outside_box, ref.last.outside_box);
+    EXPECT_EQ(r.hits, ref.last.hits);
+    EXPECT_EQ(r.voxels_traversed, ref.last.voxels_traversed);
+    EXPECT_EQ(r.voxels_hit, ref.last.voxels_hit);
+    EXPECT_EQ(r.voxels_missed, ref.last.voxels_missed);
+    expectSameGrid(g, ref);
+    EXPECT_GT(r.voxels_hit, 100u);
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Walks, InsertReference,
-                         ::testing::Values(Variant{true, 1}, Variant{false, 1}, Variant{true, 2}, Variant{false, 3}),
+                         ::testing::Values(Variant{VoxelWalkKernel::Auto, 1}, Variant{VoxelWalkKernel::Scalar, 1},
+                                           Variant{VoxelWalkKernel::Avx2, 1}, Variant{VoxelWalkKernel::Avx512, 1},
+                                           Variant{VoxelWalkKernel::Avx2, 2}, Variant{VoxelWalkKernel::Avx512, 2},
+                                           Variant{VoxelWalkKernel::Scalar, 3}),
                          [](const ::testing::TestParamInfo<Variant>& i) {
-                           return std::string(i.param.simd ? "Simd" : "Scalar") + "Threads" +
-                                  std::to_string(i.param.threads);
+                           return std::string(toString(i.param.kernel)) + "Threads" + std::to_string(i.param.threads);
                          });
