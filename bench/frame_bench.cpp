@@ -10,11 +10,14 @@
 /// those of a robot that moved. Built once, as a pipeline instance would: the model, its
 /// conversion table and the exit points (H1's table cache gives the pipeline the same). The
 /// counters are the median per-step times [ms] and the map's size; the label names the voxel
-/// walk kernel and the insertion mode. range(0): InsertMode (0 exact, 1 discretized).
+/// walk kernel and the insertion mode. range(0): InsertMode (0 exact, 1 discretized); range(1):
+/// VoxelWalkKernel (0 auto, 2 AVX2: the figure for CPUs without AVX-512). Step times are thread
+/// CPU times (the machine is shared). cells_differ_vs_exact / voxels_differ_vs_exact: the
+/// frame's 2-D grid and voxels against the same two frames inserted in Exact mode.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
-#include <chrono>
+#include <ctime>
 #include <string>
 #include <vector>
 
@@ -96,6 +99,11 @@ void BM_Frame(benchmark::State& state) {
   const FrameSetup& s = setup();
   ScanInsertOptions opts;
   opts.mode = static_cast<InsertMode>(state.range(0));
+  opts.kernel = static_cast<VoxelWalkKernel>(state.range(1));
+  if (!voxelWalkKernelSupported(opts.kernel)) {
+    state.SkipWithError((std::string("no ") + toString(opts.kernel) + " walk on this CPU").c_str());
+    return;
+  }
   // The map after frame A (the state every timed frame starts from).
   OrganizedCloud cloud;
   s.table.convert(s.image_a, cloud);
@@ -111,8 +119,15 @@ void BM_Frame(benchmark::State& state) {
   ScanInsertResult ins;
   PlanResult plan;
   CellBox changed;
-  using Clock = std::chrono::steady_clock;
-  auto ms = [](Clock::time_point a, Clock::time_point b) { return 1e3 * std::chrono::duration<double>(b - a).count(); };
+  // Thread CPU time per step: the machine is shared, and the frame runs on one thread.
+  struct Clock {
+    static double now() {
+      timespec ts{};
+      clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+      return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+    }
+  };
+  auto ms = [](double a, double b) { return 1e3 * (b - a); };
   for (auto _ : state) {
     state.PauseTiming();
     map = map_a;
@@ -154,8 +169,36 @@ void BM_Frame(benchmark::State& state) {
   state.counters["changed_cells"] =
       changed.empty() ? 0.0 : static_cast<double>(changed.col_max - changed.col_min + 1) * (changed.row_max - changed.row_min + 1);
   state.counters["grid_cells"] = static_cast<double>(cs.classes.size());
+  // How far the frame's maps are from the exact insertion's: 2-D cells and voxels whose state differs.
+  {
+    ScanInsertOptions exact = opts;
+    exact.mode = InsertMode::Exact;
+    s.table.convert(s.image_a, cloud);
+    VoxelGrid ref(s.vcfg);
+    ref.insertScan(cloud, s.exit_points, s.T_a, exact);
+    s.table.convert(s.image_b, cloud);
+    ref.insertScan(cloud, s.exit_points, s.T_b, exact);
+    const Grid2D g_ref = projectToGrid2D(ref, s.pcfg).grid, g = projectToGrid2D(map, s.pcfg).grid;
+    std::size_t cells = 0, voxels = 0, known = 0;
+    for (std::size_t i = 0; i < g.cells.size(); ++i) cells += g.cells[i] != g_ref.cells[i];
+    const Eigen::Vector3i& n = map.dims();
+    for (int k = 0; k < n.z(); ++k)
+      for (int j = 0; j < n.y(); ++j)
+        for (int i = 0; i < n.x(); ++i) {
+          const Eigen::Vector3i v(i, j, k);
+          known += ref.state(v) != VoxelState::Unknown;
+          voxels += map.state(v) != ref.state(v);
+        }
+    state.counters["cells_differ_vs_exact"] = static_cast<double>(cells);
+    state.counters["voxels_differ_vs_exact"] = static_cast<double>(voxels);
+    state.counters["voxels_known_exact"] = static_cast<double>(known);
+  }
 }
 
 }  // namespace
 
-BENCHMARK(BM_Frame)->ArgName("mode")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Frame)
+    ->ArgNames({"mode", "kernel"})
+    ->ArgsProduct({{0, 1}, {0, 2}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();

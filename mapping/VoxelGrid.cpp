@@ -857,28 +857,39 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
     ray0.clear(), ray1.clear(), ends.clear();
     std::size_t skipped = 0;
     const double res = cfg_.resolution_m;
+    const int mx = dims_.x() - 1, my = dims_.y() - 1, mz = dims_.z() - 1;
+    const std::size_t sx = static_cast<std::size_t>(dims_.x()), sxy = sx * static_cast<std::size_t>(dims_.y());
     for (std::size_t b = 0; b < n; ++b) {
-      Eigen::Vector3d p, o;
-      if (!point_at(b, p) || !origin_at(b, o)) {
+      Eigen::Vector3d p;
+      if (!point_at(b, p)) {
         ++skipped;
         continue;
       }
       const Eigen::Vector3d q1 = (p - cfg_.origin_m) * inv_res_;
-      const Eigen::Vector3d q0 = (o - cfg_.origin_m) * inv_res_;
-      if (q1.x() >= 0.0 && q1.y() >= 0.0 && q1.z() >= 0.0 && q1.x() < dims_d.x() && q1.y() < dims_d.y() &&
-          q1.z() < dims_d.z()) {
-        const Eigen::Vector3i v(std::min(static_cast<int>(q1.x()), dims_.x() - 1),
-                                std::min(static_cast<int>(q1.y()), dims_.y() - 1),
-                                std::min(static_cast<int>(q1.z()), dims_.z() - 1));
-        const std::size_t i = index(v);
-        if (marks[i]) continue;  // this voxel has its ray already
+      const bool inside = q1.x() >= 0.0 && q1.y() >= 0.0 && q1.z() >= 0.0 && q1.x() < dims_d.x() &&
+                          q1.y() < dims_d.y() && q1.z() < dims_d.z();
+      std::size_t i = std::numeric_limits<std::size_t>::max();
+      int vx = 0, vy = 0, vz = 0;
+      if (inside) {
+        vx = std::min(static_cast<int>(q1.x()), mx), vy = std::min(static_cast<int>(q1.y()), my),
+        vz = std::min(static_cast<int>(q1.z()), mz);
+        i = static_cast<std::size_t>(vx) + sx * static_cast<std::size_t>(vy) + sxy * static_cast<std::size_t>(vz);
+        if (marks[i]) {  // this voxel has its ray already (its beam's origin was valid)
+          if (!origin_at(b, p)) ++skipped;
+          continue;
+        }
+      }
+      Eigen::Vector3d o;
+      if (!origin_at(b, o)) {
+        ++skipped;
+        continue;
+      }
+      ends.push_back(i);
+      ray0.push_back((o - cfg_.origin_m) * inv_res_);
+      if (inside) {
         marks[i] = 4;
-        ends.push_back(i);
-        ray0.push_back(q0);
-        ray1.push_back(v.cast<double>() + Eigen::Vector3d::Constant(0.5));  // the voxel centre
+        ray1.emplace_back(vx + 0.5, vy + 0.5, vz + 0.5);  // the voxel centre
       } else {
-        ends.push_back(std::numeric_limits<std::size_t>::max());
-        ray0.push_back(q0);
         ray1.push_back(q1);
       }
     }

@@ -57,6 +57,9 @@ public:
            "beams longer than this are carved up to it and give no hit (> 0)");
     ps.add("use_exit_points", use_exit_points_, true,
            "carve from each pixel's exit point p_n when the data carries the scanner model (false: sensor origin)");
+    ps.add("insertion", insertion_, "exact",
+           "exact: every beam is walked (OctoMap's full insertion); discretized: one ray per distinct endpoint voxel, "
+           "to its centre (OctoMap's discretize: several times faster, carves less free space)");
   }
   void configure(const ParamSet& ps) override {
     if (!allFinite(position_)) throw ConfigError(ps.error("position_m", "expected three finite numbers"));
@@ -71,6 +74,9 @@ public:
     if (!(floor_band_m_ >= 0) || !std::isfinite(floor_band_m_))
       throw ConfigError(ps.error("floor_band_m", "expected a finite number >= 0"));
     if (!(max_range_m_ > 0)) throw ConfigError(ps.error("max_range_m", "expected a number > 0"));
+    if (insertion_ == "exact") mode_ = InsertMode::Exact;
+    else if (insertion_ == "discretized") mode_ = InsertMode::Discretized;
+    else throw ConfigError(ps.error("insertion", "expected 'exact' or 'discretized', got '" + insertion_ + "'"));
     vcfg_ = VoxelGridConfig{};
     vcfg_.origin_m = Eigen::Vector3d(min_m_[0], min_m_[1], min_m_[2]);
     vcfg_.size_m = Eigen::Vector3d(max_m_[0] - min_m_[0], max_m_[1] - min_m_[1], max_m_[2] - min_m_[2]);
@@ -111,11 +117,14 @@ public:
     VoxelGrid voxels(vcfg_);
     ScanInsertOptions opts;
     opts.max_range_m = max_range_m_;
+    opts.mode = mode_;
     const ScanInsertResult ins = voxels.insertScan(cloud, origins, T_world_sensor_, opts);
     ProjectionResult proj = projectToGrid2D(voxels, pcfg_);
     auto out = copyOf(d);
     out->results[tag()] = {{"beam_origins", exit_points ? "exit_points" : "sensor_origin"},
                            {"beams", ins.beams},
+                           {"insertion", insertion_},
+                           {"rays", ins.rays},
                            {"hits", ins.hits},
                            {"skipped_invalid", ins.skipped_invalid},
                            {"truncated", ins.truncated},
@@ -137,6 +146,8 @@ private:
   std::vector<double> position_, rpy_, min_m_, max_m_;
   double resolution_m_ = 0.05, z_min_m_ = 0.05, z_max_m_ = 1.5, floor_band_m_ = 0.15, max_range_m_ = 0;
   bool require_floor_ = true, use_exit_points_ = true;
+  std::string insertion_ = "exact";
+  InsertMode mode_ = InsertMode::Exact;
   VoxelGridConfig vcfg_;
   ProjectionConfig pcfg_;
   Eigen::Isometry3d T_world_sensor_ = Eigen::Isometry3d::Identity();

@@ -9,6 +9,8 @@
 #include "calibration/ModelConfig.hpp"
 #include "io/RangeIO.hpp"
 #include "mapping/MapIO.hpp"
+#include "mapping/Projection.hpp"
+#include "mapping/VoxelGrid.hpp"
 #include "planning/CSpace.hpp"
 #include "planning/Wavefront.hpp"
 #include "sim/Scene.hpp"
@@ -47,6 +49,7 @@ TEST(StagesMapping, BadConfigs) {
   expectConfigError("mapping.occupancy", "{z_min_m: 1.0, z_max_m: 0.5}", "z_max_m");
   expectConfigError("mapping.occupancy", "{rpy_deg: [0, 0]}", "rpy_deg");
   expectConfigError("mapping.occupancy", "{min_m: [0, 0, 3], max_m: [1, 1, 4]}", "z_min_m");
+  expectConfigError("mapping.occupancy", "{insertion: every_beam}", "insertion");
   expectConfigError("planning.plan", "{robot_radius_m: -0.1}", "robot_radius_m");
   expectConfigError("planning.plan", "{vision_weight: -1}", "vision_weight");
   expectConfigError("planning.plan", "{robot_radius_m: 0.5, clearance_cap_m: 0.4}", "clearance_cap_m");
@@ -96,6 +99,47 @@ TEST(StagesMapping, OccupancyMarksSimulatedWall) {
     }
   EXPECT_GE(occupied, 10u);
   EXPECT_EQ(out->results["mapping.occupancy"]["occupied_cells"].get<std::size_t>(), occupied);
+}
+
+// insertion: discretized gives the grid of VoxelGrid's InsertMode::Discretized with the same
+// pose, box and exit points, projected with the same band (and fewer rays than beams).
+TEST(StagesMapping, OccupancyDiscretizedEqualsLibraryInsertion) {
+  const ScannerParams params = profile("perceptron5000-paper");
+  const ScannerModel model(params);
+  const SimResult sim = simulate(loadScene("flat-target:2.05"), model, SimOptions{});
+  PipelineData d;
+  d.source = "wall";
+  d.cloud = sim.truth_xyz;
+  d.model = params;
+  auto s = test::configuredStage("mapping.occupancy",
+                                 "{position_m: [0, 0, 1], rpy_deg: [90, 0, 90], resolution_m: 0.1, min_m: [-0.5, -1.5, 0], "
+                                 "max_m: [3.5, 1.5, 2], z_min_m: 0.8, z_max_m: 1.2, require_floor: false, "
+                                 "insertion: discretized}");
+  const DataPtr out = test::runStage(*s, d);
+  ASSERT_TRUE(out->grid);
+  EXPECT_EQ(out->results["mapping.occupancy"]["insertion"], "discretized");
+
+  VoxelGridConfig vc;
+  vc.origin_m = Eigen::Vector3d(-0.5, -1.5, 0.0);
+  vc.size_m = Eigen::Vector3d(4.0, 3.0, 2.0);
+  vc.resolution_m = 0.1;
+  VoxelGrid vg(vc);
+  std::vector<Eigen::Vector3d> origins(sim.truth_xyz.size());
+  for (int r = 0; r < sim.truth_xyz.rows; ++r)
+    for (int c = 0; c < sim.truth_xyz.cols; ++c)
+      origins[static_cast<std::size_t>(r) * sim.truth_xyz.cols + c] = model.ray(r, c).origin;
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = rotationFromRpy(90.0 * M_PI / 180.0, 0.0, 90.0 * M_PI / 180.0);
+  T.translation() = Eigen::Vector3d(0, 0, 1);
+  ScanInsertOptions o;
+  o.mode = InsertMode::Discretized;
+  const ScanInsertResult ins = vg.insertScan(sim.truth_xyz, origins, T, o);
+  const ProjectionResult want = projectToGrid2D(vg, ProjectionConfig{0.8, 1.2, 0.15, false});
+  EXPECT_EQ(out->results["mapping.occupancy"]["rays"].get<std::size_t>(), ins.rays);
+  EXPECT_LT(ins.rays * 10, ins.beams);
+  ASSERT_EQ(out->grid->cells.size(), want.grid.cells.size());
+  EXPECT_TRUE(out->grid->cells == want.grid.cells);
+  EXPECT_GE(want.occupied, 10u);
 }
 
 Grid2D handGrid() {
