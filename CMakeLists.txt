@@ -1,10 +1,11 @@
 cmake_minimum_required(VERSION 3.16)
-project(rangenav C CXX)
+project(rangenav VERSION 0.3.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+include(GNUInstallDirs)
 # ccache (scripts/install-deps.sh installs it) makes rebuilds cheap, also from a fresh clone (the
 # Makefile sets CCACHE_BASEDIR so that paths inside the cache are relative to the checkout).
 find_program(RANGENAV_CCACHE ccache)
@@ -53,6 +54,32 @@ add_subdirectory(planning)
 add_subdirectory(pipeline)
 add_subdirectory(apps)
 add_subdirectory(tests)
+
+# Installed layout: bin/rangenav and the configs in share/rangenav/ (core/DataDir.hpp finds them
+# there, and in <build>/share/rangenav, which this target keeps in step with configs/).
+set(RANGENAV_DATA_SUBDIRS models scenes worlds pipelines robots calibration)
+set(RANGENAV_BUILD_DATA_DIR ${CMAKE_BINARY_DIR}/share/rangenav)
+set(rangenav_data_copy_commands "")
+foreach(sub ${RANGENAV_DATA_SUBDIRS})
+  list(APPEND rangenav_data_copy_commands COMMAND ${CMAKE_COMMAND} -E copy_directory
+       ${PROJECT_SOURCE_DIR}/configs/${sub} ${RANGENAV_BUILD_DATA_DIR}/${sub})
+  install(DIRECTORY configs/${sub} DESTINATION ${CMAKE_INSTALL_DATADIR}/rangenav)
+endforeach()
+add_custom_target(rangenav_data ALL ${rangenav_data_copy_commands}
+  COMMENT "Copying configs/ to ${RANGENAV_BUILD_DATA_DIR}")
+install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR})
+
+# `cpack -G DEB` (or `make package` in the build folder): a Debian package of the above.
+set(CPACK_GENERATOR DEB)
+set(CPACK_PACKAGE_NAME rangenav)
+set(CPACK_PACKAGE_VENDOR "rangenav developers")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "Calibrated point clouds, occupancy maps and plans from scanning laser range cameras")
+set(CPACK_PACKAGE_CONTACT "rangenav developers <maintainers@users.noreply.example>")
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+include(CPack)
 if(RANGENAV_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)

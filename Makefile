@@ -8,7 +8,7 @@ CMAKE_ARGS ?=
 export CCACHE_BASEDIR ?= $(CURDIR)
 export CCACHE_NOHASHDIR ?= 1
 
-.PHONY: all deps configure build demo test sanitize-test bench clean
+.PHONY: all deps configure build demo test sanitize-test bench package clean
 
 all: build
 
@@ -41,6 +41,10 @@ sanitize-test: deps
 
 bench: build
 	$(BUILD)/bench/rangenav_bench
+
+# A Debian package of the install tree (bin/rangenav, share/rangenav, docs).
+package: build
+	cd $(BUILD) && cpack -G DEB
 
 clean:
 	rm -rf $(BUILD) $(ASAN_BUILD) out

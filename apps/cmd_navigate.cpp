@@ -9,6 +9,7 @@
 #include <iostream>
 
 #include "apps/Commands.hpp"
+#include "core/DataDir.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
 #include "core/Geometry.hpp"
@@ -177,7 +178,7 @@ void addNavigateCommand(CLI::App& app) {
 
 void addNavigateSuiteCommand(CLI::App& app) {
   struct Opts {
-    std::string worlds_dir = "configs/worlds", robot, out;
+    std::string worlds_dir, robot, out;
     std::vector<std::string> planners{"sensor-aware", "optimistic", "conservative"};
     int random = 50;
     std::uint64_t seed = 1;
@@ -185,15 +186,18 @@ void addNavigateSuiteCommand(CLI::App& app) {
   };
   auto o = std::make_shared<Opts>();
   CLI::App* c = app.add_subcommand("navigate-suite", "Every planner on the named worlds and seeded random worlds; one table");
-  c->add_option("--worlds-dir", o->worlds_dir, "Folder of world YAML files with start_m and goal_m ('' for none)")
-      ->capture_default_str();
+  CLI::Option* worlds_opt = c->add_option(
+      "--worlds-dir", o->worlds_dir,
+      "Folder of world YAML files with start_m and goal_m ('' for none; default: the installed worlds, "
+      "share/rangenav/worlds, or configs/worlds beside the binary in a build tree)");
   c->add_option("--random", o->random, "Number of seeded random worlds")->capture_default_str();
   c->add_option("--seed", o->seed, "Seed of the first random world")->capture_default_str();
   c->add_option("--planners", o->planners, "Planners to run")->capture_default_str();
   c->add_option("--robot", o->robot, "Robot YAML (default: the built-in HERMIES-like robot)");
   c->add_option("--cell-m", o->cell_m, "Grid cell [m]")->capture_default_str();
   c->add_option("--out", o->out, "Output folder: suite.md, suite.json")->required();
-  c->callback([o]() {
+  c->callback([o, worlds_opt]() {
+    if (worlds_opt->count() == 0) o->worlds_dir = dataPath("worlds", "--worlds-dir");
     std::vector<PlannerKind> planners;
     for (const auto& p : o->planners) planners.push_back(plannerFromString(p, "--planners"));
     const RobotConfig robot = robotFrom(o->robot);

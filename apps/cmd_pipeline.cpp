@@ -11,8 +11,12 @@ namespace rangenav::cli {
 void addStagesCommand(CLI::App& app) {
   auto json = std::make_shared<bool>(false);
   CLI::App* c = app.add_subcommand("stages", "List every pipeline stage with its parameters (name, type, unit, default, help)");
+  auto markdown = std::make_shared<bool>(false);
   c->add_flag("--json", *json, "Print the list as JSON");
-  c->callback([json]() { std::cout << (*json ? stagesJson() + "\n" : stagesTable()); });
+  c->add_flag("--markdown", *markdown, "Print the stage reference of docs/pipeline.md (Markdown, made from the JSON)");
+  c->callback([json, markdown]() {
+    std::cout << (*markdown ? stagesMarkdown() : *json ? stagesJson() + "\n" : stagesTable());
+  });
 }
 
 void addRunCommand(CLI::App& app) {

@@ -111,4 +111,51 @@ std::string stagesTable() {
   return s.str();
 }
 
+namespace {
+// A table cell: pipes escaped, newlines flattened.
+std::string cell(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    if (c == '|') out += "\\|";
+    else if (c == '\n') out += ' ';
+    else out += c;
+  }
+  return out;
+}
+std::string defaultText(const nlohmann::json& d) {
+  if (d.is_string()) return d.get<std::string>().empty() ? "\"\"" : d.get<std::string>();
+  return d.dump();
+}
+}  // namespace
+
+std::string stagesMarkdown() {
+  const nlohmann::json all = nlohmann::json::parse(stagesJson());
+  std::ostringstream s;
+  s << "| stage | inputs | does |\n|---|---|---|\n";
+  for (const auto& st : all) {
+    const int lo = st["inputs"]["min"].get<int>(), hi = st["inputs"]["max"].get<int>();
+    const std::string inputs = lo == hi ? std::to_string(lo)
+                               : hi < 0  ? std::to_string(lo) + " or more"
+                                         : std::to_string(lo) + "-" + std::to_string(hi);
+    s << "| [" << st["type"].get<std::string>() << "](#" << st["type"].get<std::string>() << ") | " << inputs
+      << " | " << cell(st["description"].get<std::string>()) << " |\n";
+  }
+  for (const auto& st : all) {
+    const std::string type = st["type"].get<std::string>();
+    s << "\n<a id=\"" << type << "\"></a>\n### " << type << "\n\n" << st["description"].get<std::string>() << "\n\n";
+    if (st["params"].empty()) {
+      s << "No parameters.\n";
+      continue;
+    }
+    s << "| parameter | type | unit | default | help |\n|---|---|---|---|---|\n";
+    for (const auto& p : st["params"]) {
+      std::string t = p["type"].get<std::string>();
+      if (p.contains("count") && p["count"].get<int>() > 0) t += "[" + std::to_string(p["count"].get<int>()) + "]";
+      s << "| `" << p["name"].get<std::string>() << "` | " << t << " | " << cell(p["unit"].get<std::string>()) << " | `"
+        << cell(defaultText(p["default"])) << "` | " << cell(p["help"].get<std::string>()) << " |\n";
+    }
+  }
+  return s.str();
+}
+
 }  // namespace rangenav

@@ -34,5 +34,8 @@ std::vector<StageDescription> describeStages();
 std::string stagesJson();
 /// `rangenav stages`: a plain-text table, one block per stage.
 std::string stagesTable();
+/// `rangenav stages --markdown`: the stage reference of docs/pipeline.md, made from stagesJson()
+/// (a test fails when the two differ; scripts/update-stage-docs.sh rewrites the section).
+std::string stagesMarkdown();
 
 }  // namespace rangenav

@@ -9,3 +9,8 @@ rangenav_add_test(test_calibrate_cli
   LIBS rangenav::calibration nlohmann_json::nlohmann_json)
 target_compile_definitions(test_calibrate_cli PRIVATE RANGENAV_CLI="$<TARGET_FILE:rangenav>")
 add_dependencies(test_calibrate_cli rangenav)
+
+# `cmake --install` into a temporary prefix, then navigate-suite and demo from another folder.
+add_test(NAME Install.RunsFromAnotherFolder
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(Install.RunsFromAnotherFolder PROPERTIES TIMEOUT 600)

@@ -19,3 +19,6 @@ add_dependencies(test_batch rangenav)
 rangenav_add_test(test_stages_mapping
   SOURCES test_stages_mapping.cpp
   LIBS rangenav::pipeline rangenav::io rangenav::sim rangenav::calibration rangenav::mapping rangenav::planning)
+rangenav_add_test(test_stage_docs
+  SOURCES test_stage_docs.cpp
+  LIBS rangenav::pipeline nlohmann_json::nlohmann_json)
