@@ -102,7 +102,7 @@ struct ScanInsertResult {
   std::size_t skipped_invalid = 0;   ///< point or origin not finite (no return)
   std::size_t truncated = 0;         ///< longer than max_range_m: carved up to it, no hit
   std::size_t outside_box = 0;       ///< beams that do not touch the world box at all
-  std::size_t hits = 0;              ///< beams whose hit lies inside the box
+  std::size_t hits = 0;              ///< beams (Exact) or rays (Discretized) whose hit lies inside the box
   std::size_t voxels_traversed = 0;  ///< voxel visits of the traversals (with repeats across beams)
   std::size_t voxels_hit = 0;        ///< distinct voxels updated as hit
   std::size_t voxels_missed = 0;     ///< distinct voxels updated as miss
