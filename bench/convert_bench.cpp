@@ -44,7 +44,13 @@ static void convertLut(benchmark::State& state, ConvertKernel kernel) {
 }
 
 /// The lookup-table path as users get it (widest kernel the CPU supports).
-static void BM_ConvertLut(benchmark::State& state) { convertLut(state, ConvertKernel::Auto); }
+static void BM_ConvertLut(benchmark::State& state) {
+  // The kernel Auto resolves to (ConversionTable: AVX2+FMA, else SSE2, else scalar).
+  state.SetLabel(convertKernelSupported(ConvertKernel::Avx2)   ? "auto=avx2"
+                 : convertKernelSupported(ConvertKernel::Sse2) ? "auto=sse2"
+                                                               : "auto=scalar");
+  convertLut(state, ConvertKernel::Auto);
+}
 BENCHMARK(BM_ConvertLut)->Unit(benchmark::kMicrosecond);
 /// The same tables through each fixed kernel, to see what the SIMD buys.
 static void BM_ConvertLutKernel(benchmark::State& state) {
@@ -59,6 +65,7 @@ BENCHMARK(BM_ConvertLutKernel)
     ->Unit(benchmark::kMicrosecond);
 
 static void BM_ConvertNaive(benchmark::State& state) {
+  state.SetLabel("scalar");
   const ScannerModel model(profile("perceptron5000-paper"));
   const RangeImage img = makeImage(model.params());
   OrganizedCloud cloud;
@@ -73,6 +80,7 @@ static void BM_ConvertNaive(benchmark::State& state) {
 BENCHMARK(BM_ConvertNaive)->Unit(benchmark::kMicrosecond);
 
 static void BM_CopyOutput(benchmark::State& state) {
+  state.SetLabel("memcpy");
   const std::size_t n = 512 * 512;
   std::vector<CloudPoint> src(n, CloudPoint{1.f, 2.f, 3.f, 4.f}), dst(n);
   for (auto _ : state) {

@@ -16,6 +16,9 @@ namespace {
 using namespace rangenav;
 
 constexpr int kSize = 1024;
+/// The planning code has no hand-written SIMD: plain C++ built for the x86-64 baseline, which the
+/// compiler vectorises with SSE2 where it can (the distance transforms). Every benchmark says so.
+constexpr const char* kKernelLabel = "kernel=sse2 (compiler-vectorised, no run-time dispatch)";
 constexpr double kRes = 0.05;  // [m]
 
 Grid2D makeOfficeMap(unsigned seed) {
@@ -61,6 +64,7 @@ const Grid2D& officeMap() {
 }
 
 void BM_ClassifyCSpace1024(benchmark::State& state) {
+  state.SetLabel(kKernelLabel);
   const Grid2D& g = officeMap();
   const CSpaceConfig cfg = benchConfig();
   for (auto _ : state) {
@@ -79,6 +83,7 @@ BENCHMARK(BM_ClassifyCSpace1024)->Unit(benchmark::kMillisecond);
 
 /// Incremental update after a "scan" revealing a square of `range(0)` cells at a frontier.
 void BM_UpdateCSpace(benchmark::State& state) {
+  state.SetLabel(kKernelLabel);
   const int side = static_cast<int>(state.range(0));
   Grid2D g = officeMap();
   const CSpaceConfig cfg = benchConfig();
@@ -103,6 +108,7 @@ void BM_UpdateCSpace(benchmark::State& state) {
 BENCHMARK(BM_UpdateCSpace)->Arg(1)->Arg(16)->Arg(64)->Arg(256)->Unit(benchmark::kMillisecond);
 
 void BM_NF1Wavefront1024(benchmark::State& state) {
+  state.SetLabel(kKernelLabel);
   // Full knowledge office map, no furniture-free guarantee: the goal is a plannable cell.
   Grid2D g = officeMap();
   for (auto& c : g.cells)
@@ -135,6 +141,7 @@ namespace {
 /// reaches about 873 000 cells). Flat throughput from 128 to 1024 means the wavefront is bound
 /// by its per-cell work, not by cache misses.
 void BM_NF1Open(benchmark::State& state) {
+  state.SetLabel(kKernelLabel);
   const int n = static_cast<int>(state.range(0));
   Grid2D g(n, n, 0.05, Cell::Empty);
   rangenav::CSpaceConfig c;
