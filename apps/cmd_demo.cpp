@@ -11,6 +11,7 @@
 #include <map>
 
 #include "apps/Commands.hpp"
+#include "apps/Console.hpp"
 #include "calibration/ConversionTable.hpp"
 #include "calibration/ModelConfig.hpp"
 #include "core/AtomicFile.hpp"
@@ -96,10 +97,10 @@ void addDemoCommand(CLI::App& app) {
     j["image"] = {{"valid_pixels", sim.valid_pixels}, {"no_hit_pixels", sim.no_hit_pixels},
                   {"standoff_pixels", sim.standoff_pixels}, {"wrapped_pixels", sim.wrapped_pixels}};
     j["planes"] = nlohmann::json::array();
-    std::printf("rangenav demo: scene '%s', %s mirror model, %dx%d, noise %.1f mm\n", scene.name.c_str(),
+    textf("rangenav demo: scene '%s', %s mirror model, %dx%d, noise %.1f mm\n", scene.name.c_str(),
                 mp.profile.empty() ? o->model.c_str() : mp.profile.c_str(), mp.rows, mp.cols, o->noise_m * 1e3);
-    std::printf("  %zu valid pixels of %zu; %zu planes found\n\n", sim.valid_pixels, sim.image.size(), planes.size());
-    std::printf("  %-5s %-22s %8s %12s %12s %11s %10s\n", "plane", "true surface", "points", "rms mirror", "rms ortho",
+    textf("  %zu valid pixels of %zu; %zu planes found\n\n", sim.valid_pixels, sim.image.size(), planes.size());
+    textf("  %-5s %-22s %8s %12s %12s %11s %10s\n", "plane", "true surface", "points", "rms mirror", "rms ortho",
                 "normal err", "offset err");
     std::vector<Eigen::Vector3d> normals_ortho;
     std::vector<std::uint32_t> labels;
@@ -134,13 +135,13 @@ void addDemoCommand(CLI::App& app) {
         pj["offset_error_m"] = derr;
       }
       j["planes"].push_back(pj);
-      std::printf("  %-5zu %-22s %8zu %9.2f mm %9.2f mm %9.3f deg %7.2f mm\n", k, describeLabel(scene, label).c_str(),
+      textf("  %-5zu %-22s %8zu %9.2f mm %9.2f mm %9.3f deg %7.2f mm\n", k, describeLabel(scene, label).c_str(),
                   p.indices.size(), p.stats.rms_m * 1e3, po_fit.stats.rms_m * 1e3, nerr, derr * 1e3);
     }
 
     // 4. Angles between every pair of planes: measured under both models against the truth.
     j["angles"] = nlohmann::json::array();
-    std::printf("\n  %-9s %10s %14s %14s\n", "pair", "true", "mirror", "orthogonal");
+    textf("\n  %-9s %10s %14s %14s\n", "pair", "true", "mirror", "orthogonal");
     for (std::size_t a = 0; a < planes.size(); ++a) {
       for (std::size_t b = a + 1; b < planes.size(); ++b) {
         const double m = rad2deg(segcompAngle(planes[a].plane.normal, planes[b].plane.normal));
@@ -155,7 +156,7 @@ void addDemoCommand(CLI::App& app) {
         if (ta && tb) t = rad2deg(segcompAngle(ta->normal, tb->normal));
         j["angles"].push_back({{"a", a}, {"b", b}, {"known_deg", t},
                                {"measured_deg", {{"mirror", m}, {"orthogonal", oo}}}});
-        std::printf("  %2zu - %-4zu %8.2f deg %10.3f deg %10.3f deg\n", a, b, t, m, oo);
+        textf("  %2zu - %-4zu %8.2f deg %10.3f deg %10.3f deg\n", a, b, t, m, oo);
       }
     }
 
@@ -169,8 +170,13 @@ void addDemoCommand(CLI::App& app) {
     writeTruthPcd(outs.stage(o->out + "/room.truth.pcd"), sim.truth_xyz, sim.truth_label);
     writeFileAtomically(outs.stage(o->out + "/summary.json"), j.dump(2) + "\n");
     outs.commit();
-    std::printf("\n  wrote %s/room.range, %s/room.pcd, %s/room.truth.pcd, %s/summary.json (%.2f s)\n", o->out.c_str(),
+    textf("\n  wrote %s/room.range, %s/room.pcd, %s/room.truth.pcd, %s/summary.json (%.2f s)\n", o->out.c_str(),
                 o->out.c_str(), o->out.c_str(), o->out.c_str(), seconds(t_start));
+    if (console().json) {
+      j["outputs"] = {o->out + "/room.range", o->out + "/room.pcd", o->out + "/room.truth.pcd", o->out + "/summary.json"};
+      j["seconds"] = seconds(t_start);
+      std::printf("%s\n", j.dump(2).c_str());
+    }
   });
 }
 

@@ -7,8 +7,10 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <sstream>
 
 #include "apps/Commands.hpp"
+#include "apps/Console.hpp"
 #include "core/DataDir.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
@@ -169,10 +171,12 @@ void addNavigateCommand(CLI::App& app) {
       viz::renderGrid(world.truth, path, mo, outs.stage(dir + "trajectory.png"));
     }
     outs.commit();
-    std::cout << o->planner << " on " << world.name << ": " << (r.reached ? "reached" : "not reached") << " ("
-              << r.stop_reason << "), collisions " << r.collisions << ", blind moves " << r.blind_moves << ", path "
-              << r.path_length_m << " m (optimal " << r.optimal_length_m << " m), images " << r.images
-              << ", temporary goals " << r.temporary_goals << ", " << r.compute_s << " s\n";
+    std::ostringstream text;
+    text << o->planner << " on " << world.name << ": " << (r.reached ? "reached" : "not reached") << " ("
+         << r.stop_reason << "), collisions " << r.collisions << ", blind moves " << r.blind_moves << ", path "
+         << fixed3(r.path_length_m) << " m (optimal " << fixed3(r.optimal_length_m) << " m), images " << r.images
+         << ", temporary goals " << r.temporary_goals << ", " << formatDuration(r.compute_s) << "\n";
+    printResult(text.str(), resultJson(r, o->planner, world).dump(2));
   });
 }
 
@@ -225,7 +229,7 @@ void addNavigateSuiteCommand(CLI::App& app) {
     const std::vector<Scenario> rnd = randomScenarios(o->random, o->seed, rc, wo);
     scenarios.insert(scenarios.end(), rnd.begin(), rnd.end());
     if (scenarios.empty()) throw InputError("navigate-suite: no scenarios (empty --worlds-dir and --random 0)");
-    const SuiteResult r = runSuite(scenarios, robot, planners);
+    const SuiteResult r = runSuite(scenarios, robot, planners, {}, progressPrinter("navigate-suite"));
 
     nlohmann::json j;
     j["summary"] = nlohmann::json::array();
@@ -266,7 +270,7 @@ void addNavigateSuiteCommand(CLI::App& app) {
     writeFileAtomically(outs.stage(o->out + "/suite.md"), md);
     writeFileAtomically(outs.stage(o->out + "/suite.json"), j.dump(2) + "\n");
     outs.commit();
-    std::cout << md;
+    printResult(md, j.dump(2));
   });
 }
 

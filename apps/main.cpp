@@ -1,16 +1,19 @@
 // rangenav: range images from scanning laser range cameras to calibrated clouds, and beyond.
 #include <CLI/CLI.hpp>
 
+#include <chrono>
 #include <cstdio>
 #include <exception>
 #include <iostream>
 
 #include "apps/Commands.hpp"
+#include "apps/Console.hpp"
 #include "core/Error.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"rangenav: calibrated point clouds from scanning laser range cameras (Perceptron 5000 mirror model)"};
   app.require_subcommand(1);
+  rangenav::cli::addConsoleFlags(app);
   rangenav::cli::addSimulateCommand(app);
   rangenav::cli::addConvertCommand(app);
   rangenav::cli::addInfoCommand(app);
@@ -25,8 +28,12 @@ int main(int argc, char** argv) {
   rangenav::cli::addRunCommand(app);
   rangenav::cli::addBatchCommand(app);
   rangenav::cli::addMergeManifestsCommand(app);
+  const auto start = std::chrono::steady_clock::now();
   try {
     app.parse(argc, argv);
+    if (!app.get_subcommands().empty())
+      rangenav::cli::verboseTiming(app.get_subcommands().front()->get_name(), "done in",
+                                   std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {

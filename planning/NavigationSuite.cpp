@@ -62,8 +62,10 @@ std::vector<PlannerSummary> summarize(const std::vector<SuiteRun>& runs, const s
 }
 
 SuiteResult runSuite(const std::vector<Scenario>& scenarios, const RobotConfig& robot,
-                     const std::vector<PlannerKind>& planners, const NavigationConfig& base) {
+                     const std::vector<PlannerKind>& planners, const NavigationConfig& base,
+                     const ProgressCallback& progress) {
   SuiteResult out;
+  const std::size_t total = scenarios.size() * planners.size();
   for (const auto& sc : scenarios)
     for (PlannerKind p : planners) {
       NavigationConfig cfg = base;
@@ -76,6 +78,7 @@ SuiteResult runSuite(const std::vector<Scenario>& scenarios, const RobotConfig& 
       run.result.map = Grid2D();
       run.result.cspace = CSpace();
       out.runs.push_back(std::move(run));
+      report(progress, {"navigate-suite", out.runs.size(), total, sc.name + " / " + toString(p)});
     }
   out.summary = summarize(out.runs, planners);
   return out;

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "core/Progress.hpp"
 #include "planning/Navigation.hpp"
 
 namespace rangenav {
@@ -53,8 +54,10 @@ struct SuiteResult {
 };
 
 /// Runs every planner on every scenario (serially; deterministic).
+/// `progress` is called after every run (done/total runs, "scenario / planner").
 SuiteResult runSuite(const std::vector<Scenario>& scenarios, const RobotConfig& robot,
-                     const std::vector<PlannerKind>& planners, const NavigationConfig& base = {});
+                     const std::vector<PlannerKind>& planners, const NavigationConfig& base = {},
+                     const ProgressCallback& progress = {});
 /// Summaries of a list of runs.
 std::vector<PlannerSummary> summarize(const std::vector<SuiteRun>& runs, const std::vector<PlannerKind>& planners);
 /// The summary table (and one line per named, i.e. non-random, scenario) as markdown.

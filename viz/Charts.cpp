@@ -44,9 +44,11 @@ struct ChartWindow {
   vtkNew<vtkContextView> view;
   vtkNew<vtkChartXY> chart;
 
+  // The window first (member order): it silences VTK's output before vtkContextView's
+  // constructor can warn about its interactor style.
   ChartWindow(int width, int height, const std::string& title, const std::string& x_label,
-              const std::string& y_label) {
-    window = detail::makeOffscreenWindow(width, height);
+              const std::string& y_label)
+      : window(detail::makeOffscreenWindow(width, height)) {
     view->SetRenderWindow(window);
     view->GetRenderer()->SetBackground(1, 1, 1);
     view->GetScene()->AddItem(chart);

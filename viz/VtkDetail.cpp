@@ -1,6 +1,11 @@
 /// \file VtkDetail.cpp
 #include "viz/VtkDetail.hpp"
 
+#include <vtkObjectFactory.h>
+#include <vtkOutputWindow.h>
+
+#include <mutex>
+
 #include <vtkActor2D.h>
 #include <vtkCellArray.h>
 #include <vtkColorTransferFunction.h>
@@ -36,9 +41,30 @@ void checkImageSize(int width, int height, const std::string& what) {
                      " px, expected width and height in [16, 8192]");
 }
 
+namespace {
+/// Swallows everything VTK would print (warnings, errors, debug text): a library never prints,
+/// and a VTK failure that matters shows up as a missing or wrong image, which we check.
+class SilentOutputWindow : public vtkOutputWindow {
+public:
+  static SilentOutputWindow* New();
+  vtkTypeMacro(SilentOutputWindow, vtkOutputWindow);
+  void DisplayText(const char*) override {}
+};
+vtkStandardNewMacro(SilentOutputWindow);
+}  // namespace
+
+void silenceVtkOutput() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    vtkObject::GlobalWarningDisplayOff();
+    vtkNew<SilentOutputWindow> quiet;
+    vtkOutputWindow::SetInstance(quiet);
+  });
+}
+
 vtkSmartPointer<vtkRenderWindow> makeOffscreenWindow(int width, int height) {
+  silenceVtkOutput();
   ensureDisplay();
-  vtkObject::GlobalWarningDisplayOff();
   auto window = vtkSmartPointer<vtkRenderWindow>::New();
   window->SetOffScreenRendering(1);
   window->SetMultiSamples(0);

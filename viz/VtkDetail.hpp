@@ -42,6 +42,8 @@ struct ThirdPartyLeakScope {
 /// Throws InputError unless 16 <= width, height <= 8192 (`what` names the caller).
 void checkImageSize(int width, int height, const std::string& what);
 
+/// Routes everything VTK prints to nowhere (once per process; makeOffscreenWindow calls it).
+void silenceVtkOutput();
 /// ensureDisplay(), then an offscreen window of the given size, no multisampling (pixel-exact
 /// colours), with the warning display of VTK turned off (libraries do not print).
 vtkSmartPointer<vtkRenderWindow> makeOffscreenWindow(int width, int height);

@@ -167,6 +167,9 @@ static void checkRecoversTheTrueCameraWithinTheTargets() {
 
 static void checkReportHasTheFiguresAndTheOrthogonalModelWarpsPlanes() {
   ASSERT_EQ(report_.status, 0) << report_.err;
+  // VTK's own warnings (e.g. vtkInteractorStyleSwitchBase from the charts) never reach the terminal.
+  EXPECT_EQ(report_.err.find("vtk"), std::string::npos) << report_.err;
+  EXPECT_EQ(report_.err.find("Warning"), std::string::npos) << report_.err;
   EXPECT_TRUE(exists(dir_ + "/report/report.html"));
   const json j = json::parse(slurp(dir_ + "/report/report.json"));
   for (const char* k : {"parameters", "planes", "angles", "range_fit", "targets", "changes", "verdicts"})

@@ -122,3 +122,34 @@ TEST(NavigateCli, SuiteTable) {
   EXPECT_FALSE(exists(out + "_bad"));
   std::system(("rm -rf '" + out + "' '" + worlds + "'").c_str());
 }
+
+TEST(NavigateCli, SuiteProgressQuietAndJson) {
+  // Not a terminal (stderr is a file here): plain progress lines on stderr, the table on stdout.
+  const std::string out = tmpDir("suite_console");
+  const std::string args = "navigate-suite --worlds-dir '' --random 2 --seed 5 --planners optimistic conservative --out " + out;
+  const CliRun plain = runCli(args);
+  ASSERT_EQ(plain.status, 0) << plain.err;
+  EXPECT_NE(plain.err.find("rangenav navigate-suite: 4/4 (100 %)"), std::string::npos) << plain.err;
+  EXPECT_NE(plain.err.find("random-5 / optimistic"), std::string::npos) << plain.err;
+  EXPECT_EQ(plain.err.find('\r'), std::string::npos) << "no carriage returns when stderr is not a terminal";
+  ASSERT_NE(plain.out.find("| optimistic | 2 | 100.0 % (2 / 2) |"), std::string::npos) << plain.out;
+  // --quiet: nothing on stderr; the results unchanged.
+  const CliRun quiet = runCli(args + " --quiet");
+  ASSERT_EQ(quiet.status, 0) << quiet.err;
+  EXPECT_EQ(quiet.err, "");
+  EXPECT_NE(quiet.out.find(plain.out.substr(0, plain.out.find("| optimistic |"))), std::string::npos);
+  EXPECT_NE(quiet.out.find("| optimistic | 2 | 100.0 % (2 / 2) |"), std::string::npos) << quiet.out;
+  // --json: stdout is one JSON document with the same content as suite.json.
+  const CliRun js = runCli(args + " --json -q");
+  ASSERT_EQ(js.status, 0) << js.err;
+  const nlohmann::json printed = nlohmann::json::parse(js.out);
+  const nlohmann::json file = nlohmann::json::parse(slurp(out + "/suite.json"));
+  EXPECT_EQ(printed["summary"].size(), 2u);
+  EXPECT_EQ(printed["runs"], file["runs"]);
+  // --verbose adds the timing line; --quiet and --verbose together are a usage error.
+  const CliRun verbose = runCli(args + " --verbose");
+  ASSERT_EQ(verbose.status, 0) << verbose.err;
+  EXPECT_NE(verbose.err.find("rangenav navigate-suite: done in "), std::string::npos) << verbose.err;
+  EXPECT_EQ(runCli(args + " -q -v").status, 2);
+  std::system(("rm -rf '" + out + "'").c_str());
+}
