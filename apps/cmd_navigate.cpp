@@ -13,8 +13,8 @@
 #include "core/Error.hpp"
 #include "core/Geometry.hpp"
 #include "mapping/MapIO.hpp"
-#include "planning/Navigation.hpp"
-#include "planning/NavigationSuite.hpp"
+#include "navigation/Navigation.hpp"
+#include "navigation/NavigationSuite.hpp"
 #include "viz/Render.hpp"
 
 namespace rangenav::cli {
@@ -159,11 +159,9 @@ void addNavigateCommand(CLI::App& app) {
         const Eigen::Vector2d p = world.truth.cellCentre(cell.x(), cell.y());
         path.push_back({p.x(), p.y()});
       }
-      std::vector<std::uint8_t> levels(r.cspace.classes.size());
-      for (std::size_t i = 0; i < levels.size(); ++i) levels[i] = static_cast<std::uint8_t>(r.cspace.classes[i]);
       viz::MapRenderOptions mo;
       mo.title = o->planner + " on " + world.name + ": final safe map";
-      viz::renderSafeMap(r.map, levels, path, mo, outs.stage(dir + "safe_map.png"));
+      viz::renderSafeMap(r.map, r.cspace.classes, path, mo, outs.stage(dir + "safe_map.png"));
       mo.title = o->planner + " on " + world.name + ": trajectory over the true map";
       viz::renderGrid(world.truth, path, mo, outs.stage(dir + "trajectory.png"));
     }

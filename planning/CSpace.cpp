@@ -543,6 +543,16 @@ std::uint8_t safeMapGrey(ConfigClass c) {
   return 0;
 }
 
+std::array<std::uint8_t, 3> safeMapColour(ConfigClass c) {
+  switch (c) {
+    case ConfigClass::Collision: return {200, 30, 30};
+    case ConfigClass::PhysicalSafe: return {230, 200, 40};
+    case ConfigClass::VisionSafe: return {40, 170, 60};
+    case ConfigClass::Unknown: break;
+  }
+  return {128, 128, 128};
+}
+
 PgmImage safeMapImage(const CSpace& cs) {
   PgmImage img;
   img.width = cs.width;
@@ -565,8 +575,7 @@ void writeSafeMap(const std::string& path, const CSpace& cs) {
     std::vector<std::uint8_t> rgb(cs.classes.size() * 3);
     for (int row = 0; row < cs.height; ++row)
       for (int c = 0; c < cs.width; ++c) {
-        static const std::uint8_t colours[4][3] = {{200, 30, 30}, {230, 200, 40}, {40, 170, 60}, {128, 128, 128}};
-        const auto* col = colours[static_cast<int>(cs.at(c, row))];
+        const auto col = safeMapColour(cs.at(c, row));
         const std::size_t o = (static_cast<std::size_t>(cs.height - 1 - row) * cs.width + c) * 3;
         rgb[o] = col[0];
         rgb[o + 1] = col[1];

@@ -31,6 +31,7 @@
 /// frontier cells of centres farther than sqrt(2) R_blind, are skipped without changing the result.
 #include <Eigen/Core>
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -144,8 +145,12 @@ bool directlyVisible(const Grid2D& grid, Eigen::Vector2i from, Eigen::Vector2i t
 std::uint8_t safeMapGrey(ConfigClass c);
 /// The safe map as a greyscale image (rows top-down, i.e. highest y first).
 PgmImage safeMapImage(const CSpace& cspace);
-/// Writes the safe map atomically: `.pgm` (grey levels above) or `.ppm` (Collision red,
-/// PhysicalSafe yellow, VisionSafe green, Unknown grey). Other extensions: InputError.
+/// The one safe-map palette (the `.ppm` safe map and viz::renderSafeMap): Collision red
+/// (200, 30, 30), PhysicalSafe yellow (230, 200, 40), VisionSafe green (40, 170, 60), Unknown grey
+/// (128, 128, 128); RGB, 8 bits each.
+std::array<std::uint8_t, 3> safeMapColour(ConfigClass c);
+/// Writes the safe map atomically: `.pgm` (grey levels above) or `.ppm` (safeMapColour).
+/// Other extensions: InputError.
 void writeSafeMap(const std::string& path, const CSpace& cspace);
 
 }  // namespace rangenav

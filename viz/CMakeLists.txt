@@ -10,7 +10,7 @@ find_package(X11 REQUIRED)
 add_library(rangenav_viz Display.cpp VtkDetail.cpp Render.cpp Charts.cpp CloudFile.cpp)
 add_library(rangenav::viz ALIAS rangenav_viz)
 target_link_libraries(rangenav_viz
-  PUBLIC rangenav::core rangenav::mapping
+  PUBLIC rangenav::core rangenav::mapping rangenav::planning
   PRIVATE rangenav::io ${VTK_LIBRARIES} X11::X11 pcl_common pcl_io rangenav_warnings)
 target_include_directories(rangenav_viz SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(rangenav_viz PRIVATE ${PCL_DEFINITIONS})

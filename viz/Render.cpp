@@ -242,7 +242,7 @@ void addSafeLegend(vtkRenderer* renderer, int width, int height) {
   rect(x0, y0, x0 + box_w, y0 + box_h, Rgb8{0, 0, 0}, true);
   for (int i = 0; i < 4; ++i) {
     const int y = y0 + box_h - 5 - (i + 1) * line;
-    rect(x0 + 6, y + 3, x0 + 6 + font, y + 3 + font, safeLevelColour(static_cast<std::uint8_t>(i)), false);
+    rect(x0 + 6, y + 3, x0 + 6 + font, y + 3 + font, safeLevelColour(static_cast<ConfigClass>(i)), false);
     vtkNew<vtkTextActor> text;
     text->SetInput(names[i]);
     text->GetTextProperty()->SetFontSize(font);
@@ -290,15 +290,6 @@ View viewFromString(const std::string& s, const std::string& where) {
   if (s == "iso") return View::Iso;
   if (s == "sensor") return View::Sensor;
   throw InputError(where + ": unknown view '" + s + "', expected front, top, iso or sensor");
-}
-
-Rgb8 safeLevelColour(std::uint8_t level) {
-  switch (level) {
-    case 0: return {220, 0, 0};
-    case 1: return {240, 200, 0};
-    case 2: return {0, 170, 0};
-    default: return {128, 128, 128};
-  }
 }
 
 void renderCloud(const OrganizedCloud& cloud, const RenderOptions& o, const std::string& png_path,
@@ -436,18 +427,19 @@ void renderGrid(const Grid2D& grid, const std::vector<std::array<double, 2>>& pa
             false);
 }
 
-void renderSafeMap(const Grid2D& geometry, const std::vector<std::uint8_t>& levels,
+void renderSafeMap(const Grid2D& geometry, const std::vector<ConfigClass>& classes,
                    const std::vector<std::array<double, 2>>& path_m, const MapRenderOptions& o,
                    const std::string& png_path) {
   const std::string what = "render " + png_path;
   detail::checkImageSize(o.width, o.height, what);
-  checkGrid(geometry, levels.size(), what);
+  checkGrid(geometry, classes.size(), what);
   checkPath(path_m, what);
-  for (std::size_t i = 0; i < levels.size(); ++i)
-    if (levels[i] > 3)
-      throw InputError(what + ": cell " + std::to_string(i) + " has safe-map level " + std::to_string(levels[i]) +
+  for (std::size_t i = 0; i < classes.size(); ++i)
+    if (static_cast<unsigned>(classes[i]) > 3)
+      throw InputError(what + ": cell " + std::to_string(i) + " has safe-map level " +
+                       std::to_string(static_cast<unsigned>(classes[i])) +
                        ", expected 0 (collision) to 3 (unknown)");
-  renderMap(geometry, path_m, o, png_path, [&](std::size_t i) { return safeLevelColour(levels[i]); }, true);
+  renderMap(geometry, path_m, o, png_path, [&](std::size_t i) { return safeLevelColour(classes[i]); }, true);
 }
 
 }  // namespace rangenav::viz

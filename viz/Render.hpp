@@ -13,6 +13,7 @@
 
 #include "core/Cloud.hpp"
 #include "mapping/Grid2D.hpp"
+#include "planning/CSpace.hpp"
 
 namespace rangenav::viz {
 
@@ -90,15 +91,13 @@ constexpr Rgb8 kPathColour = {0, 90, 255};
 void renderGrid(const Grid2D& grid, const std::vector<std::array<double, 2>>& path_m,
                 const MapRenderOptions& options, const std::string& png_path);
 
-/// The four levels of the safe map, as plain numbers (the values of planning's ConfigClass).
-enum class SafeLevel : std::uint8_t { Collision = 0, PhysicalSafe = 1, VisionSafe = 2, Unknown = 3 };
-/// Colours of the safe map (as planning's .ppm safe map): red, yellow, green, grey.
-Rgb8 safeLevelColour(std::uint8_t level);
+/// Colour of a safe-map level: planning's one palette (safeMapColour, as in the `.ppm` safe map).
+inline Rgb8 safeLevelColour(ConfigClass c) { return safeMapColour(c); }
 
-/// Renders a classified map: `levels` holds one SafeLevel value per cell of `geometry`
+/// Renders a classified map: `classes` holds one ConfigClass per cell of `geometry`
 /// (row-major, same layout as geometry.cells; geometry.cells itself is not used), with an
 /// optional path as in renderGrid and a legend of the four levels.
-void renderSafeMap(const Grid2D& geometry, const std::vector<std::uint8_t>& levels,
+void renderSafeMap(const Grid2D& geometry, const std::vector<ConfigClass>& classes,
                    const std::vector<std::array<double, 2>>& path_m, const MapRenderOptions& options,
                    const std::string& png_path);
 

@@ -1,9 +1,3 @@
 rangenav_add_test(test_planning
   SOURCES test_map_io.cpp test_cspace.cpp test_wavefront.cpp test_execution.cpp
   LIBS rangenav::planning)
-
-rangenav_add_test(test_navigation
-  SOURCES test_navigation.cpp test_navigation_world.cpp test_navigation_cli.cpp
-  LIBS rangenav::planning nlohmann_json::nlohmann_json)
-target_compile_definitions(test_navigation PRIVATE RANGENAV_CLI="$<TARGET_FILE:rangenav>")
-add_dependencies(test_navigation rangenav)

@@ -443,9 +443,9 @@ TEST(RenderGrid, OccupiedCellsAndPathWhereTheyBelong) {
 TEST(RenderSafeMap, FourLevelsInTheirQuadrants) {
   const std::string dir = tmpDir("safe");
   Grid2D geom(20, 20, 0.25);  // 5 m x 5 m
-  std::vector<std::uint8_t> levels(400);
+  std::vector<ConfigClass> levels(400);
   for (int r = 0; r < 20; ++r)
-    for (int k = 0; k < 20; ++k) levels[geom.index(k, r)] = static_cast<std::uint8_t>((r >= 10) * 2 + (k >= 10));
+    for (int k = 0; k < 20; ++k) levels[geom.index(k, r)] = static_cast<ConfigClass>((r >= 10) * 2 + (k >= 10));
   MapRenderOptions o;
   o.width = o.height = 440;
   o.scale_bar = true;
@@ -455,16 +455,16 @@ TEST(RenderSafeMap, FourLevelsInTheirQuadrants) {
   const Png p = readPng(png);
   ASSERT_EQ(p.width, 440);
   // Quadrant centres: grid spans 20..420 px; quadrant centres at 120 and 320.
-  EXPECT_EQ(p.at(120, 120), safeLevelColour(0));
-  EXPECT_EQ(p.at(320, 120), safeLevelColour(1));
-  EXPECT_EQ(p.at(120, 320), safeLevelColour(2));
-  EXPECT_EQ(p.at(320, 250), safeLevelColour(3));
+  EXPECT_EQ(p.at(120, 120), safeLevelColour(ConfigClass::Collision));
+  EXPECT_EQ(p.at(320, 120), safeLevelColour(ConfigClass::PhysicalSafe));
+  EXPECT_EQ(p.at(120, 320), safeLevelColour(ConfigClass::VisionSafe));
+  EXPECT_EQ(p.at(320, 250), safeLevelColour(ConfigClass::Unknown));
   // Quadrant shares (the legend covers part of the top-right quadrant): each lower quadrant
   // holds (200 px)^2 of its colour.
   const double q = 200.0 * 200.0;
-  EXPECT_NEAR(count(p, [](const Rgb8& c) { return c == safeLevelColour(0); }) / q, 1.0, 0.03);
-  EXPECT_NEAR(count(p, [](const Rgb8& c) { return c == safeLevelColour(1); }) / q, 1.0, 0.03);
-  levels[5] = 7;
+  EXPECT_NEAR(count(p, [](const Rgb8& c) { return c == safeLevelColour(ConfigClass::Collision); }) / q, 1.0, 0.03);
+  EXPECT_NEAR(count(p, [](const Rgb8& c) { return c == safeLevelColour(ConfigClass::PhysicalSafe); }) / q, 1.0, 0.03);
+  levels[5] = static_cast<ConfigClass>(7);
   EXPECT_THROW(renderSafeMap(geom, levels, {}, o, png), InputError);
 }
 

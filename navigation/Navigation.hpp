@@ -34,10 +34,10 @@
 #include <vector>
 
 #include "mapping/Grid2D.hpp"
+#include "navigation/Robot.hpp"
+#include "navigation/World.hpp"
 #include "planning/CSpace.hpp"
-#include "planning/Robot.hpp"
 #include "planning/Wavefront.hpp"
-#include "planning/World.hpp"
 
 namespace rangenav {
 

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "planning/Navigation.hpp"
+#include "navigation/Navigation.hpp"
 
 namespace rangenav {
 

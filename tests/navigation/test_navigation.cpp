@@ -5,9 +5,9 @@
 #include <string>
 
 #include "core/Error.hpp"
+#include "navigation/Navigation.hpp"
+#include "navigation/NavigationSuite.hpp"
 #include "planning/Execution.hpp"
-#include "planning/Navigation.hpp"
-#include "planning/NavigationSuite.hpp"
 
 using namespace rangenav;
 

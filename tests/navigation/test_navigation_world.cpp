@@ -10,8 +10,8 @@
 #include "core/Error.hpp"
 #include "core/Geometry.hpp"
 #include "mapping/MapIO.hpp"
-#include "planning/Robot.hpp"
-#include "planning/World.hpp"
+#include "navigation/Robot.hpp"
+#include "navigation/World.hpp"
 
 using namespace rangenav;
 

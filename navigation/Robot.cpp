@@ -1,4 +1,4 @@
-#include "planning/Robot.hpp"
+#include "navigation/Robot.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "planning/Navigation.hpp"
+#include "navigation/Navigation.hpp"
 
 #include <algorithm>
 #include <chrono>

@@ -1,4 +1,4 @@
-#include "planning/World.hpp"
+#include "navigation/World.hpp"
 
 #include <algorithm>
 #include <cmath>

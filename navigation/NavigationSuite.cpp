@@ -1,4 +1,4 @@
-#include "planning/NavigationSuite.hpp"
+#include "navigation/NavigationSuite.hpp"
 
 #include <cmath>
 #include <cstdio>
