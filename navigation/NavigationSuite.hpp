@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "core/Progress.hpp"
-#include "planning/Navigation.hpp"
+#include "navigation/Navigation.hpp"
 
 namespace rangenav {
 
