@@ -1,8 +1,10 @@
 # rangenav_bench: one Google Benchmark binary. Run `make bench`; compare ratios within one run
 # (the machine is shared: absolute times drift, ratios of benchmarks run side by side hold).
 find_package(octomap REQUIRED)
-add_executable(rangenav_bench convert_bench.cpp mapping_bench.cpp planning_bench.cpp)
+add_executable(rangenav_bench convert_bench.cpp mapping_bench.cpp planning_bench.cpp pipeline_bench.cpp)
 target_link_libraries(rangenav_bench PRIVATE rangenav::calibration rangenav::mapping rangenav::planning
+  rangenav::pipeline rangenav::filters rangenav::io rangenav::sim
   ${OCTOMAP_LIBRARIES} benchmark::benchmark rangenav_warnings)
 target_include_directories(rangenav_bench SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 target_include_directories(rangenav_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(rangenav_bench PRIVATE RANGENAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
