@@ -325,6 +325,65 @@ bool medianInteger(const RangeImage& in, int k, FilterKernel use, RangeImage& ou
   return true;
 }
 
+/// The wrap check without the median: per pixel whose median is wanted, 1 if |r - median| >= D
+/// (all integers), from two counts in one sweep instead of the bitwise search:
+/// median <= r - D  <=>  count(values < r - D + 1) >= m + 1, and
+/// median >= r + D  <=>  count(values < r + D) <= m, with m = n/2.
+template <int K>
+__attribute__((target("avx2"))) void wrapRowAvx2(const BiasedGrid& g, int k, int row, int cols, std::uint16_t D,
+                                                 std::uint8_t* suspect) {
+  const int kk = K ? K : k;
+  const int h = kk / 2;
+  const std::ptrdiff_t stride = g.stride;
+  const std::uint8_t* centre = g.centre.data() + static_cast<std::size_t>(row) * cols;
+  const __m256i outside = _mm256_set1_epi16(kOutside);
+  const __m256i bias = _mm256_set1_epi16(static_cast<std::int16_t>(0x8000));
+  const __m256i vd = _mm256_set1_epi16(static_cast<std::int16_t>(D));
+  const __m256i vd1 = _mm256_set1_epi16(static_cast<std::int16_t>(D - 1));
+  for (int x0 = 0; x0 < cols; x0 += 16) {
+    const int lanes = std::min(16, cols - x0);
+    bool any = false;
+    for (int l = 0; l < lanes; ++l) any = any || centre[x0 + l];
+    if (!any) continue;
+    const std::int16_t* base = g.v.data() + static_cast<std::ptrdiff_t>(row) * stride + x0;
+    const __m256i r = _mm256_xor_si256(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(base + h * stride + h)), bias);
+    const __m256i t1 = _mm256_xor_si256(_mm256_subs_epu16(r, vd1), bias);  // r - D + 1, at least 0
+    const __m256i t2 = _mm256_xor_si256(_mm256_adds_epu16(r, vd), bias);   // r + D, at most 65535
+    __m256i n = _mm256_setzero_si256(), c1 = n, c2 = n;
+    for (int dy = 0; dy < kk; ++dy) {
+      const std::int16_t* p = base + dy * stride;
+      for (int dx = 0; dx < kk; ++dx) {
+        const __m256i x = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p + dx));
+        n = _mm256_sub_epi16(n, _mm256_cmpgt_epi16(outside, x));
+        c1 = _mm256_sub_epi16(c1, _mm256_cmpgt_epi16(t1, x));
+        c2 = _mm256_sub_epi16(c2, _mm256_cmpgt_epi16(t2, x));
+      }
+    }
+    const __m256i m = _mm256_srli_epi16(n, 1);
+    const __m256i m1 = _mm256_add_epi16(m, _mm256_set1_epi16(1));
+    const __m256i sus = _mm256_or_si256(_mm256_cmpgt_epi16(c1, m), _mm256_cmpgt_epi16(m1, c2));
+    const unsigned bits = static_cast<unsigned>(_mm256_movemask_epi8(sus));
+    for (int l = 0; l < lanes; ++l) suspect[x0 + l] = centre[x0 + l] && ((bits >> (2 * l)) & 1u);
+  }
+}
+
+/// Wrap suspects of `in` (|range - k x k median| > jump_units) by the AVX2 counts; false if the
+/// image needs the median path (not all integers in [0, 65534]).
+bool wrapSuspectsAvx2(const RangeImage& in, int k, double jump_units, std::vector<std::uint8_t>& suspect) {
+  thread_local BiasedGrid g;
+  if (k * k > std::numeric_limits<std::int16_t>::max() || !buildGrid(in, k / 2, g)) return false;
+  suspect.assign(in.size(), 0);
+  const double D = std::floor(jump_units) + 1;  // |r - median| > jump  <=>  |r - median| >= D
+  if (D > 65535) return true;                    // no 16-bit values are that far apart
+  const auto d = static_cast<std::uint16_t>(D);
+  for (int r = 0; r < in.rows; ++r) {
+    std::uint8_t* o = suspect.data() + static_cast<std::size_t>(r) * static_cast<std::size_t>(in.cols);
+    if (k == 7) wrapRowAvx2<7>(g, k, r, in.cols, d, o);
+    else wrapRowAvx2<0>(g, k, r, in.cols, d, o);
+  }
+  return true;
+}
+
 #endif  // RANGENAV_FILTER_X86
 
 }  // namespace
@@ -381,15 +440,24 @@ RangeGateResult rangeGate(const RangeImage& image, const RangeGateOptions& o, Fi
     }
   }
   if (o.wrap_window != 0 && image.rows > 1) {
-    const RangeImage med = medianFilter(g.image, o.wrap_window, kernel);
     RangeImage& out = g.image;
+    std::vector<std::uint8_t> suspect;
+    bool counted = false;
+#if RANGENAV_FILTER_X86
+    counted = resolveFilterKernel(kernel) == FilterKernel::Avx2 && wrapSuspectsAvx2(out, o.wrap_window, o.wrap_jump_units, suspect);
+#endif
+    if (!counted) {
+      const RangeImage med = medianFilter(out, o.wrap_window, kernel);
+      suspect.assign(image.size(), 0);
+      for (std::size_t i = 0; i < image.size(); ++i)
+        suspect[i] = out.valid[i] && std::fabs(out.range[i] - med.range[i]) > o.wrap_jump_units;
+    }
     for (std::size_t i = 0; i < image.size(); ++i)
-      if (out.valid[i] && std::fabs(out.range[i] - med.range[i]) > o.wrap_jump_units) {
+      if (suspect[i]) {
         g.mask[i] = GateReason::WrapSuspect;
+        out.valid[i] = 0;
         ++g.wrap_suspects;
       }
-    for (std::size_t i = 0; i < image.size(); ++i)
-      if (g.mask[i] == GateReason::WrapSuspect) out.valid[i] = 0;
   }
   return g;
 }

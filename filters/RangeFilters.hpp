@@ -46,6 +46,8 @@ struct RangeGateOptions {
   /// Wrap-around check: a valid pixel whose raw range differs from the k x k median of the valid
   /// pixels around it (medianFilter) by more than wrap_jump_units is a suspect (its phase wrapped
   /// past 2^bits - 1, so it reads far too near, or a neighbour did). 0 = no check; else odd >= 3.
+  /// The AVX2 kernel decides it without the median value (two counts per pixel: is the median
+  /// at most r - D or at least r + D); the others compare with medianFilter. Same mask.
   int wrap_window = 7;
   double wrap_jump_units = 2048.0;  ///< [range units], > 0; half the ambiguity interval for 12 bits
 };

@@ -168,21 +168,52 @@ TEST(MedianFilter, InPlaceCallAndBadInput) {
   EXPECT_NE(resolveFilterKernel(FilterKernel::Auto), FilterKernel::Auto);
 }
 
-TEST(RangeGate, WrapCheckIsTheSameOnEveryKernel) {
+/// The wrap mask from its definition: |r - median of the valid k x k window| > jump, with
+/// pcl::MedianFilter's median.
+std::vector<std::uint8_t> referenceSuspects(const RangeImage& gated, int k, double jump) {
+  const RangeImage med = pclMedian(gated, k);
+  std::vector<std::uint8_t> s(gated.size(), 0);
+  for (std::size_t i = 0; i < gated.size(); ++i) s[i] = gated.valid[i] && std::fabs(gated.range[i] - med.range[i]) > jump;
+  return s;
+}
+
+TEST(RangeGate, WrapCheckEqualsItsDefinitionOnEveryKernel) {
   RangeImage img = seededImage(48, 70, 4, 0.1, 4095);
   for (std::size_t i = 5; i < img.size(); i += 61)
     if (img.valid[i]) img.range[i] = std::fmod(img.range[i] + 2500, 4096);  // wrapped-looking pixels
-  RangeGateOptions o;
-  o.min_units = 50;
-  o.max_units = 4000;
-  const RangeGateResult ref = rangeGate(img, o, FilterKernel::Scalar);
-  EXPECT_GE(ref.wrap_suspects, 5u);
-  for (FilterKernel kern : kernels()) {
-    const RangeGateResult g = rangeGate(img, o, kern);
-    EXPECT_EQ(g.mask, ref.mask) << toString(kern);
-    EXPECT_EQ(g.image.valid, ref.image.valid) << toString(kern);
-    EXPECT_EQ(g.wrap_suspects, ref.wrap_suspects) << toString(kern);
-  }
+  // Jumps at which many pixels sit exactly on the boundary (|r - median| == jump), windows with
+  // and without a specialised kernel.
+  for (const double jump : {2048.0, 40.0, 40.5, 1.0, 70000.0})
+    for (const int k : {3, 7, 9}) {
+      RangeGateOptions o;
+      o.min_units = 50;
+      o.max_units = 4000;
+      o.wrap_window = k;
+      o.wrap_jump_units = jump;
+      RangeGateOptions gates_only = o;
+      gates_only.wrap_window = 0;
+      const RangeGateResult gated = rangeGate(img, gates_only);
+      const std::vector<std::uint8_t> want = referenceSuspects(gated.image, k, jump);
+      std::size_t n_want = 0;
+      for (auto v : want) n_want += v;
+      if (jump == 2048.0 && k == 7) {
+        EXPECT_GE(n_want, 5u);
+      }
+      if (jump == 70000.0) {
+        EXPECT_EQ(n_want, 0u);
+      }
+      for (FilterKernel kern : kernels()) {
+        const RangeGateResult g = rangeGate(img, o, kern);
+        const std::string what = std::string(toString(kern)) + " k=" + std::to_string(k) + " jump=" + std::to_string(jump);
+        EXPECT_EQ(g.wrap_suspects, n_want) << what;
+        EXPECT_EQ(g.below_min, gated.below_min) << what;
+        EXPECT_EQ(g.above_max, gated.above_max) << what;
+        for (std::size_t i = 0; i < img.size(); ++i) {
+          ASSERT_EQ(g.mask[i] == GateReason::WrapSuspect, want[i] != 0) << what << " pixel " << i;
+          ASSERT_EQ(g.image.valid[i], gated.image.valid[i] && !want[i]) << what << " pixel " << i;
+        }
+      }
+    }
 }
 
 }  // namespace
