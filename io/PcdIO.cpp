@@ -10,6 +10,7 @@
 #include <sstream>
 #include <pcl/PCLPointCloud2.h>
 #include <pcl/console/print.h>
+#include <pcl/io/lzf.h>
 #include <pcl/io/pcd_io.h>
 
 #include "core/AtomicFile.hpp"
@@ -101,6 +102,58 @@ const pcl::PCLPointField* pclField(const pcl::PCLPointCloud2& cloud, const std::
   return nullptr;
 }
 
+/// The file bytes pcl::PCDWriter::writeBinaryCompressed writes for `cloud` after `header`: "DATA
+/// binary_compressed", the fields one after another (all x, then all y, ...: field-major, which
+/// compresses better), LZF-compressed by pcl::lzfCompress, preceded by the compressed and the
+/// uncompressed size (uint32, little-endian). Built straight into one buffer: PCL's own writer
+/// copies the result byte by byte through an ostream_iterator, most of its time.
+std::string binaryCompressedBytes(const std::string& header, const pcl::PCLPointCloud2& cloud, const std::string& path) {
+  struct Plane {
+    std::size_t offset, size;  // [bytes] within a point; per point
+  };
+  std::vector<Plane> planes;
+  std::size_t point_bytes = 0;
+  for (const auto& f : cloud.fields) {
+    if (f.name == "_") continue;  // padding, as PCL skips it
+    planes.push_back({f.offset, static_cast<std::size_t>(f.count) * pcl::getFieldSize(f.datatype)});
+    point_bytes += planes.back().size;
+  }
+  const std::size_t n = static_cast<std::size_t>(cloud.width) * cloud.height;
+  const std::size_t raw_size = n * point_bytes;
+  if (raw_size * 3 / 2 > std::numeric_limits<std::uint32_t>::max())
+    throw InputError(path + ": " + std::to_string(raw_size) + " bytes of points are too many for a binary_compressed PCD (at most " +
+                     std::to_string(std::numeric_limits<std::uint32_t>::max() / 3 * 2) + ")");
+  std::vector<char> soa(raw_size);
+  std::size_t plane_start = 0;
+  for (const Plane& pl : planes) {
+    char* dst = soa.data() + plane_start;
+    const std::uint8_t* src = cloud.data.data() + pl.offset;
+    if (pl.size == 4) {
+      for (std::size_t i = 0; i < n; ++i) std::memcpy(dst + 4 * i, src + i * cloud.point_step, 4);
+    } else {
+      for (std::size_t i = 0; i < n; ++i) std::memcpy(dst + pl.size * i, src + i * cloud.point_step, pl.size);
+    }
+    plane_start += pl.size * n;
+  }
+  static const std::string data_line = "DATA binary_compressed\n";
+  std::string bytes;
+  bytes.resize(header.size() + data_line.size() + 8 + raw_size * 3 / 2);
+  char* out = bytes.data();
+  std::memcpy(out, header.data(), header.size());
+  std::memcpy(out + header.size(), data_line.data(), data_line.size());
+  char* sizes = out + header.size() + data_line.size();
+  std::uint32_t compressed = 0;
+  if (raw_size != 0) {
+    compressed = pcl::lzfCompress(soa.data(), static_cast<unsigned>(raw_size), sizes + 8, static_cast<unsigned>(raw_size * 3 / 2));
+    if (compressed == 0) throw IoError(path + ": LZF compression of " + std::to_string(raw_size) + " bytes failed");
+  }
+  const auto raw32 = static_cast<std::uint32_t>(compressed == 0 ? 0 : raw_size);
+  std::memcpy(sizes, &compressed, 4);
+  std::memcpy(sizes + 4, &raw32, 4);
+  bytes.resize(header.size() + data_line.size() + 8 + compressed);
+  return bytes;
+}
+
 /// Writes `cloud` to `path` atomically with the requested encoding. Binary and compressed
 /// files are produced in memory (PCL's file writers leave zero padding after the data and
 /// create binary files with mode 0600); ASCII goes through PCL's file writer.
@@ -135,13 +188,13 @@ void pclWrite(const std::string& path, const pcl::PCLPointCloud2& cloud, PcdEnco
       return;
     }
     case PcdEncoding::BinaryCompressed: {
-      std::ostringstream os;
+      std::ostringstream header;
       {
         silencePclConsole();
-        rc = writer.writeBinaryCompressed(os, cloud, origin, orientation);
+        rc = writer.generateHeaderBinaryCompressed(header, cloud, origin, orientation);
       }
       if (rc != 0) throw fail();
-      writeFileAtomically(path, os.str());
+      writeFileAtomically(path, binaryCompressedBytes(header.str(), cloud, path));
       return;
     }
   }
