@@ -78,7 +78,7 @@ RunResult runOnce() {
 std::string kernelLabel() {
   return std::string("median,range_gate:") + toString(resolveFilterKernel(FilterKernel::Auto)) +
          " project:" + (convertKernelSupported(ConvertKernel::Avx2) ? "avx2" : convertKernelSupported(ConvertKernel::Sse2) ? "sse2" : "scalar") +
-         " planes:" + toString(resolveFilterKernel(FilterKernel::Auto)) + " pcd:pcl-lzf";
+         " planes:" + toString(resolveFilterKernel(FilterKernel::Auto)) + " pcd:lzf(scalar)";
 }
 
 void setKernelCounters(benchmark::State& state, FilterKernel k) {
@@ -200,7 +200,7 @@ static void BM_PcdWriteCompressed(benchmark::State& state) {
   writeCloudPcd(path, cloud, PcdEncoding::BinaryCompressed);
   for (auto _ : state) writeCloudPcd(path, cloud, PcdEncoding::BinaryCompressed);
   state.counters["bytes"] = static_cast<double>(std::filesystem::file_size(path));
-  state.SetLabel("pcl-lzf");
+  state.SetLabel("lzf, scalar");
   setKernelCounters(state, FilterKernel::Scalar);
 }
 BENCHMARK(BM_PcdWriteCompressed)->Unit(benchmark::kMillisecond);

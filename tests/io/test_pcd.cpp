@@ -127,8 +127,10 @@ TEST(RangePcd, EveryTypeAndEncodingRoundTripsBitExactly) {
       EXPECT_EQ(pcl::getFieldType(blob.fields[0].datatype), pcdTypeLetter(rt));
       EXPECT_EQ(pcl::getFieldType(blob.fields[1].datatype), pcdTypeLetter(it));
 
-      // Same bytes as PCL's own file writers give for that cloud (they may append zero padding).
-      if (enc != PcdEncoding::Ascii) {
+      // Same bytes as PCL's own file writers give for that cloud (they may append zero padding);
+      // binary_compressed: our LZF encoder's output differs, what it decodes to is compared in
+      // test_pcd_compressed.cpp.
+      if (enc == PcdEncoding::Binary) {
         const std::string c = dir + "/pcl_" + toString(rt) + "_" + toString(enc) + ".pcd";
         pcl::PCDWriter writer;
         ASSERT_EQ(enc == PcdEncoding::Binary ? writer.writeBinary(c, blob) : writer.writeBinaryCompressed(c, blob), 0);
