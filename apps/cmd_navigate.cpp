@@ -7,15 +7,17 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <sstream>
 
 #include "apps/Commands.hpp"
+#include "apps/Console.hpp"
 #include "core/DataDir.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
 #include "core/Geometry.hpp"
 #include "mapping/MapIO.hpp"
-#include "planning/Navigation.hpp"
-#include "planning/NavigationSuite.hpp"
+#include "navigation/Navigation.hpp"
+#include "navigation/NavigationSuite.hpp"
 #include "viz/Render.hpp"
 
 namespace rangenav::cli {
@@ -160,19 +162,19 @@ void addNavigateCommand(CLI::App& app) {
         const Eigen::Vector2d p = world.truth.cellCentre(cell.x(), cell.y());
         path.push_back({p.x(), p.y()});
       }
-      std::vector<std::uint8_t> levels(r.cspace.classes.size());
-      for (std::size_t i = 0; i < levels.size(); ++i) levels[i] = static_cast<std::uint8_t>(r.cspace.classes[i]);
       viz::MapRenderOptions mo;
       mo.title = o->planner + " on " + world.name + ": final safe map";
-      viz::renderSafeMap(r.map, levels, path, mo, outs.stage(dir + "safe_map.png"));
+      viz::renderSafeMap(r.map, r.cspace.classes, path, mo, outs.stage(dir + "safe_map.png"));
       mo.title = o->planner + " on " + world.name + ": trajectory over the true map";
       viz::renderGrid(world.truth, path, mo, outs.stage(dir + "trajectory.png"));
     }
     outs.commit();
-    std::cout << o->planner << " on " << world.name << ": " << (r.reached ? "reached" : "not reached") << " ("
-              << r.stop_reason << "), collisions " << r.collisions << ", blind moves " << r.blind_moves << ", path "
-              << r.path_length_m << " m (optimal " << r.optimal_length_m << " m), images " << r.images
-              << ", temporary goals " << r.temporary_goals << ", " << r.compute_s << " s\n";
+    std::ostringstream text;
+    text << o->planner << " on " << world.name << ": " << (r.reached ? "reached" : "not reached") << " ("
+         << r.stop_reason << "), collisions " << r.collisions << ", blind moves " << r.blind_moves << ", path "
+         << fixed3(r.path_length_m) << " m (optimal " << fixed3(r.optimal_length_m) << " m), images " << r.images
+         << ", temporary goals " << r.temporary_goals << ", " << formatDuration(r.compute_s) << "\n";
+    printResult(text.str(), resultJson(r, o->planner, world).dump(2));
   });
 }
 
@@ -225,7 +227,7 @@ void addNavigateSuiteCommand(CLI::App& app) {
     const std::vector<Scenario> rnd = randomScenarios(o->random, o->seed, rc, wo);
     scenarios.insert(scenarios.end(), rnd.begin(), rnd.end());
     if (scenarios.empty()) throw InputError("navigate-suite: no scenarios (empty --worlds-dir and --random 0)");
-    const SuiteResult r = runSuite(scenarios, robot, planners);
+    const SuiteResult r = runSuite(scenarios, robot, planners, {}, progressPrinter("navigate-suite"));
 
     nlohmann::json j;
     j["summary"] = nlohmann::json::array();
@@ -266,7 +268,7 @@ void addNavigateSuiteCommand(CLI::App& app) {
     writeFileAtomically(outs.stage(o->out + "/suite.md"), md);
     writeFileAtomically(outs.stage(o->out + "/suite.json"), j.dump(2) + "\n");
     outs.commit();
-    std::cout << md;
+    printResult(md, j.dump(2));
   });
 }
 
