@@ -6,3 +6,10 @@ target_link_libraries(rangenav_bench PRIVATE rangenav::calibration rangenav::map
   ${OCTOMAP_LIBRARIES} benchmark::benchmark rangenav_warnings)
 target_include_directories(rangenav_bench SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 target_include_directories(rangenav_bench PRIVATE ${PROJECT_SOURCE_DIR})
+
+# rangenav_calibration_study: Monte Carlo study of the calibration's sigmas (minutes; not CTest).
+# Run: build/bench/rangenav_calibration_study --cli build/apps/rangenav (docs/calibration.md).
+add_executable(rangenav_calibration_study calibration_study.cpp)
+target_link_libraries(rangenav_calibration_study PRIVATE rangenav::calibration rangenav::io CLI11::CLI11 rangenav_warnings)
+target_include_directories(rangenav_calibration_study PRIVATE ${PROJECT_SOURCE_DIR})
+add_dependencies(rangenav_calibration_study rangenav)

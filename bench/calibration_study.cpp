@@ -1,0 +1,382 @@
+// rangenav_calibration_study: Monte Carlo study of the calibration's reported uncertainty.
+//
+// For each camera (the two built-in profiles and one camera unlike them) and each of N seeds it
+// simulates the calibration data set that `rangenav simulate-calibration` writes, runs the three
+// steps as the README chain does (calibrate range alternating with the FOV step, calibrate fov
+// from the range result, calibrate refine from the FOV result with the data set's refine.yaml), and
+// compares every estimated parameter with the truth. It prints, per step and parameter, the RMS
+// error, the mean reported sigma and their ratio (1 = honest sigmas; the goal is 0.7-1.4), and the
+// mean error (bias). Not a CTest test: it takes minutes. docs/calibration.md shows its output.
+//
+//   rangenav_calibration_study --cli build/apps/rangenav [--sets 24] [--first-seed 1]
+//                              [--cameras paper,segcomp,unlike] [--data DIR] [--jobs 2] [--output table.md]
+//
+// The data sets come from the `simulate-calibration` command (given by --cli), written to
+// DIR/<camera>/seed-<N> (a temporary folder, removed at the end, without --data; with --data they
+// are kept and reused by the next run) and read back with the library's manifest and image
+// readers, exactly as a user's files are. --jobs 2 calibrates two data sets at once.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "calibration/FovCalibration.hpp"
+#include "calibration/Manifest.hpp"
+#include "calibration/ModelConfig.hpp"
+#include "calibration/RangeCalibration.hpp"
+#include "calibration/Refinement.hpp"
+#include "core/Error.hpp"
+#include "core/Geometry.hpp"
+#include "io/RangeIO.hpp"
+
+using namespace rangenav;
+namespace fs = std::filesystem;
+
+namespace {
+
+/// A camera of the study: the truth the data come from and the model the calibration starts at.
+struct Camera {
+  std::string name;
+  ScannerParams truth;
+  ScannerParams start;
+  std::string start_arg;  ///< --start of simulate-calibration: a profile name, or "" to write start.yaml
+};
+
+/// The example data set's truth (configs/calibration/truth-example.yaml), from perceptron5000-paper.
+Camera paperCamera() {
+  Camera c;
+  c.name = "paper";
+  c.start = profile("perceptron5000-paper");
+  c.truth = c.start;
+  c.truth.h_fov = deg2rad(60.62);
+  c.truth.v_fov = deg2rad(37.91);
+  c.truth.h_offset = deg2rad(-3.62);
+  c.truth.v_offset = deg2rad(-1.21);
+  c.truth.standoff_units = 651.4;
+  c.truth.range_unit_m = 0.0020712;
+  c.start_arg = "perceptron5000-paper";
+  return c;
+}
+
+/// A camera near segcomp-perceptron (angle step "pixels", offsets not zero), started from it.
+Camera segcompCamera() {
+  Camera c;
+  c.name = "segcomp";
+  c.start = profile("segcomp-perceptron");
+  c.truth = c.start;
+  c.truth.h_fov = deg2rad(51.31);
+  c.truth.v_fov = deg2rad(37.02);
+  c.truth.h_offset = deg2rad(0.41);
+  c.truth.v_offset = deg2rad(-0.33);
+  c.truth.standoff_units = 824.6;
+  c.truth.range_unit_m = 0.0020301;
+  c.start_arg = "segcomp-perceptron";
+  return c;
+}
+
+/// A camera no profile describes: 200 x 240 pixels, nod angle 44 deg, h2 = 5.8 cm, offsets not
+/// zero, every FOV and range parameter different from both profiles. The calibration starts from
+/// the paper's FOV and range values with the camera's own image size and mirror geometry (known
+/// from its design; refine.yaml holds h1, h2, theta, l).
+Camera unlikeCamera() {
+  Camera c;
+  c.name = "unlike";
+  c.truth = profile("perceptron5000-paper");
+  c.truth.profile.clear();
+  c.truth.rows = 200;
+  c.truth.cols = 240;
+  c.truth.h_fov = deg2rad(55.40);
+  c.truth.v_fov = deg2rad(43.20);
+  c.truth.h_offset = deg2rad(2.15);
+  c.truth.v_offset = deg2rad(-1.62);
+  c.truth.standoff_units = 702.5;
+  c.truth.range_unit_m = 0.0021150;
+  c.truth.h2_m = 0.058;
+  c.truth.l_m = -0.058;
+  c.truth.nod_angle = deg2rad(44.0);
+  c.start = c.truth;
+  const ScannerParams paper = profile("perceptron5000-paper");
+  c.start.h_fov = paper.h_fov;
+  c.start.v_fov = paper.v_fov;
+  c.start.h_offset = paper.h_offset;
+  c.start.v_offset = paper.v_offset;
+  c.start.standoff_units = paper.standoff_units;
+  c.start.range_unit_m = paper.range_unit_m;
+  return c;
+}
+
+/// One estimate of one parameter in one data set.
+struct Sample {
+  double error = 0.0;  ///< estimate - truth [SI]
+  double sigma = 0.0;  ///< reported standard error [SI]
+};
+
+/// "step/parameter" -> samples, in first-seen order.
+struct Table {
+  std::vector<std::string> order;
+  std::map<std::string, std::vector<Sample>> samples;
+  void add(const std::string& step, const std::string& param, double error, double sigma) {
+    const std::string key = step + "/" + param;
+    if (!samples.count(key)) order.push_back(key);
+    samples[key].push_back({error, sigma});
+  }
+};
+
+int run(const std::string& command) {
+  const int rc = std::system(command.c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+std::string quote(const std::string& s) { return "'" + s + "'"; }
+
+/// Simulates one data set with `cli simulate-calibration` into dir/set unless it is there already
+/// (dir/set/done marks a complete one); returns the set's folder.
+std::string simulate(const std::string& cli, const Camera& cam, std::uint64_t seed, const std::string& dir) {
+  const std::string out = dir + "/set";
+  if (fs::exists(out + "/done")) return out;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  saveModelFile(cam.truth, dir + "/truth.yaml");
+  std::string start = cam.start_arg;
+  if (start.empty()) {
+    start = dir + "/start.yaml";
+    saveModelFile(cam.start, start);
+  }
+  const std::string cmd = quote(cli) + " simulate-calibration --truth " + quote(dir + "/truth.yaml") + " --start " +
+                          quote(start) + " --seed " + std::to_string(seed) + " -o " + quote(out) + " > /dev/null";
+  if (run(cmd) != 0) throw IoError("simulate-calibration failed: " + cmd);
+  std::ofstream(out + "/done") << "complete\n";
+  return out;
+}
+
+/// The plane images of a manifest, grouped by measured distance as `calibrate range` does.
+std::vector<RangeImageSet> rangeSets(const CalibrationManifest& m, std::vector<std::string>& names) {
+  std::vector<RangeImageSet> sets;
+  std::map<double, std::size_t> set_of;
+  for (const ManifestImage& im : m.images) {
+    auto it = set_of.find(im.z_m);
+    if (it == set_of.end()) {
+      it = set_of.emplace(im.z_m, sets.size()).first;
+      sets.push_back({});
+      sets.back().distance_m = im.z_m;
+    }
+    sets[it->second].images.push_back(readRangeImage(im.file));
+    sets[it->second].names.push_back(im.file);
+  }
+  names.clear();
+  for (const RangeImageSet& s : sets)
+    for (const std::string& n : s.names) names.push_back(n);
+  return sets;
+}
+
+/// Runs the README chain on one data set and adds every estimate to the table.
+void calibrateDataSet(const std::string& set, const Camera& cam, Table& table) {
+  // calibrate range (alternating with the FOV step: range.yaml names the targets).
+  const CalibrationManifest rm = loadCalibrationManifest(set + "/range.yaml");
+  std::vector<std::string> names;
+  const std::vector<RangeImageSet> sets = rangeSets(rm, names);
+  const TargetsCsv targets = loadTargetsCsv(rm.targets);
+  AlternatingOptions ao;
+  ao.range.window = rm.window_px;
+  ao.range.fit.distance_sigma_m = rm.plane_distance_sigma_m;
+  const AlternatingResult a = calibrateAlternating(sets, targets.targets, cam.start, ao);
+  const ScannerParams& t = cam.truth;
+  table.add("range", "H", a.params.h_fov - t.h_fov, a.fov.h_fov_sigma);
+  table.add("range", "V", a.params.v_fov - t.v_fov, a.fov.v_fov_sigma);
+  table.add("range", "H0", a.params.h_offset - t.h_offset, a.fov.h_offset_sigma);
+  table.add("range", "V0", a.params.v_offset - t.v_offset, a.fov.v_offset_sigma);
+  table.add("range", "r0", a.params.standoff_units - t.standoff_units, a.range.fit.standoff_sigma_units);
+  table.add("range", "delta", a.params.range_unit_m - t.range_unit_m, a.range.fit.range_unit_sigma_m);
+
+  // calibrate fov --model range-model.yaml --targets targets.csv
+  const FovResult f = calibrateFov(targets.targets, a.params);
+  table.add("fov", "H", f.h_fov - t.h_fov, f.h_fov_sigma);
+  table.add("fov", "V", f.v_fov - t.v_fov, f.v_fov_sigma);
+  table.add("fov", "H0", f.h_offset - t.h_offset, f.h_offset_sigma);
+  table.add("fov", "V0", f.v_offset - t.v_offset, f.v_offset_sigma);
+
+  // calibrate refine --manifest refine.yaml (model: fov-model.yaml, range_report: range.json).
+  const CalibrationManifest fm = loadCalibrationManifest(set + "/refine.yaml");
+  // The measured distances the range step trusted, by the rule `calibrate refine` applies to
+  // range.json: an inlier distance, and an image whose centre median is within 2 units of that
+  // distance's most consistent median.
+  std::map<double, std::pair<bool, double>> row_of;
+  for (const RangeTableRow& r : a.range.fit.table) row_of[r.distance_m] = {r.inlier, r.range_units};
+  std::map<std::string, double> median_of;
+  for (std::size_t i = 0; i < names.size() && i < a.range.samples.size(); ++i)
+    median_of[fs::path(names[i]).filename().string()] = a.range.samples[i].range_units;
+  std::vector<PlaneObservation> planes;
+  for (const ManifestImage& im : fm.images) {
+    PlaneObservation po;
+    po.name = im.file;
+    po.image = readRangeImage(im.file);
+    po.distance_m = im.z_m;
+    const auto row = row_of.find(im.z_m);
+    const auto med = median_of.find(fs::path(im.file).filename().string());
+    const bool trusted = row != row_of.end() && row->second.first && med != median_of.end() &&
+                         std::fabs(med->second - row->second.second) <= 2.0;
+    if (!trusted) po.distance_m = std::numeric_limits<double>::quiet_NaN();
+    planes.push_back(std::move(po));
+  }
+  RefineOptions ro;
+  ro.pixel_sigma_px = fm.pixel_sigma_px;
+  ro.survey_sigma_m = fm.survey_sigma_m;
+  ro.range_sigma_m = fm.range_sigma_m;
+  ro.plane_distance_sigma_m = fm.plane_distance_sigma_m;
+  ro.samples_per_plane = fm.samples_per_plane;
+  ro.candidates.clear();
+  for (RefineParam p : allRefineParams())
+    if (std::find(fm.hold.begin(), fm.hold.end(), p) == fm.hold.end()) ro.candidates.push_back(p);
+  const RefineResult r = refineCalibration(targets.targets, planes, f.params, ro);
+  if (!r.converged) throw DegenerateError("refinement did not converge: " + r.status);
+  for (const RefinedParameter& p : r.parameters)
+    if (p.estimated) table.add("refine", p.name == "delta" ? "delta" : p.name, p.value - getParam(t, p.which), p.sigma);
+}
+
+/// Display scale and unit of a parameter.
+std::pair<double, std::string> display(const std::string& param) {
+  if (param == "r0") return {1.0, "unit"};
+  if (param == "delta") return {1e9, "nm"};
+  if (param == "h1" || param == "h2" || param == "l") return {1e3, "mm"};
+  return {180.0 / kPi, "deg"};
+}
+
+std::string fmt(const char* f, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, v);
+  return buf;
+}
+
+/// The markdown table of one camera: rows = step/parameter.
+std::string cameraTable(const Camera& cam, const Table& table, int sets) {
+  std::ostringstream o;
+  o << "\n### " << cam.name << " (" << cam.truth.rows << " x " << cam.truth.cols << ", " << sets << " data sets)\n\n"
+    << "| step | parameter | unit | RMS error | mean sigma | RMS error / mean sigma | mean error | estimated in |\n"
+    << "|---|---|---|---|---|---|---|---|\n";
+  for (const std::string& key : table.order) {
+    const std::vector<Sample>& s = table.samples.at(key);
+    const std::string step = key.substr(0, key.find('/')), param = key.substr(key.find('/') + 1);
+    const auto [scale, unit] = display(param);
+    double se = 0, ss = 0, me = 0;
+    for (const Sample& x : s) {
+      se += x.error * x.error;
+      ss += x.sigma;
+      me += x.error;
+    }
+    const double n = static_cast<double>(s.size());
+    const double rms = std::sqrt(se / n), mean_sigma = ss / n, bias = me / n;
+    o << "| " << step << " | " << param << " | " << unit << " | " << fmt("%.4g", rms * scale) << " | "
+      << fmt("%.4g", mean_sigma * scale) << " | " << fmt("%.2f", rms / mean_sigma) << " | " << fmt("%+.3g", bias * scale)
+      << " | " << s.size() << " of " << sets << " |\n";
+  }
+  return o.str();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Monte Carlo study of the calibration's reported sigmas (RMS error / mean sigma per step and parameter)"};
+  std::string cli, output, data, cameras = "paper,segcomp,unlike";
+  int sets = 24, jobs = 1;
+  std::uint64_t first_seed = 1;
+  app.add_option("--cli", cli, "The rangenav executable (its simulate-calibration makes the data sets)")->required();
+  app.add_option("--sets", sets, "Seeded data sets per camera")->capture_default_str();
+  app.add_option("--first-seed", first_seed, "Seeds first-seed .. first-seed + sets - 1")->capture_default_str();
+  app.add_option("--cameras", cameras, "Comma-separated: paper, segcomp, unlike")->capture_default_str();
+  app.add_option("--data", data, "Keep the data sets in DIR/<camera>/seed-<N> and reuse those already there");
+  app.add_option("--jobs", jobs, "Data sets calibrated at once (1 or 2)")->capture_default_str();
+  app.add_option("-o,--output", output, "Also write the tables (markdown) to this file");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (sets < 2) throw InputError("--sets: expected at least 2");
+    if (jobs < 1 || jobs > 2) throw InputError("--jobs: expected 1 or 2");
+    const bool keep = !data.empty();
+    if (!keep) {
+      char tmpl[] = "/tmp/rangenav-study-XXXXXX";
+      if (!::mkdtemp(tmpl)) throw IoError("cannot create a temporary folder in /tmp");
+      data = tmpl;
+    }
+    std::vector<Camera> cams;
+    std::stringstream list(cameras);
+    for (std::string name; std::getline(list, name, ',');) {
+      if (name == "paper") cams.push_back(paperCamera());
+      else if (name == "segcomp") cams.push_back(segcompCamera());
+      else if (name == "unlike") cams.push_back(unlikeCamera());
+      else throw InputError("--cameras: unknown camera '" + name + "' (expected paper, segcomp, unlike)");
+    }
+    std::ostringstream out;
+    out << "`rangenav_calibration_study --sets " << sets << " --first-seed " << first_seed << " --cameras " << cameras
+        << "`\n";
+    for (const Camera& cam : cams) {
+      const auto t0 = std::chrono::steady_clock::now();
+      // Simulate (one at a time: the simulator uses two threads), then calibrate `jobs` at once.
+      std::vector<std::string> folders;
+      for (int k = 0; k < sets; ++k) {
+        const std::uint64_t seed = first_seed + static_cast<std::uint64_t>(k);
+        folders.push_back(simulate(cli, cam, seed, data + "/" + cam.name + "/seed-" + std::to_string(seed)));
+        std::fprintf(stderr, "\r%s: %d of %d data sets simulated", cam.name.c_str(), k + 1, sets);
+      }
+      std::vector<Table> tables(static_cast<std::size_t>(sets));
+      std::vector<std::string> errors(static_cast<std::size_t>(sets));
+      std::mutex mutex;
+      int next = 0, done = 0;
+      auto worker = [&] {
+        for (;;) {
+          int k;
+          {
+            const std::lock_guard<std::mutex> lock(mutex);
+            if (next >= sets) return;
+            k = next++;
+          }
+          const std::size_t ks = static_cast<std::size_t>(k);
+          try {
+            calibrateDataSet(folders[ks], cam, tables[ks]);
+          } catch (const std::exception& e) {
+            errors[ks] = cam.name + " seed " + std::to_string(first_seed + ks) + ": " + e.what();
+          }
+          const std::lock_guard<std::mutex> lock(mutex);
+          std::fprintf(stderr, "\r%s: %d of %d data sets calibrated  ", cam.name.c_str(), ++done, sets);
+        }
+      };
+      std::vector<std::thread> pool;
+      for (int j = 0; j < jobs; ++j) pool.emplace_back(worker);
+      for (std::thread& th : pool) th.join();
+      for (const std::string& e : errors)
+        if (!e.empty()) throw std::runtime_error(e);
+      Table table;  // in seed order, whatever order the workers finished in
+      for (const Table& t : tables)
+        for (const std::string& key : t.order)
+          for (const Sample& x : t.samples.at(key)) {
+            if (!table.samples.count(key)) table.order.push_back(key);
+            table.samples[key].push_back(x);
+          }
+      const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      std::fprintf(stderr, " (%.0f s)\n", secs);
+      out << cameraTable(cam, table, sets);
+    }
+    if (!keep) fs::remove_all(data);
+    std::cout << out.str();
+    if (!output.empty()) {
+      std::ofstream f(output);
+      f << out.str();
+      if (!f) throw IoError(output + ": cannot write");
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "rangenav_calibration_study: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}
