@@ -320,6 +320,7 @@ int main(int argc, char** argv) {
     std::ostringstream out;
     out << "`rangenav_calibration_study --sets " << sets << " --first-seed " << first_seed << " --cameras " << cameras
         << "`\n";
+    std::cout << out.str();
     for (const Camera& cam : cams) {
       const auto t0 = std::chrono::steady_clock::now();
       // Simulate (one at a time: the simulator uses two threads), then calibrate `jobs` at once.
@@ -365,10 +366,11 @@ int main(int argc, char** argv) {
           }
       const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       std::fprintf(stderr, " (%.0f s)\n", secs);
-      out << cameraTable(cam, table, sets);
+      const std::string text = cameraTable(cam, table, sets);
+      std::cout << text << std::flush;  // each camera as soon as it is done
+      out << text;
     }
     if (!keep) fs::remove_all(data);
-    std::cout << out.str();
     if (!output.empty()) {
       std::ofstream f(output);
       f << out.str();

@@ -98,13 +98,31 @@ struct PlanePixel {
   double row, col, range_units;
 };
 
+/// One measured plane position: the images taken there share one measured distance, so they
+/// share its error too; they give one observation, the mean of their planes' c0.
+struct PlanePosition {
+  double distance_m = 0.0;          // measured z distance [m]
+  std::vector<std::size_t> planes;  // indices of the plane images taken there
+};
+
+/// Variance of the rounding of a whole-unit range: 1/12 unit^2.
+constexpr double kRoundingVarianceUnits2 = 1.0 / 12.0;
+
+/// True when every value is a whole number (raw ranges as the camera delivers them).
+bool allIntegers(const std::vector<double>& v) {
+  for (const double x : v)
+    if (x != std::floor(x)) return false;
+  return !v.empty();
+}
+
 /// The least-squares problem: x = [free globals..., (c0, c1, c2) per plane].
 struct Problem {
   ScannerParams base;
   std::vector<RefineParam> free;
   const std::vector<FovTarget>* targets = nullptr;
   std::vector<std::vector<PlanePixel>> pixels;  // per plane
-  std::vector<double> plane_distance;           // per plane, NaN if unmeasured
+  std::vector<double> plane_sigma_m;            // per plane: sigma of a pixel's range residual [m]
+  std::vector<PlanePosition> positions;         // measured plane positions (images sharing a z_m)
   RefineOptions opt;
   std::vector<Eigen::Vector3d> target_sigma;    // per target: col [px], row [px], range [m]
   // Range noise lives in raw range units. A residual in metres carries that noise times delta, so
@@ -120,7 +138,8 @@ struct Problem {
     n_target_res = 0;
     for (const FovTarget& t : *targets) n_target_res += std::isfinite(t.range_units) ? 3 : 2;
     m = n_target_res;
-    for (std::size_t k = 0; k < pixels.size(); ++k) m += pixels[k].size() + (std::isfinite(plane_distance[k]) ? 1 : 0);
+    for (const std::vector<PlanePixel>& px : pixels) m += px.size();
+    m += positions.size();
   }
 
   ScannerParams paramsOf(const Eigen::VectorXd& x) const {
@@ -149,19 +168,29 @@ struct Problem {
     N = std::sqrt(1.0 + c1 * c1 + c2 * c2);
   }
 
-  /// Plane k's residuals (points, then the distance residual) starting at f(row0); points in pts.
+  /// Plane k's point residuals starting at f(row0); points in pts.
   void planeResiduals(const ScannerModel& model, const Eigen::VectorXd& x, std::size_t k, Eigen::VectorXd& f,
                       Eigen::Index row0, std::vector<Eigen::Vector3d>* pts) const {
     double c0, c1, c2, N;
     planeOf(x, static_cast<Eigen::Index>(nGlobal() + 3 * k), c0, c1, c2, N);
-    const double w = delta_ref / model.params().range_unit_m / opt.range_sigma_m;
+    const double w = delta_ref / model.params().range_unit_m / plane_sigma_m[k];
     Eigen::Index i = row0;
     for (const PlanePixel& px : pixels[k]) {
       const Eigen::Vector3d p = model.toPoint(px.row, px.col, px.range_units);
       if (pts) pts->push_back(p);
       f(i++) = (p.z() - c0 - c1 * p.x() - c2 * p.y()) / N * w;
     }
-    if (std::isfinite(plane_distance[k])) f(i++) = (c0 - plane_distance[k]) / opt.plane_distance_sigma_m;
+  }
+
+  /// Distance residual of each measured position: (mean c0 of its images - distance_m) / sigma.
+  void distanceResiduals(const Eigen::VectorXd& x, Eigen::VectorXd& f, Eigen::Index row0) const {
+    Eigen::Index i = row0;
+    for (const PlanePosition& pos : positions) {
+      double mean_c0 = 0.0;
+      for (std::size_t k : pos.planes) mean_c0 += x(static_cast<Eigen::Index>(nGlobal() + 3 * k));
+      mean_c0 /= static_cast<double>(pos.planes.size());
+      f(i++) = (mean_c0 - pos.distance_m) / opt.plane_distance_sigma_m;
+    }
   }
 
   void evaluate(const Eigen::VectorXd& x, Eigen::VectorXd& f, std::vector<std::vector<Eigen::Vector3d>>* pts) const {
@@ -172,8 +201,9 @@ struct Problem {
     if (pts) pts->assign(pixels.size(), {});
     for (std::size_t k = 0; k < pixels.size(); ++k) {
       planeResiduals(model, x, k, f, row, pts ? &(*pts)[k] : nullptr);
-      row += static_cast<Eigen::Index>(pixels[k].size() + (std::isfinite(plane_distance[k]) ? 1 : 0));
+      row += static_cast<Eigen::Index>(pixels[k].size());
     }
+    distanceResiduals(x, f, row);
   }
 
   /// Weighted Jacobian: central differences for the globals, analytic for the plane poses.
@@ -194,8 +224,9 @@ struct Problem {
     std::vector<std::vector<Eigen::Vector3d>> pts;
     evaluate(x, f, &pts);
     Eigen::Index row = static_cast<Eigen::Index>(n_target_res);
-    const double w = delta_ref / paramsOf(x).range_unit_m / opt.range_sigma_m;
+    const double delta_scale = delta_ref / paramsOf(x).range_unit_m;
     for (std::size_t k = 0; k < pixels.size(); ++k) {
+      const double w = delta_scale / plane_sigma_m[k];
       const Eigen::Index o = static_cast<Eigen::Index>(nGlobal() + 3 * k);
       double c0, c1, c2, N;
       planeOf(x, o, c0, c1, c2, N);
@@ -206,7 +237,12 @@ struct Problem {
         J(row, o + 2) = (-p.y() / N - r * c2 / (N * N)) * w;
         ++row;
       }
-      if (std::isfinite(plane_distance[k])) J(row++, o) = 1.0 / opt.plane_distance_sigma_m;
+    }
+    for (const PlanePosition& pos : positions) {
+      for (std::size_t k : pos.planes)
+        J(row, static_cast<Eigen::Index>(nGlobal() + 3 * k)) =
+            1.0 / (static_cast<double>(pos.planes.size()) * opt.plane_distance_sigma_m);
+      ++row;
     }
   }
 };
@@ -335,6 +371,9 @@ RefineResult refineCalibration(const std::vector<FovTarget>& targets, const std:
     if (!(t.position_m.z() > 0)) throw InputError(who + ": " + name + " is behind the scanner (expected z > 0)");
   }
   const ScannerModel start_model(start);
+  // A whole-unit range also carries its rounding error (variance 1/12 unit^2), here in metres at
+  // the starting delta, as the range residuals are.
+  const double rounding_m2 = kRoundingVarianceUnits2 * start.range_unit_m * start.range_unit_m;
 
   // Problem with every candidate free (for the rule) and the sampled plane pixels.
   Problem pb;
@@ -349,9 +388,12 @@ RefineResult refineCalibration(const std::vector<FovTarget>& targets, const std:
     const double row_rad = start.v_fov / (start.angle_step == AngleStep::Intervals ? start.rows - 1 : start.rows);
     for (const FovTarget& t : targets) {
       const double across = options.survey_sigma_m / t.position_m.norm();  // [rad]
+      const bool whole = std::isfinite(t.range_units) && t.range_units == std::floor(t.range_units);
       pb.target_sigma.emplace_back(std::hypot(options.pixel_sigma_px, across / col_rad),
                                    std::hypot(options.pixel_sigma_px, across / row_rad),
-                                   std::hypot(options.range_sigma_m, options.survey_sigma_m));
+                                   std::sqrt(options.range_sigma_m * options.range_sigma_m +
+                                             options.survey_sigma_m * options.survey_sigma_m +
+                                             (whole ? rounding_m2 : 0.0)));
     }
   }
   Eigen::VectorXd planes0(static_cast<Eigen::Index>(3 * planes.size()));
@@ -370,12 +412,14 @@ RefineResult refineCalibration(const std::vector<FovTarget>& targets, const std:
     const std::size_t take = std::min(valid.size(), static_cast<std::size_t>(options.samples_per_plane));
     std::vector<PlanePixel> px;
     std::vector<Eigen::Vector3d> pts;
+    std::vector<double> ranges;
     for (std::size_t s = 0; s < take; ++s) {
       const std::size_t i = valid[(2 * s + 1) * valid.size() / (2 * take)];
       const int r = static_cast<int>(i / static_cast<std::size_t>(po.image.cols));
       const int c = static_cast<int>(i % static_cast<std::size_t>(po.image.cols));
       px.push_back({static_cast<double>(r), static_cast<double>(c), po.image.range[i]});
       pts.push_back(start_model.toPoint(r, c, po.image.range[i]));
+      ranges.push_back(po.image.range[i]);
     }
     const Plane pl = fitPlaneLeastSquares(pts);
     if (!(std::fabs(pl.normal.z()) > 0.2))
@@ -386,8 +430,16 @@ RefineResult refineCalibration(const std::vector<FovTarget>& targets, const std:
     planes0(o + 1) = -pl.normal.x() / pl.normal.z();
     planes0(o + 2) = -pl.normal.y() / pl.normal.z();
     pb.pixels.push_back(std::move(px));
-    pb.plane_distance.push_back(po.distance_m);
+    // Raw ranges in whole units add their rounding error to the range noise.
+    pb.plane_sigma_m.push_back(std::sqrt(options.range_sigma_m * options.range_sigma_m +
+                                         (allIntegers(ranges) ? rounding_m2 : 0.0)));
     if (std::isinf(po.distance_m)) throw InputError(where + ": distance_m is infinite");
+    if (std::isfinite(po.distance_m)) {  // images with equal distances: one position
+      auto pos = std::find_if(pb.positions.begin(), pb.positions.end(),
+                              [&](const PlanePosition& q) { return q.distance_m == po.distance_m; });
+      if (pos == pb.positions.end()) pos = pb.positions.insert(pb.positions.end(), PlanePosition{po.distance_m, {}});
+      pos->planes.push_back(k);
+    }
   }
   pb.layout();
   if (pb.m <= pb.nUnknowns())
@@ -457,8 +509,36 @@ RefineResult refineCalibration(const std::vector<FovTarget>& targets, const std:
   Eigen::VectorXd D;
   const Eigen::MatrixXd S = scaledNormal(N, cols, D);
   const Eigen::MatrixXd Si = S.ldlt().solve(Eigen::MatrixXd::Identity(S.rows(), S.cols()));
-  const Eigen::MatrixXd cov = s2 * D.asDiagonal() * Si * D.asDiagonal();
+  const Eigen::MatrixXd C = D.asDiagonal() * Si * D.asDiagonal();  // (J^T J)^-1
+  const Eigen::MatrixXd cov = s2 * C;
   const Eigen::Index ng = static_cast<Eigen::Index>(free.size());
+
+  // Per observation group: chi^2 and redundancy r_g = m_g - trace((J^T J)^-1 J_g^T J_g), so that
+  // chi^2 / r_g estimates that group's variance factor (about 1 when its sigmas are right).
+  {
+    std::vector<std::vector<Eigen::Index>> rows(4);  // target pixels, target ranges, plane points, distances
+    Eigen::Index i = 0;
+    for (const FovTarget& t : targets) {
+      rows[0].push_back(i++);
+      rows[0].push_back(i++);
+      if (std::isfinite(t.range_units)) rows[1].push_back(i++);
+    }
+    for (const std::vector<PlanePixel>& px : solved.pixels)
+      for (std::size_t q = 0; q < px.size(); ++q) rows[2].push_back(i++);
+    for (std::size_t q = 0; q < solved.positions.size(); ++q) rows[3].push_back(i++);
+    const char* names[] = {"target pixels", "target ranges", "plane points", "plane distances"};
+    for (std::size_t g = 0; g < rows.size(); ++g) {
+      if (rows[g].empty()) continue;
+      RefineGroup grp;
+      grp.name = names[g];
+      grp.residuals = rows[g].size();
+      const Eigen::MatrixXd Jg = J(rows[g], Eigen::all);
+      for (const Eigen::Index r : rows[g]) grp.chi2 += f(r) * f(r);
+      grp.redundancy = static_cast<double>(rows[g].size()) - (C * (Jg.transpose() * Jg)).trace();
+      grp.variance_factor = grp.redundancy > 0 ? grp.chi2 / grp.redundancy : 0.0;
+      res.groups.push_back(grp);
+    }
+  }
   res.correlation.resize(ng, ng);
   for (Eigen::Index a = 0; a < ng; ++a)
     for (Eigen::Index b = 0; b < ng; ++b) res.correlation(a, b) = cov(a, b) / std::sqrt(cov(a, a) * cov(b, b));
@@ -499,8 +579,7 @@ RefineResult refineCalibration(const std::vector<FovTarget>& targets, const std:
   }
   for (std::size_t k = 0; k < planes.size(); ++k) {
     double sk = 0;
-    for (std::size_t q = 0; q < solved.pixels[k].size(); ++q, ++i) sk += std::pow(f(i) * options.range_sigma_m * to_m, 2);
-    if (std::isfinite(solved.plane_distance[k])) ++i;
+    for (std::size_t q = 0; q < solved.pixels[k].size(); ++q, ++i) sk += std::pow(f(i) * solved.plane_sigma_m[k] * to_m, 2);
     sl += sk;
     nl += solved.pixels[k].size();
     RefinedPlane rpl;

@@ -6,12 +6,17 @@
 ///   - calibration targets: predicted pixel (ScannerModel::fromPoint of the surveyed position)
 ///     minus observed pixel, divided by hypot(pixel_sigma_px, survey sigma across the ray in
 ///     pixels); and, when the target's range is given, (predicted - observed range units) * delta
-///     divided by hypot(range_sigma_m, survey_sigma_m);
+///     divided by sqrt(range_sigma_m^2 + survey_sigma_m^2 [+ delta^2 / 12 for a whole-unit range]);
 ///   - plane images: for a sample of valid pixels, the signed distance of toPoint(row, col, r) to
-///     that image's plane divided by range_sigma_m. Each plane's pose is a nuisance parameter,
-///     z = c0 + c1 x + c2 y (so planes must face the scanner); when the plane's distance on the
-///     z axis was measured (as in §2.3.1) the residual (c0 - distance_m) / plane_distance_sigma_m
-///     is added.
+///     that image's plane divided by sqrt(range_sigma_m^2 + delta^2 / 12): raw ranges in whole
+///     units carry their rounding error (variance 1/12 unit^2) on top of the range noise (images
+///     whose ranges are not all whole numbers get range_sigma_m alone). Each plane's pose is a
+///     nuisance parameter, z = c0 + c1 x + c2 y (so planes must face the scanner);
+///   - measured plane distances (as in §2.3.1): the images with equal distance_m are one plane
+///     position, measured once, so they share that measurement's error. Each position gives ONE
+///     residual, (mean c0 of its images - distance_m) / plane_distance_sigma_m. (One residual per
+///     image would count the same tape reading once per image and make r0 and delta look twice
+///     as certain as they are with 4 images per position.)
 /// Range noise is noise in raw range units, so the range residuals (target ranges and plane points)
 /// are expressed in metres at the STARTING delta (scaled by delta_start / delta): in plain metres
 /// their noise would scale with delta and least squares would bias delta low.
@@ -31,7 +36,8 @@
 /// The rule is applied at the start values, the problem is solved, the rule is applied again at
 /// the solution, and if it holds a different set the problem is re-solved from the start values
 /// without them. Sigmas: covariance s^2 (J^T J)^-1 with s^2 = sum(r^2) / (m - n), over the estimated
-/// parameters and the nuisance planes.
+/// parameters and the nuisance planes. Per observation group the result also gives chi^2 and its
+/// redundancy (RefineGroup), whose ratio is about 1 when that group's sigmas are right.
 #include <Eigen/Core>
 #include <limits>
 #include <string>
@@ -94,6 +100,15 @@ struct RefinedPlane {
   double rms_m = 0.0;      ///< RMS point-to-plane residual [m]
 };
 
+/// One group of observations and how well its residuals agree with its sigmas.
+struct RefineGroup {
+  std::string name;           ///< "target pixels", "target ranges", "plane points", "plane distances"
+  std::size_t residuals = 0;  ///< m_g
+  double chi2 = 0.0;          ///< sum of the group's squared weighted residuals [-]
+  double redundancy = 0.0;    ///< m_g - trace((J^T J)^-1 J_g^T J_g): its share of the m - n degrees of freedom [-]
+  double variance_factor = 0.0;  ///< chi2 / redundancy: about 1 when the group's sigmas are right [-]
+};
+
 struct RefineResult {
   ScannerParams params;                       ///< refined parameters
   std::vector<RefinedParameter> parameters;   ///< every candidate, in RefineParam order
@@ -101,6 +116,7 @@ struct RefineResult {
   Eigen::MatrixXd correlation;                ///< correlation of the estimated parameters
   std::vector<RefinedPlane> planes;
   double sigma0 = 0.0;            ///< a-posteriori unit-weight standard deviation s [-]
+  std::vector<RefineGroup> groups;  ///< per observation group (those with residuals), in the order above
   double rms_pixel_px = 0.0;      ///< RMS target pixel residual [px]
   double rms_target_range_m = 0.0;  ///< RMS target range residual [m] (0 without ranges)
   double rms_plane_m = 0.0;       ///< RMS point-to-plane residual [m] (0 without planes)

@@ -1,9 +1,12 @@
 // Monte Carlo check of the calibration's error model: over seeded trials of the realistic data
 // set (14 distances x 4 images, 36 targets at 3-7 m, 2 mm range / 1 mm survey / 0.1 px noise),
 // the estimates must be unbiased and their spread must match the sigmas the covariances predict.
-// CTest runs 8 trials with bounds a correct error model fails with probability ~0.1 % per
-// parameter; RANGENAV_MC_TRIALS=100 runs 100 trials, prints the table and applies the 0.7-1.4
-// ratio bound.
+// A smoke test with a fixed seed set whose outcome is known: CTest runs 40 trials (seeds
+// 5000-5039); every parameter is estimated in every trial, and every ratio observed SD / RMS
+// predicted sigma lies in [0.72, 1.07] for those seeds. The bound [0.7, 1.4] therefore fails a
+// sigma wrong by a factor of two for any parameter (its ratio would be >= 1.44 or <= 0.54).
+// RANGENAV_MC_TRIALS=N runs N trials (seeds 5000 on) and prints the table. The full study over
+// simulated data sets of three cameras is bench/calibration_study.cpp (docs/calibration.md).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -22,18 +25,13 @@ using namespace rangenav::testfit;
 
 namespace {
 
+constexpr int kTrials = 40;
+
 int trialCount() {
   const char* env = std::getenv("RANGENAV_MC_TRIALS");
-  if (!env) return 8;
+  if (!env) return kTrials;
   const int n = std::atoi(env);
-  return n >= 3 ? n : 8;
-}
-
-/// Quantile of the chi-square distribution with k dof at standard-normal quantile z
-/// (Wilson-Hilferty approximation).
-double chi2Quantile(double k, double z) {
-  const double c = 2.0 / (9.0 * k);
-  return k * std::pow(1.0 - c + z * std::sqrt(c), 3.0);
+  return n >= 3 ? n : kTrials;
 }
 
 struct Stat {
@@ -80,15 +78,16 @@ TEST(MonteCarlo, EstimatesAreUnbiasedAndSigmasMatchTheSpread) {
     const std::vector<PlaneObservation> planes = refinementPlanes(truth, Noise{}, rng);
     const RefineResult r = refineCalibration(d.targets, planes, a.params);  // sigmas = the noise above
     ASSERT_TRUE(r.converged) << "trial " << t << ": " << r.status;
+    // The same parameters in every trial: the paper's six and the mirror geometry but l.
+    const std::vector<RefineParam> expected = {RefineParam::HFov,     RefineParam::VFov,    RefineParam::HOffset,
+                                               RefineParam::VOffset,  RefineParam::Standoff, RefineParam::RangeUnit,
+                                               RefineParam::H2,       RefineParam::H1,       RefineParam::NodAngle};
+    EXPECT_EQ(r.estimated, expected) << "trial " << t;
     for (const RefinedParameter& p : r.parameters)
       if (p.estimated) add("refined " + p.name, p.value - getParam(truth, p.which), p.sigma);
   }
 
-  const double z = 3.29;  // two-sided 99.9 %
-  const double k = trials - 1.0;
-  const double lo = std::sqrt(chi2Quantile(k, -z) / k), hi = std::sqrt(chi2Quantile(k, z) / k);
-  // With many trials the 99.9 % interval is narrower than the required 0.7-1.4: apply the latter.
-  const double ratio_lo = trials >= 50 ? 0.7 : lo, ratio_hi = trials >= 50 ? 1.4 : hi;
+  const double ratio_lo = 0.7, ratio_hi = 1.4;
   if (long_mode) {
     std::printf("Monte Carlo, %d trials; ratio = observed SD / RMS predicted sigma, allowed [%.2f, %.2f]\n", trials,
                 ratio_lo, ratio_hi);
@@ -98,7 +97,7 @@ TEST(MonteCarlo, EstimatesAreUnbiasedAndSigmasMatchTheSpread) {
   for (const std::string& key : order) {
     const Stat& s = stats.at(key);
     const double n = static_cast<double>(s.err.size());
-    if (n < trials) continue;  // estimated in only some trials: no statistic
+    EXPECT_EQ(s.err.size(), static_cast<std::size_t>(trials)) << key << ": not estimated in every trial";
     double mean = 0, ss = 0, sp = 0;
     for (double e : s.err) mean += e / n;
     for (double e : s.err) ss += (e - mean) * (e - mean);
@@ -114,5 +113,5 @@ TEST(MonteCarlo, EstimatesAreUnbiasedAndSigmasMatchTheSpread) {
     EXPECT_LT(ratio, ratio_hi) << key;
     EXPECT_LT(std::fabs(bias_se), 4.0) << key << ": bias " << mean;
   }
-  EXPECT_GE(order.size(), 12u);  // six closed-form + at least the six refined paper parameters
+  EXPECT_EQ(order.size(), 15u);  // six closed-form + nine refined parameters
 }

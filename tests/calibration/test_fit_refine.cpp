@@ -147,3 +147,52 @@ TEST(Refinement, BadInputsAreRefused) {
   bad.pixel_sigma_px = 0.0;
   EXPECT_THROW(refineCalibration(targets, {}, truth, bad), InputError);
 }
+
+TEST(Refinement, ImagesSharingAMeasuredDistanceGiveOneObservationAndGroupsAddUp) {
+  // Every plane imaged twice at one position: both images carry the same measured z_m, so they
+  // share its error and must give one distance observation, not two.
+  const ScannerParams truth = truthParams();
+  std::mt19937 rng(11);
+  const std::vector<FovTarget> targets = makeTargets(ScannerModel(truth), Noise{}, rng);
+  const std::vector<PlaneObservation> once = refinementPlanes(truth, Noise{}, rng);
+  const std::vector<PlaneObservation> again = refinementPlanes(truth, Noise{}, rng);
+  std::vector<PlaneObservation> twice = once;
+  for (std::size_t k = 0; k < again.size(); ++k) {
+    PlaneObservation second = again[k];
+    second.name += "-second";
+    second.distance_m = once[k].distance_m;  // the same tape reading
+    twice.push_back(second);
+  }
+  RefineOptions o;
+  o.candidates = {RefineParam::HFov, RefineParam::VFov, RefineParam::HOffset, RefineParam::VOffset,
+                  RefineParam::Standoff, RefineParam::RangeUnit};
+  const std::vector<const std::vector<PlaneObservation>*> cases = {&once, &twice};
+  for (const std::vector<PlaneObservation>* planes : cases) {
+    const RefineResult r = refineCalibration(targets, *planes, truth, o);
+    ASSERT_TRUE(r.converged) << r.status;
+    ASSERT_EQ(r.groups.size(), 4u);
+    EXPECT_EQ(r.groups[0].name, "target pixels");
+    EXPECT_EQ(r.groups[0].residuals, 2 * targets.size());
+    EXPECT_EQ(r.groups[1].name, "target ranges");
+    EXPECT_EQ(r.groups[1].residuals, targets.size());
+    EXPECT_EQ(r.groups[3].name, "plane distances");
+    EXPECT_EQ(r.groups[3].residuals, once.size()) << planes->size() << " images at " << once.size() << " positions";
+    // The redundancies split the degrees of freedom m - n exactly; chi^2 adds up to 2 * cost.
+    double red = 0, chi2 = 0;
+    std::size_t m = 0;
+    for (const RefineGroup& g : r.groups) {
+      red += g.redundancy;
+      chi2 += g.chi2;
+      m += g.residuals;
+      EXPECT_GT(g.redundancy, 0.0) << g.name;
+    }
+    EXPECT_EQ(m, r.residuals);
+    EXPECT_NEAR(red, static_cast<double>(r.residuals - r.unknowns), 1e-6 * static_cast<double>(r.residuals));
+    EXPECT_NEAR(chi2, 2.0 * r.cost_final, 1e-9 * chi2);
+    // The sigmas given are the noise made (rounding of the whole-unit ranges included), but range
+    // noise lies along the ray and a point-to-plane residual sees only its |cos| share: over this
+    // 61 x 38 deg field of view the plane points' variance factor is about 0.84, not 1.
+    EXPECT_GT(r.groups[2].variance_factor, 0.75) << r.groups[2].residuals << " plane points";
+    EXPECT_LT(r.groups[2].variance_factor, 0.95) << r.groups[2].residuals << " plane points";
+  }
+}
