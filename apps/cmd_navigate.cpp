@@ -7,14 +7,17 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <sstream>
 
 #include "apps/Commands.hpp"
+#include "apps/Console.hpp"
+#include "core/DataDir.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
 #include "core/Geometry.hpp"
 #include "mapping/MapIO.hpp"
-#include "planning/Navigation.hpp"
-#include "planning/NavigationSuite.hpp"
+#include "navigation/Navigation.hpp"
+#include "navigation/NavigationSuite.hpp"
 #include "viz/Render.hpp"
 
 namespace rangenav::cli {
@@ -159,25 +162,25 @@ void addNavigateCommand(CLI::App& app) {
         const Eigen::Vector2d p = world.truth.cellCentre(cell.x(), cell.y());
         path.push_back({p.x(), p.y()});
       }
-      std::vector<std::uint8_t> levels(r.cspace.classes.size());
-      for (std::size_t i = 0; i < levels.size(); ++i) levels[i] = static_cast<std::uint8_t>(r.cspace.classes[i]);
       viz::MapRenderOptions mo;
       mo.title = o->planner + " on " + world.name + ": final safe map";
-      viz::renderSafeMap(r.map, levels, path, mo, outs.stage(dir + "safe_map.png"));
+      viz::renderSafeMap(r.map, r.cspace.classes, path, mo, outs.stage(dir + "safe_map.png"));
       mo.title = o->planner + " on " + world.name + ": trajectory over the true map";
       viz::renderGrid(world.truth, path, mo, outs.stage(dir + "trajectory.png"));
     }
     outs.commit();
-    std::cout << o->planner << " on " << world.name << ": " << (r.reached ? "reached" : "not reached") << " ("
-              << r.stop_reason << "), collisions " << r.collisions << ", blind moves " << r.blind_moves << ", path "
-              << r.path_length_m << " m (optimal " << r.optimal_length_m << " m), images " << r.images
-              << ", temporary goals " << r.temporary_goals << ", " << r.compute_s << " s\n";
+    std::ostringstream text;
+    text << o->planner << " on " << world.name << ": " << (r.reached ? "reached" : "not reached") << " ("
+         << r.stop_reason << "), collisions " << r.collisions << ", blind moves " << r.blind_moves << ", path "
+         << fixed3(r.path_length_m) << " m (optimal " << fixed3(r.optimal_length_m) << " m), images " << r.images
+         << ", temporary goals " << r.temporary_goals << ", " << formatDuration(r.compute_s) << "\n";
+    printResult(text.str(), resultJson(r, o->planner, world).dump(2));
   });
 }
 
 void addNavigateSuiteCommand(CLI::App& app) {
   struct Opts {
-    std::string worlds_dir = "configs/worlds", robot, out;
+    std::string worlds_dir, robot, out;
     std::vector<std::string> planners{"sensor-aware", "optimistic", "conservative"};
     int random = 50;
     std::uint64_t seed = 1;
@@ -185,15 +188,18 @@ void addNavigateSuiteCommand(CLI::App& app) {
   };
   auto o = std::make_shared<Opts>();
   CLI::App* c = app.add_subcommand("navigate-suite", "Every planner on the named worlds and seeded random worlds; one table");
-  c->add_option("--worlds-dir", o->worlds_dir, "Folder of world YAML files with start_m and goal_m ('' for none)")
-      ->capture_default_str();
+  CLI::Option* worlds_opt = c->add_option(
+      "--worlds-dir", o->worlds_dir,
+      "Folder of world YAML files with start_m and goal_m ('' for none; default: the installed worlds, "
+      "share/rangenav/worlds, or configs/worlds beside the binary in a build tree)");
   c->add_option("--random", o->random, "Number of seeded random worlds")->capture_default_str();
   c->add_option("--seed", o->seed, "Seed of the first random world")->capture_default_str();
   c->add_option("--planners", o->planners, "Planners to run")->capture_default_str();
   c->add_option("--robot", o->robot, "Robot YAML (default: the built-in HERMIES-like robot)");
   c->add_option("--cell-m", o->cell_m, "Grid cell [m]")->capture_default_str();
   c->add_option("--out", o->out, "Output folder: suite.md, suite.json")->required();
-  c->callback([o]() {
+  c->callback([o, worlds_opt]() {
+    if (worlds_opt->count() == 0) o->worlds_dir = dataPath("worlds", "--worlds-dir");
     std::vector<PlannerKind> planners;
     for (const auto& p : o->planners) planners.push_back(plannerFromString(p, "--planners"));
     const RobotConfig robot = robotFrom(o->robot);
@@ -221,7 +227,7 @@ void addNavigateSuiteCommand(CLI::App& app) {
     const std::vector<Scenario> rnd = randomScenarios(o->random, o->seed, rc, wo);
     scenarios.insert(scenarios.end(), rnd.begin(), rnd.end());
     if (scenarios.empty()) throw InputError("navigate-suite: no scenarios (empty --worlds-dir and --random 0)");
-    const SuiteResult r = runSuite(scenarios, robot, planners);
+    const SuiteResult r = runSuite(scenarios, robot, planners, {}, progressPrinter("navigate-suite"));
 
     nlohmann::json j;
     j["summary"] = nlohmann::json::array();
@@ -262,7 +268,7 @@ void addNavigateSuiteCommand(CLI::App& app) {
     writeFileAtomically(outs.stage(o->out + "/suite.md"), md);
     writeFileAtomically(outs.stage(o->out + "/suite.json"), j.dump(2) + "\n");
     outs.commit();
-    std::cout << md;
+    printResult(md, j.dump(2));
   });
 }
 
