@@ -45,6 +45,10 @@ std::shared_ptr<BatchCliOptions> addBatchOptions(CLI::App& run);
 void runBatchCommand(const BatchCliOptions& batch, const std::string& pipeline, const std::vector<std::string>& sets,
                      const std::vector<std::string>& positional, const std::string& out, bool validate);
 
+/// "rangenav 0.3.0 (git 1a2b3c4d5e6f)": the project version and, when built from a checkout, the
+/// commit ("-dirty" when the tree had changes at configure time).
+std::string versionText();
+
 /// Parses "none" or a number for --invalid-value; "" keeps the default (0).
 std::optional<double> parseInvalidValue(const std::string& text);
 

@@ -10,6 +10,7 @@
 
 #include "apps/Commands.hpp"
 #include "core/Error.hpp"
+#include "core/Format.hpp"
 #include "pipeline/Batch.hpp"
 #include "pipeline/Pipeline.hpp"
 
@@ -45,7 +46,7 @@ public:
     std::ostringstream line;
     if (!tty_) {
       line << "rangenav: [" << p.done << "/" << p.total << "] " << toString(r.status) << " " << r.input;
-      if (r.status == InputStatus::Ok) line << " (" << std::fixed << std::setprecision(2) << r.seconds << " s)";
+      if (r.status == InputStatus::Ok) line << " (" << formatDuration(r.seconds) << ")";
       if (r.status == InputStatus::Skipped) line << " (outputs verified)";
       if (r.status == InputStatus::Failed) line << ": " << oneLine(r.error);
       line << "\n";
@@ -121,8 +122,9 @@ void runBatchCommand(const BatchCliOptions& b, const std::string& pipeline_file,
   const std::size_t processed = r.ok + r.failed;
   std::cout << "batch " << pipeline_file << ": " << r.records.size() << " inputs";
   if (o.shard.count > 1) std::cout << " (shard " << o.shard.index << "/" << o.shard.count << " of " << o.inputs.size() << ")";
-  std::cout << ": " << r.ok << " ok, " << r.failed << " failed, " << r.skipped << " skipped in " << std::fixed << std::setprecision(2)
-            << r.seconds << " s (" << (r.seconds > 0 ? static_cast<double>(processed) / r.seconds : 0.0) << " files/s, -j "
+  std::cout << ": " << r.ok << " ok, " << r.failed << " failed, " << r.skipped << " skipped in "
+            << formatDuration(r.seconds) << " (" << std::setprecision(3)
+            << (r.seconds > 0 ? static_cast<double>(processed) / r.seconds : 0.0) << " files/s, -j "
             << o.threads << "); manifest " << r.manifest << "\n";
   if (r.failed > 0) {
     std::cout.flush();
@@ -143,7 +145,7 @@ void addBatchCommand(CLI::App& app) {
                                    "exit status 0 if every input succeeded, 1 if any failed, 2 for bad usage (docs/batch.md)");
   c->add_option("pipeline", o->pipeline, "Pipeline YAML file")->required();
   c->add_option("files", o->inputs, "More input files (beside --inputs)");
-  c->add_option("--out", o->out, "Directory for outputs, per-input records and the manifest")->capture_default_str();
+  c->add_option("-o,--out,--output", o->out, "Directory for outputs, per-input records and the manifest")->capture_default_str();
   c->add_option("--set", o->sets, "Override a parameter: TAG.PARAM=VALUE (VALUE in YAML: 7, true, [0, 0, 1])");
   c->add_flag("--validate", o->validate, "Check the pipeline with the first input without running it");
   auto b = addBatchOptions(*c);
@@ -160,7 +162,7 @@ void addMergeManifestsCommand(CLI::App& app) {
                                    "Merge the batch manifests of several shards into one (other JSON files among FILES are ignored); "
                                    "exit 1 when the merged batch has failed inputs or missing shards");
   c->add_option("files", o->files, "Manifests (e.g. OUT/*.json)")->required();
-  c->add_option("-o,--out", o->out, "Merged manifest to write")->required();
+  c->add_option("-o,--out,--output", o->out, "Merged manifest to write")->required();
   c->callback([o]() {
     const MergeResult m = mergeManifests(o->files, o->out);
     std::cout << "merged " << m.manifests << " manifests (" << m.inputs << " inputs: " << m.ok << " ok, " << m.failed << " failed, "

@@ -88,7 +88,7 @@ void printParameters(const ScannerParams& p, const std::map<std::string, double>
 
 /// -o/--output (the model YAML) and --report (the step's JSON report), shared by every step.
 void addStepOutputOptions(CLI::App& c, std::string& out, std::string& report, const std::string& report_help) {
-  c.add_option("-o,--output", out, "Output model YAML")->required();
+  c.add_option("-o,--out,--output", out, "Output model YAML")->required();
   c.add_option("--report", report, "Also write the step report (JSON): " + report_help);
 }
 
@@ -420,7 +420,7 @@ void addSimulateCalibration(CLI::App& app) {
       "Write a complete synthetic calibration data set made with the simulator: plane images, target board, survey, "
       "validation scenes and the manifests of every step");
   c->add_option("--truth", o->truth, "The true camera: model YAML file or profile")->required();
-  c->add_option("-o,--output", o->out, "Output directory (created; must not hold a data set already)")->required();
+  c->add_option("-o,--out,--output", o->out, "Output directory (created; must not hold a data set already)")->required();
   c->add_option("--seed", o->seed, "Seed of every noise source")->capture_default_str();
   c->add_option("--start", o->start, "Starting model named by the manifests (default: the truth's profile)");
   c->add_option("--noise-m", o->noise_m, "Range noise sigma [m]")->capture_default_str();
@@ -692,7 +692,7 @@ void addReport(CLI::App& app) {
                 "mirror and orthogonal models, verdicts (report.html, report.json)");
   c->add_option("--model", o->model, "Calibrated model YAML file or profile")->required();
   c->add_option("--validation", o->validation, "Validation manifest V.yaml (images, planes, known angles)")->required();
-  c->add_option("-o,--output", o->out, "Output directory")->required();
+  c->add_option("-o,--out,--output", o->out, "Output directory")->required();
   c->callback([o]() {
     ReportInputs in;
     in.model_name = o->model;

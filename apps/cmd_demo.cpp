@@ -15,6 +15,7 @@
 #include "calibration/ModelConfig.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
+#include "core/Format.hpp"
 #include "filters/PlaneExtraction.hpp"
 #include "io/CloudIO.hpp"
 #include "io/RangeIO.hpp"
@@ -51,7 +52,7 @@ void addDemoCommand(CLI::App& app) {
   auto o = std::make_shared<Opts>();
   CLI::App* c = app.add_subcommand(
       "demo", "Simulate the built-in calibration room, convert it with the mirror model, fit its planes, and report");
-  c->add_option("--out", o->out, "Output directory")->capture_default_str();
+  c->add_option("-o,--out,--output", o->out, "Output directory")->capture_default_str();
   c->add_option("--model", o->model, "Model YAML file or built-in profile")->capture_default_str();
   c->add_option("--scene", o->scene, "Scene YAML file or built-in scene")->capture_default_str();
   c->add_option("--noise-m", o->noise_m, "Gaussian range noise sigma [m]")->capture_default_str();
@@ -169,8 +170,8 @@ void addDemoCommand(CLI::App& app) {
     writeTruthPcd(outs.stage(o->out + "/room.truth.pcd"), sim.truth_xyz, sim.truth_label);
     writeFileAtomically(outs.stage(o->out + "/summary.json"), j.dump(2) + "\n");
     outs.commit();
-    std::printf("\n  wrote %s/room.range, %s/room.pcd, %s/room.truth.pcd, %s/summary.json (%.2f s)\n", o->out.c_str(),
-                o->out.c_str(), o->out.c_str(), o->out.c_str(), seconds(t_start));
+    std::printf("\n  wrote %s/room.range, %s/room.pcd, %s/room.truth.pcd, %s/summary.json (%s)\n", o->out.c_str(),
+                o->out.c_str(), o->out.c_str(), o->out.c_str(), formatDuration(seconds(t_start)).c_str());
   });
 }
 

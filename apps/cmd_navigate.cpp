@@ -11,6 +11,7 @@
 #include "apps/Commands.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
+#include "core/Format.hpp"
 #include "core/Geometry.hpp"
 #include "mapping/MapIO.hpp"
 #include "planning/Navigation.hpp"
@@ -113,7 +114,7 @@ void addNavigateCommand(CLI::App& app) {
   c->add_option("--map-cell-m", o->map_cell_m, "Cell size of a MovingAI map [m]")->capture_default_str();
   c->add_option("--wall-height-m", o->wall_height_m, "Height of walls extruded from a map [m]")->capture_default_str();
   c->add_option("--seed", o->seed, "Camera noise seed")->capture_default_str();
-  c->add_option("--out", o->out, "Output folder: result.json, safe_map.ppm, safe_map.pgm, trajectory.ppm")->required();
+  c->add_option("-o,--out,--output", o->out, "Output folder: result.json, safe_map.ppm, safe_map.pgm, trajectory.ppm")->required();
   c->add_flag("--png", o->png, "Also render safe_map.png and trajectory.png (rangenav::viz, VTK offscreen; needs Xvfb)");
   c->callback([o]() {
     const PlannerKind planner = plannerFromString(o->planner, "--planner");
@@ -171,7 +172,7 @@ void addNavigateCommand(CLI::App& app) {
     std::cout << o->planner << " on " << world.name << ": " << (r.reached ? "reached" : "not reached") << " ("
               << r.stop_reason << "), collisions " << r.collisions << ", blind moves " << r.blind_moves << ", path "
               << r.path_length_m << " m (optimal " << r.optimal_length_m << " m), images " << r.images
-              << ", temporary goals " << r.temporary_goals << ", " << r.compute_s << " s\n";
+              << ", temporary goals " << r.temporary_goals << ", " << formatDuration(r.compute_s) << "\n";
   });
 }
 
@@ -192,7 +193,7 @@ void addNavigateSuiteCommand(CLI::App& app) {
   c->add_option("--planners", o->planners, "Planners to run")->capture_default_str();
   c->add_option("--robot", o->robot, "Robot YAML (default: the built-in HERMIES-like robot)");
   c->add_option("--cell-m", o->cell_m, "Grid cell [m]")->capture_default_str();
-  c->add_option("--out", o->out, "Output folder: suite.md, suite.json")->required();
+  c->add_option("-o,--out,--output", o->out, "Output folder: suite.md, suite.json")->required();
   c->callback([o]() {
     std::vector<PlannerKind> planners;
     for (const auto& p : o->planners) planners.push_back(plannerFromString(p, "--planners"));

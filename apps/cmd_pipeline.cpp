@@ -3,6 +3,7 @@
 
 #include "apps/Commands.hpp"
 #include "core/Error.hpp"
+#include "core/Format.hpp"
 #include "pipeline/Pipeline.hpp"
 #include "pipeline/Registry.hpp"
 
@@ -25,7 +26,7 @@ void addRunCommand(CLI::App& app) {
   CLI::App* c = app.add_subcommand("run", "Run a pipeline file (YAML list of stages; see docs/pipeline.md)");
   c->add_option("pipeline", o->pipeline, "Pipeline YAML file")->required();
   c->add_option("inputs", o->inputs, "Input files: each replaces the first reader's filename, one run per input");
-  c->add_option("--out", o->out, "Directory for writer outputs with relative names")->capture_default_str();
+  c->add_option("-o,--out,--output", o->out, "Directory for writer outputs with relative names")->capture_default_str();
   c->add_option("--set", o->sets, "Override a parameter: TAG.PARAM=VALUE (VALUE in YAML: 7, true, [0, 0, 1]); repeat for more")
       ->allow_extra_args(false);
   c->add_flag("--validate", o->validate, "Check the pipeline (stages, parameters, inputs, file names) without running it");
@@ -46,7 +47,7 @@ void addRunCommand(CLI::App& app) {
         continue;
       }
       const RunResult r = runPipeline(p, ro);
-      std::cout << "ran " << o->pipeline << " on " << r.input << ": " << r.stages.size() << " stages in " << r.seconds << " s";
+      std::cout << "ran " << o->pipeline << " on " << r.input << ": " << r.stages.size() << " stages in " << formatDuration(r.seconds);
       for (const auto& f : r.outputs) std::cout << (&f == &r.outputs.front() ? " -> " : ", ") << f;
       std::cout << "\n";
     }

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <iostream>
 
+#include "apps/CliFiles.hpp"
 #include "apps/Commands.hpp"
 #include "calibration/ConversionTable.hpp"
 #include "calibration/ModelConfig.hpp"
@@ -11,7 +12,6 @@
 #include "core/Geometry.hpp"
 #include "io/CloudIO.hpp"
 #include "io/RangeIO.hpp"
-#include "viz/CloudFile.hpp"
 #include "viz/Render.hpp"
 
 namespace rangenav::cli {
@@ -66,9 +66,11 @@ void addRenderCommand(CLI::App& app) {
   };
   auto o = std::make_shared<Opts>();
   CLI::App* c = app.add_subcommand("render", "Render a cloud, truth or range image file to a PNG (headless VTK)");
-  c->add_option("input", o->in, "Cloud PCD (x y z [intensity] [label] [rgb]), truth PCD, or range image (projected with --model)")
+  c->add_option("input", o->in,
+                "Cloud (PCD, PLY or XYZ: x y z [intensity] [label] [rgb]), truth PCD, or range image (projected with "
+                "--model); - reads standard input")
       ->required();
-  c->add_option("-o,--output", o->out, "Output PNG")->required();
+  c->add_option("-o,--out,--output", o->out, "Output PNG")->required();
   c->add_option("--color", o->color,
                 "height | intensity | label (the PCD's label field) | residual (to the least-squares plane of all points) | rgb")
       ->capture_default_str();
@@ -97,20 +99,27 @@ void addRenderCommand(CLI::App& app) {
     if (!o->as.empty()) params.model = modelKindFromString(o->as, "--as");
     ro.sensor_v_fov_rad = params.v_fov;
 
-    const RangeReadOptions read_options{parseInvalidValue(o->invalid)};
-    const auto info = nlohmann::json::parse(describeFile(o->in, read_options));
-    viz::CloudFile file;
-    if (info.at("kind") == "range image") {
-      const RangeImage img = readRangeImage(o->in, read_options);
-      if (img.rows != params.rows || img.cols != params.cols)
-        throw InputError(o->in + ": image is " + std::to_string(img.rows) + "x" + std::to_string(img.cols) +
-                         " (rows x cols) but the model expects " + std::to_string(params.rows) + "x" +
-                         std::to_string(params.cols));
-      file.cloud = ConversionTable(ScannerModel(params)).convert(img);
-      file.has_intensity = !img.intensity.empty();
-    } else {
-      file = viz::readCloudFile(o->in);
-    }
+    RangeReadOptions read_options{parseInvalidValue(o->invalid)};
+    read_options.intensity_beside_pgm = true;
+    const InputFile in(o->in);
+    CloudFileData file;
+    in.read([&](const std::string& path) {
+      if (probeFile(path).kind == FileProbe::Kind::RangeImage) {  // the header tells the kind
+        const RangeImage img = readRangeImage(path, read_options);
+        if (img.rows != params.rows || img.cols != params.cols)
+          throw InputError(path + ": image is " + std::to_string(img.rows) + "x" + std::to_string(img.cols) +
+                           " (rows x cols) but the model expects " + std::to_string(params.rows) + "x" +
+                           std::to_string(params.cols));
+        file.cloud = ConversionTable(ScannerModel(params)).convert(img);
+        file.has_intensity = img.hasIntensity();
+      } else {
+        file = readCloudFile(path, CloudReadOptions{true});
+      }
+    });
+    std::vector<viz::Rgb8> rgb;
+    if (file.rgb)
+      for (std::uint32_t v : *file.rgb)
+        rgb.push_back({static_cast<std::uint8_t>(v >> 16), static_cast<std::uint8_t>(v >> 8), static_cast<std::uint8_t>(v)});
     std::vector<float> residual;
     if (ro.color == viz::ColorBy::Label && !file.label)
       throw InputError(o->in + ": --color label needs a 'label' field (a truth or segmented PCD)");
@@ -120,8 +129,8 @@ void addRenderCommand(CLI::App& app) {
       throw InputError(o->in + ": --color intensity needs intensities (the file has none)");
     if (ro.color == viz::ColorBy::Residual) residual = planeResidual(file.cloud, o->in);
     viz::renderCloud(file.cloud, ro, o->out, file.label ? &*file.label : nullptr,
-                     residual.empty() ? nullptr : &residual, file.rgb ? &*file.rgb : nullptr);
-    std::cout << "rendered " << file.cloud.validCount() << " points of " << o->in << " (" << o->color << ", "
+                     residual.empty() ? nullptr : &residual, file.rgb ? &rgb : nullptr);
+    std::cout << "rendered " << file.cloud.validCount() << " points of " << in.name() << " (" << o->color << ", "
               << o->view << " view) -> " << o->out << " (" << ro.width << "x" << ro.height << ")\n";
   });
 }

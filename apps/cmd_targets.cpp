@@ -69,7 +69,7 @@ void addCalibrateTargetsCommand(CLI::App& calibrate) {
   c->add_option("--image", o->image, "Range image with intensity: .range (USF), .pcd (intensity field), .pgm (+ .intensity.pgm)")
       ->required();
   c->add_option("--approx", o->approx, "Approximate pixel positions CSV: id,row,col (within ~2 px)")->required();
-  c->add_option("-o,--output", o->out,
+  c->add_option("-o,--out,--output", o->out,
                 "Output CSV: id,x_m,y_m,z_m,row,col with --survey, else id,row,col,sigma_px,peak,background")
       ->required();
   c->add_option("--survey", o->survey, "Surveyed positions CSV: id,x_m,y_m,z_m (scanner frame); joined by id");

@@ -10,6 +10,7 @@
 
 int main(int argc, char** argv) {
   CLI::App app{"rangenav: calibrated point clouds from scanning laser range cameras (Perceptron 5000 mirror model)"};
+  app.set_version_flag("--version", rangenav::cli::versionText(), "Print the version (and git commit) and exit");
   app.require_subcommand(1);
   rangenav::cli::addSimulateCommand(app);
   rangenav::cli::addConvertCommand(app);
@@ -30,6 +31,8 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     std::cerr << "rangenav: " << e.what() << " (see rangenav --help)\n";

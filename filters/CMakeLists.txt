@@ -1,4 +1,4 @@
-add_library(rangenav_filters PlaneExtraction.cpp CloudFilters.cpp RangeFilters.cpp OrganizedPlanes.cpp CloudFileIO.cpp)
+add_library(rangenav_filters PlaneExtraction.cpp CloudFilters.cpp RangeFilters.cpp OrganizedPlanes.cpp)
 add_library(rangenav::filters ALIAS rangenav_filters)
 target_link_libraries(rangenav_filters PUBLIC rangenav::core rangenav::io
   PRIVATE pcl_common pcl_io pcl_sample_consensus pcl_segmentation pcl_filters pcl_features pcl_search pcl_kdtree

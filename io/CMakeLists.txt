@@ -1,6 +1,6 @@
-# rangenav_io: range image (USF, PCD, PGM) and cloud (PCD) files. PCL stays inside the .cpp files.
+# rangenav_io: range image (USF, PCD, PGM) and cloud (PCD, PLY, XYZ) files. PCL stays inside the .cpp files.
 add_library(rangenav_io
-  Detail.cpp RangeIO.cpp UsfIO.cpp PgmIO.cpp PcdIO.cpp Describe.cpp)
+  Detail.cpp RangeIO.cpp UsfIO.cpp PgmIO.cpp PcdIO.cpp CloudFile.cpp Describe.cpp)
 add_library(rangenav::io ALIAS rangenav_io)
 target_link_libraries(rangenav_io
   PUBLIC rangenav::core

@@ -62,29 +62,25 @@ void describeCloud(Json& j, const OrganizedCloud& cloud) {
 
 }  // namespace
 
-std::string describeFile(const std::string& path, const RangeReadOptions& options) {
-  const RangeFormat format = detectRangeFormat(path);
+std::string describeFile(const std::string& path, const RangeReadOptions& options, const std::string& name) {
+  const FileProbe probe = probeFile(path);  // header only: which reader to use
   Json j;
-  j["file"] = path;
+  j["file"] = name.empty() ? path : name;
   j["kind"] = nullptr;  // keeps the key order file, kind, format, ...
-  j["format"] = toString(format);
-  switch (format) {
-    case RangeFormat::Usf: describeImage(j, readUsf(path, options)); break;
-    case RangeFormat::Pgm: describeImage(j, readPgm(path, options)); break;
-    case RangeFormat::Pcd: {
-      const io_detail::PcdHeader h = io_detail::parseAndCheckPcd(readFile(path), path);
-      if (h.find("range")) {
-        describeImage(j, readRangePcd(path, options));
-      } else if (h.find("x") && h.find("y") && h.find("z")) {
-        describeCloud(j, readCloudPcd(path));
-      } else {
-        throw FormatError(path + ": PCD has neither a 'range' field (range image) nor x, y, z (cloud); fields: " +
-                          h.fieldList());
-      }
-      j["encoding"] = toString(h.encoding);
-      break;
-    }
+  j["format"] = probe.format;
+  if (probe.kind == FileProbe::Kind::RangeImage) {
+    RangeImage image;
+    if (probe.format == "usf") image = readUsf(path, options);
+    else if (probe.format == "pgm") image = readPgm(path, options);
+    else image = readRangePcd(path, options);
+    describeImage(j, image);
+    if (probe.format == "pgm" && image.hasIntensity()) j["intensity_file"] = intensityPgmBeside(name.empty() ? path : name);
+  } else {
+    const CloudFileData data = readCloudFile(path);
+    describeCloud(j, data.cloud);
+    j["fields"] = data.fields;
   }
+  if (probe.format == "pcd" || probe.format == "ply") j["encoding"] = probe.encoding;
   return j.dump(2);
 }
 

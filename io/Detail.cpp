@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <limits>
 #include <sstream>
 
@@ -35,23 +36,9 @@ namespace {
 /// Limits that reject absurd headers before anything is allocated.
 constexpr long long kMaxSide = 1LL << 24;           ///< [points] per WIDTH or HEIGHT
 constexpr std::size_t kMaxDataBytes = 1ULL << 32;  ///< [bytes] of uncompressed point data
-constexpr std::size_t kMaxHeaderBytes = 1 << 16;   ///< [bytes] before the DATA line
 /// LZF expands at most 264 bytes out of a 3-byte back reference; anything claiming a larger
 /// ratio than this is corrupt.
 constexpr std::size_t kMaxLzfRatio = 128;
-
-/// Splits on spaces, tabs and carriage returns, as PCL's ASCII reader does.
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> out;
-  std::size_t i = 0;
-  while (i < line.size()) {
-    while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\r')) ++i;
-    const std::size_t start = i;
-    while (i < line.size() && line[i] != ' ' && line[i] != '\t' && line[i] != '\r') ++i;
-    if (i > start) out.emplace_back(line, start, i - start);
-  }
-  return out;
-}
 
 long long parseInteger(const std::string& tok, const std::string& where) {
   errno = 0;
@@ -121,6 +108,18 @@ void checkAsciiBody(const std::string& bytes, const PcdHeader& h, const std::str
 
 }  // namespace
 
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> out;
+  std::size_t i = 0;
+  while (i < line.size()) {
+    while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\r')) ++i;
+    const std::size_t start = i;
+    while (i < line.size() && line[i] != ' ' && line[i] != '\t' && line[i] != '\r') ++i;
+    if (i > start) out.emplace_back(line, start, i - start);
+  }
+  return out;
+}
+
 const PcdField* PcdHeader::find(const std::string& name) const {
   for (const auto& f : fields)
     if (f.name == name) return &f;
@@ -131,6 +130,41 @@ std::string PcdHeader::fieldList() const {
   std::string s;
   for (const auto& f : fields) s += (s.empty() ? "" : " ") + f.name;
   return s;
+}
+
+std::string readHead(const std::string& path, std::size_t n) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot open for reading");
+  std::string head(n, '\0');
+  in.read(&head[0], static_cast<std::streamsize>(n));
+  head.resize(static_cast<std::size_t>(in.gcount()));
+  return head;
+}
+
+bool looksLikePly(const std::string& head) {
+  return head.size() >= 4 && head.compare(0, 3, "ply") == 0 && (head[3] == '\n' || head[3] == '\r');
+}
+
+bool looksLikeXyz(const std::string& head) {
+  std::size_t pos = 0;
+  while (pos < head.size()) {
+    std::size_t eol = head.find('\n', pos);
+    if (eol == std::string::npos) eol = head.size();
+    std::string line = head.substr(pos, eol - pos);
+    pos = eol + 1;
+    for (char& c : line)
+      if (c == ',' || c == ';') c = ' ';
+    const auto tok = split(line);
+    if (tok.empty() || tok[0][0] == '#' || tok[0].rfind("//", 0) == 0) continue;
+    if (tok.size() < 3) return false;
+    for (const auto& t : tok) {
+      char* end = nullptr;
+      std::strtod(t.c_str(), &end);
+      if (end == t.c_str() || *end != '\0') return false;
+    }
+    return true;
+  }
+  return false;
 }
 
 bool looksLikePcd(const std::string& head) {
@@ -147,7 +181,7 @@ bool looksLikePcd(const std::string& head) {
   return false;
 }
 
-PcdHeader parseAndCheckPcd(const std::string& bytes, const std::string& path) {
+PcdHeader parsePcdHeader(const std::string& bytes, const std::string& path) {
   if (bytes.empty()) throw FormatError(path + ": empty file, expected a PCD header");
   PcdHeader h;
   std::vector<std::string> names, sizes, types, counts;
@@ -156,8 +190,8 @@ PcdHeader parseAndCheckPcd(const std::string& bytes, const std::string& path) {
   std::size_t pos = 0;
   int line_no = 0;
   while (pos < bytes.size() && !have_data) {
-    if (pos > kMaxHeaderBytes)
-      throw FormatError(path + ": no DATA line within the first " + std::to_string(kMaxHeaderBytes) + " bytes");
+    if (pos > kMaxPcdHeaderBytes)
+      throw FormatError(path + ": no DATA line within the first " + std::to_string(kMaxPcdHeaderBytes) + " bytes");
     const std::size_t eol = bytes.find('\n', pos);
     if (eol == std::string::npos)
       throw FormatError(path + ":" + std::to_string(line_no + 1) + ": header ends before its DATA line");
@@ -235,7 +269,12 @@ PcdHeader parseAndCheckPcd(const std::string& bytes, const std::string& path) {
   if (data_bytes > kMaxDataBytes)
     throw FormatError(path + ": PCD header claims " + std::to_string(data_bytes) + " bytes of point data (more than " +
                       std::to_string(kMaxDataBytes) + ")");
+  return h;
+}
 
+PcdHeader parseAndCheckPcd(const std::string& bytes, const std::string& path) {
+  const PcdHeader h = parsePcdHeader(bytes, path);
+  const std::size_t data_bytes = h.points * h.point_step;
   const std::size_t body = bytes.size() - h.data_offset;
   switch (h.encoding) {
     case PcdEncoding::Ascii:

@@ -42,6 +42,22 @@ struct PcdHeader {
 /// Throws FormatError naming `path` (and the line or byte offset).
 PcdHeader parseAndCheckPcd(const std::string& bytes, const std::string& path);
 
+/// Parses the header only: `bytes` may be just the first part of the file (64 KiB hold any
+/// header we accept). Throws FormatError naming `path`.
+PcdHeader parsePcdHeader(const std::string& bytes, const std::string& path);
+
+/// Largest PCD header we accept [bytes]; a header probe reads this much (plus a margin).
+constexpr std::size_t kMaxPcdHeaderBytes = 1 << 16;
+
+/// The first `n` bytes of the file at `path` (fewer if it is shorter). InputError if it cannot be opened.
+std::string readHead(const std::string& path, std::size_t n);
+
+/// True if `head` (the first bytes of a file) starts like a PLY file ("ply" + newline).
+bool looksLikePly(const std::string& head);
+/// True if the first line of `head` that is not blank or a comment (`#`, `//`) holds three or
+/// more numbers (an XYZ/ASC text cloud).
+bool looksLikeXyz(const std::string& head);
+
 /// True if `head` (the first bytes of a file) starts like a PCD file.
 bool looksLikePcd(const std::string& head);
 
@@ -64,6 +80,9 @@ void checkInvalidValue(const std::optional<double>& invalid, double lo, double h
 /// Throws FormatError naming the pixel.
 double integerSampleFor(const RangeImage& image, std::size_t i, const std::optional<double>& invalid, double lo,
                         double hi, const std::string& path);
+
+/// Splits on spaces, tabs and carriage returns, as PCL's ASCII reader does.
+std::vector<std::string> split(const std::string& line);
 
 /// "(row 3, col 7)".
 std::string pixelName(std::size_t index, int cols);

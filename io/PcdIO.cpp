@@ -17,6 +17,7 @@
 #include "io/CloudIO.hpp"
 #include "io/Detail.hpp"
 #include "io/PclConsole.hpp"
+#include "io/PclDetail.hpp"
 #include "io/RangeIO.hpp"
 
 namespace rangenav {
@@ -29,76 +30,60 @@ void silencePclConsole() {
 namespace {
 
 using io_detail::num;
+using io_detail::pclField;
+using io_detail::pclType;
 using io_detail::PcdHeader;
+using io_detail::sampleTypeOf;
 using io_detail::pixelName;
 
-std::uint8_t pclType(SampleType t) {
-  switch (t) {
-    case SampleType::U8: return pcl::PCLPointField::UINT8;
-    case SampleType::I8: return pcl::PCLPointField::INT8;
-    case SampleType::U16: return pcl::PCLPointField::UINT16;
-    case SampleType::I16: return pcl::PCLPointField::INT16;
-    case SampleType::U32: return pcl::PCLPointField::UINT32;
-    case SampleType::I32: return pcl::PCLPointField::INT32;
-    case SampleType::F32: return pcl::PCLPointField::FLOAT32;
-    case SampleType::F64: return pcl::PCLPointField::FLOAT64;
-  }
-  return 0;
+/// The file's bytes, read once, with its checked header.
+struct PcdFile {
+  std::string bytes;
+  PcdHeader header;
+};
+
+/// Reads the file, checks the header and the body (no PCL involved yet).
+PcdFile checkedPcd(const std::string& path) {
+  PcdFile f;
+  f.bytes = readFile(path);
+  f.header = io_detail::parseAndCheckPcd(f.bytes, path);
+  return f;
 }
 
-SampleType sampleTypeOf(const pcl::PCLPointField& f, const std::string& path) {
-  switch (f.datatype) {
-    case pcl::PCLPointField::UINT8: return SampleType::U8;
-    case pcl::PCLPointField::INT8: return SampleType::I8;
-    case pcl::PCLPointField::UINT16: return SampleType::U16;
-    case pcl::PCLPointField::INT16: return SampleType::I16;
-    case pcl::PCLPointField::UINT32: return SampleType::U32;
-    case pcl::PCLPointField::INT32: return SampleType::I32;
-    case pcl::PCLPointField::FLOAT32: return SampleType::F32;
-    case pcl::PCLPointField::FLOAT64: return SampleType::F64;
-    default: break;
-  }
-  throw FormatError(path + ": field '" + f.name + "' has unsupported PCL datatype " + std::to_string(f.datatype));
-}
-
-/// Reads the header, checks it and the body, and returns it (no PCL involved yet).
-PcdHeader checkedHeader(const std::string& path) {
-  const std::string bytes = readFile(path);
-  return io_detail::parseAndCheckPcd(bytes, path);
-}
-
-/// Reads the (already checked) file with PCL and checks that PCL saw what the header says.
-pcl::PCLPointCloud2 pclRead(const std::string& path, const PcdHeader& h) {
+/// Decodes the (already checked) bytes with PCL, from memory, and checks that PCL saw what the
+/// header says.
+pcl::PCLPointCloud2 pclRead(const PcdFile& file, const std::string& path) {
+  const PcdHeader& h = file.header;
   pcl::PCLPointCloud2 cloud;
   Eigen::Vector4f origin;
   Eigen::Quaternionf orientation;
-  int version = 0;
+  int version = 0, data_type = 0;
+  unsigned int data_idx = 0;
   int rc = 0;
   {
     silencePclConsole();
     pcl::PCDReader reader;
-    rc = reader.read(path, cloud, origin, orientation, version);
+    std::istringstream in(file.bytes);
+    rc = reader.readHeader(in, cloud, origin, orientation, version, data_type, data_idx);
+    if (rc >= 0 && data_idx != h.data_offset) rc = -2;
+    if (rc >= 0) {
+      if (data_type == 0) {
+        in.clear();
+        in.seekg(static_cast<std::streamoff>(data_idx));
+        rc = reader.readBodyASCII(in, cloud, version);
+      } else {
+        rc = reader.readBodyBinary(reinterpret_cast<const unsigned char*>(file.bytes.data()), cloud, version,
+                                   data_type == 2, data_idx);
+      }
+    }
   }
-  if (rc < 0) throw FormatError(path + ": PCL could not read the PCD data (pcl::PCDReader::read returned " + std::to_string(rc) + ")");
+  if (rc < 0) throw FormatError(path + ": PCL could not read the PCD data (pcl::PCDReader returned " + std::to_string(rc) + ")");
   if (cloud.width != static_cast<std::uint32_t>(h.width) || cloud.height != static_cast<std::uint32_t>(h.height) ||
       cloud.data.size() != static_cast<std::size_t>(cloud.point_step) * h.points)
     throw FormatError(path + ": PCL read " + std::to_string(cloud.width) + "x" + std::to_string(cloud.height) +
                       " points (" + std::to_string(cloud.data.size()) + " bytes), the header says " +
                       std::to_string(h.width) + "x" + std::to_string(h.height));
   return cloud;
-}
-
-/// The single-valued field `name` of `cloud`, or nullptr if absent.
-const pcl::PCLPointField* pclField(const pcl::PCLPointCloud2& cloud, const std::string& name, const std::string& path) {
-  for (const auto& f : cloud.fields) {
-    if (f.name != name) continue;
-    if (f.count != 1)
-      throw FormatError(path + ": field '" + name + "' has COUNT " + std::to_string(f.count) + ", expected 1");
-    if (static_cast<std::size_t>(f.offset) + pcl::getFieldSize(f.datatype) > cloud.point_step)
-      throw FormatError(path + ": field '" + name + "' lies outside the point record");
-    return &f;
-  }
-  return nullptr;
 }
 
 /// Writes `cloud` to `path` atomically with the requested encoding. Binary and compressed
@@ -189,14 +174,15 @@ void storeFloat(std::uint8_t* p, float v) { std::memcpy(p, &v, sizeof v); }
 }  // namespace
 
 RangeImage readRangePcd(const std::string& path, const RangeReadOptions& options) {
-  const PcdHeader h = checkedHeader(path);
+  const PcdFile file = checkedPcd(path);
+  const PcdHeader& h = file.header;
   const auto* rf = h.find("range");
   if (!rf) throw FormatError(path + ": PCD has no 'range' field (fields: " + h.fieldList() + ")");
   if (rf->count != 1) throw FormatError(path + ": field 'range' has COUNT " + std::to_string(rf->count) + ", expected 1");
   if (h.height == 1 && h.width > 1)
     throw FormatError(path + ": unorganized PCD (HEIGHT 1, WIDTH " + std::to_string(h.width) +
                       "): a range image needs WIDTH = cols and HEIGHT = rows");
-  const pcl::PCLPointCloud2 cloud = pclRead(path, h);
+  const pcl::PCLPointCloud2 cloud = pclRead(file, path);
   const auto* range_field = pclField(cloud, "range", path);
   const auto* intensity_field = pclField(cloud, "intensity", path);
   if (!range_field) throw FormatError(path + ": PCL found no 'range' field");
@@ -295,35 +281,26 @@ void writeTruthPcd(const std::string& path, const OrganizedCloud& xyz, const std
   pclWrite(path, cloud, encoding, std::numeric_limits<float>::max_digits10);
 }
 
-OrganizedCloud readCloudPcd(const std::string& path) {
-  const PcdHeader h = checkedHeader(path);
+namespace io_detail {
+
+void readPcdCloud(const std::string& path, const CloudReadOptions& options, CloudFileData& data) {
+  const PcdFile file = checkedPcd(path);
+  const PcdHeader& h = file.header;
   for (const char* name : {"x", "y", "z"})
     if (!h.find(name))
       throw FormatError(path + ": PCD has no '" + std::string(name) + "' field (fields: " + h.fieldList() +
                         "; a cloud needs x, y, z)");
-  const pcl::PCLPointCloud2 cloud = pclRead(path, h);
-  const pcl::PCLPointField* f[4] = {pclField(cloud, "x", path), pclField(cloud, "y", path), pclField(cloud, "z", path),
-                                    pclField(cloud, "intensity", path)};
-  if (!f[0] || !f[1] || !f[2]) throw FormatError(path + ": PCL found no x, y, z fields");
-  SampleType t[4] = {};
-  for (int k = 0; k < 4; ++k)
-    if (f[k]) t[k] = sampleTypeOf(*f[k], path);
+  data.format = CloudFormat::Pcd;
+  data.encoding = toString(h.encoding);
+  decodeCloud(pclRead(file, path), path, options, data);
+}
 
-  OrganizedCloud out;
-  out.rows = h.height;
-  out.cols = h.width;
-  out.points.resize(h.points);
-  for (std::size_t i = 0; i < h.points; ++i) {
-    const std::uint8_t* point = cloud.data.data() + i * cloud.point_step;
-    float v[4] = {0, 0, 0, std::numeric_limits<float>::quiet_NaN()};
-    for (int k = 0; k < 4; ++k) {
-      if (!f[k]) continue;
-      if (t[k] == SampleType::F32) std::memcpy(&v[k], point + f[k]->offset, sizeof(float));  // bit for bit
-      else v[k] = static_cast<float>(io_detail::loadSample(point + f[k]->offset, t[k]));
-    }
-    out.points[i] = CloudPoint{v[0], v[1], v[2], v[3]};
-  }
-  return out;
+}  // namespace io_detail
+
+OrganizedCloud readCloudPcd(const std::string& path) {
+  CloudFileData data;
+  io_detail::readPcdCloud(path, {}, data);
+  return std::move(data.cloud);
 }
 
 }  // namespace rangenav

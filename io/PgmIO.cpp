@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <string>
+#include <sys/stat.h>
 
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
@@ -88,7 +89,27 @@ RangeImage readPgm(const std::string& path, const RangeReadOptions& options) {
     image.range[i] = v;
     image.valid[i] = (options.invalid_value && image.range[i] == *options.invalid_value) ? 0 : 1;
   }
+  if (options.intensity_beside_pgm) {
+    const std::string side = intensityPgmBeside(path);
+    struct stat st {};
+    if (side != path && ::stat(side.c_str(), &st) == 0) {
+      const RangeImage inten = readPgm(side, RangeReadOptions{std::nullopt});
+      if (inten.rows != image.rows || inten.cols != image.cols)
+        throw FormatError(side + ": intensity image is " + std::to_string(inten.rows) + "x" + std::to_string(inten.cols) +
+                          " (rows x cols) but " + path + " is " + std::to_string(image.rows) + "x" +
+                          std::to_string(image.cols));
+      image.intensity = inten.range;
+      image.intensity_type = inten.range_type;
+    }
+  }
   return image;
+}
+
+std::string intensityPgmBeside(const std::string& pgm_path) {
+  const std::size_t slash = pgm_path.find_last_of('/');
+  const std::size_t dot = pgm_path.find_last_of('.');
+  const bool has_ext = dot != std::string::npos && (slash == std::string::npos || dot > slash);
+  return (has_ext ? pgm_path.substr(0, dot) : pgm_path) + ".intensity.pgm";
 }
 
 void writePgm(const std::string& path, const RangeImage& image, const RangeWriteOptions& options) {

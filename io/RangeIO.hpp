@@ -25,7 +25,14 @@ struct RangeReadOptions {
   /// Integer samples (USF, PGM, integer PCD types) equal to this raw value mean "no return".
   /// std::nullopt = every integer sample is valid. Float PCD samples: NaN/inf mean no return.
   std::optional<double> invalid_value = 0.0;  ///< [range units]
+  /// PGM only: take the intensity channel from `<stem>.intensity.pgm` beside the file when that
+  /// file exists (PGM has one channel; `simulate -o x.pgm` writes the intensity there). It must
+  /// have the same size; its samples are all valid.
+  bool intensity_beside_pgm = false;
 };
+
+/// "dir/a.pgm" -> "dir/a.intensity.pgm" (the intensity image beside a PGM range image).
+std::string intensityPgmBeside(const std::string& pgm_path);
 
 struct RangeWriteOptions {
   /// Raw value written for invalid pixels in integer formats; a valid pixel equal to it is an

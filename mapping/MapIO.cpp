@@ -6,6 +6,7 @@
 
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
+#include "core/Format.hpp"
 #include "core/Yaml.hpp"
 
 namespace rangenav {
@@ -280,11 +281,11 @@ void writeRosMap(const std::string& yaml_path, const Grid2D& grid, double origin
   const std::string image_path =
       !image_path_override.empty() ? image_path_override : name.front() == '/' ? name : folderOf(yaml_path) + name;
   writeFileAtomically(image_path, encodePgm(pgmFromGrid(grid), ascii_pgm));
-  std::ostringstream y;
-  y.precision(17);
+  std::ostringstream y;  // shortest text that reads back exactly: resolution: 0.1
   y << "image: " << name << "\n"
-    << "resolution: " << grid.resolution_m << "\n"
-    << "origin: [" << grid.origin_m.x() << ", " << grid.origin_m.y() << ", " << origin_yaw_rad << "]\n"
+    << "resolution: " << formatNumber(grid.resolution_m) << "\n"
+    << "origin: [" << formatNumber(grid.origin_m.x()) << ", " << formatNumber(grid.origin_m.y()) << ", "
+    << formatNumber(origin_yaw_rad) << "]\n"
     << "negate: 0\n"
     << "occupied_thresh: 0.65\n"
     << "free_thresh: 0.196\n"

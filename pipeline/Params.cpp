@@ -20,14 +20,6 @@ std::string toString(ParamType t) {
   return "?";
 }
 
-std::string formatNumber(double v) {
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  std::ostringstream s;
-  s.precision(12);
-  s << v;
-  return s.str();
-}
-
 namespace {
 
 bool parseDouble(const std::string& s, double& v) {

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "core/Format.hpp"  // formatNumber: how defaults are shown ("0.05", "7", "inf")
+
 namespace rangenav {
 
 enum class ParamType { Int, Double, Bool, String, Numbers };
@@ -71,8 +73,5 @@ private:
   std::vector<Binding> bindings_;
   std::map<std::string, std::string> given_;  // key -> place
 };
-
-/// Formats a double the way defaults are shown ("0.05", "7", "inf").
-std::string formatNumber(double v);
 
 }  // namespace rangenav

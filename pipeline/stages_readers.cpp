@@ -1,13 +1,12 @@
 /// \file stages_readers.cpp
 /// readers.range (any range-image format, detected by content) and readers.pcd (PCD in every
-/// encoding and point type PCL writes, and PLY).
+/// encoding and point type PCL writes, PLY and XYZ text).
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
 
 #include "calibration/ModelConfig.hpp"
 #include "core/Error.hpp"
-#include "filters/CloudFileIO.hpp"
 #include "filters/CloudFilters.hpp"
 #include "io/CloudIO.hpp"
 #include "io/RangeIO.hpp"
@@ -111,21 +110,14 @@ public:
   StageInfo info() const override {
     return {"readers.pcd",
             "Reads a point cloud: PCD (ascii, binary, binary_compressed; organized or not; XYZ, XYZI, XYZRGB(A), "
-            "normals: keeps x, y, z and intensity or NaN) or PLY, detected by content",
+            "normals: keeps x, y, z and intensity or NaN), PLY (ascii, binary) or XYZ/ASC text, detected by content",
             0, 0};
   }
   void declare(ParamSet& ps) override { ps.add("filename", filename_, "", "cloud to read (INPUT on the command line replaces it)"); }
   DataPtr process(const std::vector<DataPtr>&, StageContext&) override {
-    requireRegularFile(filename_);
-    std::string head(8, '\0');
-    {
-      std::ifstream f(filename_, std::ios::binary);
-      f.read(&head[0], static_cast<std::streamsize>(head.size()));
-      head.resize(static_cast<std::size_t>(f.gcount()));
-    }
     auto out = std::make_shared<PipelineData>();
     out->source = filename_;
-    out->cloud = looksLikePly(head) ? readPlyCloud(filename_) : readCloudPcd(filename_);
+    out->cloud = readCloud(filename_);
     out->results[tag()] = {{"file", filename_}, {"points", out->cloud->size()}, {"finite_points", out->cloud->validCount()},
                            {"organized", isOrganized(*out->cloud)}, {"rows", out->cloud->rows}, {"cols", out->cloud->cols}};
     return out;

@@ -18,30 +18,58 @@ namespace {
 class PcdWriter final : public Stage {
 public:
   StageInfo info() const override {
-    return {"writers.pcd", "Writes the cloud as PCD (x y z intensity, F4; organized clouds keep width x height and NaN)", 1, 1};
+    return {"writers.pcd",
+            "Writes the cloud in the format of its extension: .pcd (x y z intensity, F4; organized clouds keep "
+            "width x height and NaN), .ply (binary or ascii) or .xyz/.asc text (PLY and XYZ leave invalid points "
+            "out unless invalid = nan)",
+            1, 1};
   }
   void declare(ParamSet& ps) override {
-    ps.add("filename", filename_, "{stem}.pcd", "output file, relative to --out; {stem} = the input's stem");
-    ps.add("encoding", encoding_, "binary_compressed", "ascii | binary | binary_compressed");
+    ps.add("filename", filename_, "{stem}.pcd", "output file, relative to --out; {stem} = the input's stem; .pcd, .ply, .xyz or .asc");
+    ps.add("format", format_, "", "pcd | ply | xyz; empty: from the filename's extension");
+    ps.add("encoding", encoding_, "binary_compressed", "PCD: ascii | binary | binary_compressed; PLY: ascii, else binary");
+    ps.add("invalid", invalid_, "", "drop | nan: leave invalid (NaN) points out or keep them; empty: nan for PCD, drop for PLY and XYZ");
   }
   void configure(const ParamSet& ps) override {
     if (filename_.empty()) throw ConfigError(ps.error("filename", "expected a file name"));
     try {
-      enc_ = pcdEncodingFromString(encoding_);
+      options_.encoding = pcdEncodingFromString(encoding_);
     } catch (const InputError&) {
       throw ConfigError(ps.error("encoding", "expected ascii, binary or binary_compressed, got '" + encoding_ + "'"));
+    }
+    try {
+      if (!format_.empty()) options_.format = cloudFormatFromString(format_, "format");
+    } catch (const InputError&) {
+      throw ConfigError(ps.error("format", "expected pcd, ply or xyz, got '" + format_ + "'"));
+    }
+    try {
+      const auto ext = cloudFormatFromExtension(filename_);
+      if (!options_.format && !ext)
+        throw ConfigError(ps.error("filename", "'" + filename_ + "' has no extension; expected .pcd, .ply, .xyz or .asc, or set format"));
+      if (options_.format && ext && *ext != *options_.format)
+        throw ConfigError(ps.error("format", "'" + format_ + "' contradicts the extension of '" + filename_ + "'"));
+      if (!options_.format) options_.format = ext;  // fixed now: the staged temporary's name does not decide
+    } catch (const ConfigError&) {
+      throw;
+    } catch (const InputError&) {
+      throw ConfigError(ps.error("filename", "'" + filename_ + "': unknown extension (expected .pcd, .ply, .xyz or .asc)"));
+    }
+    try {
+      if (!invalid_.empty()) options_.invalid = invalidPointsFromString(invalid_, "invalid");
+    } catch (const InputError&) {
+      throw ConfigError(ps.error("invalid", "expected drop or nan, got '" + invalid_ + "'"));
     }
   }
   DataPtr process(const std::vector<DataPtr>& in, StageContext& ctx) override {
     const OrganizedCloud& c = requireCloud(firstInput(in));
-    writeCloudPcd(ctx.stageOutput(ctx.resolveOutput(filename_)), c, enc_);
+    writeCloud(ctx.stageOutput(ctx.resolveOutput(filename_)), c, options_);
     return in.front();
   }
   std::string outputPattern() const override { return filename_; }
 
 private:
-  std::string filename_, encoding_;
-  PcdEncoding enc_ = PcdEncoding::BinaryCompressed;
+  std::string filename_, format_, encoding_, invalid_;
+  CloudWriteOptions options_;
 };
 
 // ---- writers.summary --------------------------------------------------------------------------

@@ -7,7 +7,7 @@ find_package(VTK REQUIRED COMPONENTS
   FiltersSources FiltersGeometry RenderingUI)
 find_package(X11 REQUIRED)
 
-add_library(rangenav_viz Display.cpp VtkDetail.cpp Render.cpp Charts.cpp CloudFile.cpp)
+add_library(rangenav_viz Display.cpp VtkDetail.cpp Render.cpp Charts.cpp)
 add_library(rangenav::viz ALIAS rangenav_viz)
 target_link_libraries(rangenav_viz
   PUBLIC rangenav::core rangenav::mapping

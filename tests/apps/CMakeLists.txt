@@ -9,3 +9,9 @@ rangenav_add_test(test_calibrate_cli
   LIBS rangenav::calibration nlohmann_json::nlohmann_json)
 target_compile_definitions(test_calibrate_cli PRIVATE RANGENAV_CLI="$<TARGET_FILE:rangenav>")
 add_dependencies(test_calibrate_cli rangenav)
+
+rangenav_add_test(test_cli_formats
+  SOURCES test_cli_formats.cpp
+  LIBS rangenav::core nlohmann_json::nlohmann_json)
+target_compile_definitions(test_cli_formats PRIVATE RANGENAV_CLI="$<TARGET_FILE:rangenav>")
+add_dependencies(test_cli_formats rangenav)

@@ -11,7 +11,6 @@
 #include <random>
 
 #include "core/Error.hpp"
-#include "filters/CloudFileIO.hpp"
 #include "filters/CloudFilters.hpp"
 #include "filters/RangeFilters.hpp"
 
@@ -91,12 +90,6 @@ TEST(CloudFilters, MedianOfAKnownWindowAndRangeGateMasks) {
   EXPECT_EQ(g.mask[1], GateReason::BelowMin);
   EXPECT_EQ(g.mask[2], GateReason::AboveMax);
   EXPECT_EQ(g.image.validCount(), 6u);
-}
-
-TEST(CloudFilters, PlyReaderNamesTheFile) {
-  EXPECT_TRUE(looksLikePly("ply\nformat"));
-  EXPECT_FALSE(looksLikePly("# .PCD v0.7"));
-  EXPECT_THROW(readPlyCloud("/nonexistent/x.ply"), InputError);
 }
 
 }  // namespace

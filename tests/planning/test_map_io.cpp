@@ -131,6 +131,11 @@ TEST(RosMap, WriteThenReadGivesTheSameGrid) {
     EXPECT_DOUBLE_EQ(back.meta.origin_yaw_rad, 0.25);
     EXPECT_TRUE(back.grid.cells == g.cells);
   }
+  // The YAML carries the digits that mean something: 0.05, not 0.050000000000000003.
+  std::ifstream yin(tempDir() + "/rt.yaml");
+  const std::string ytext((std::istreambuf_iterator<char>(yin)), std::istreambuf_iterator<char>());
+  EXPECT_NE(ytext.find("\nresolution: 0.05\n"), std::string::npos) << ytext;
+  EXPECT_NE(ytext.find("\norigin: [-3.25, 7.5, 0.25]\n"), std::string::npos) << ytext;
   // The image beside it is what map_saver writes: top row first.
   const PgmImage img = readPgm(tempDir() + "/rt.pgm");
   for (int c = 0; c < g.width; ++c) {

@@ -24,7 +24,6 @@
 #include "core/Error.hpp"
 #include "io/CloudIO.hpp"
 #include "viz/Charts.hpp"
-#include "viz/CloudFile.hpp"
 #include "viz/Display.hpp"
 #include "viz/Render.hpp"
 
@@ -553,31 +552,7 @@ TEST(Charts, ImageMapDivergesAboutZeroAndGreysOutNaN) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// PCD fields and the CLI
-
-TEST(CloudFile, LabelsAndPackedRgbAreRead) {
-  const std::string dir = tmpDir("pcd");
-  OrganizedCloud xyz = plane({0, 0, 2}, {1, 0, 0}, {0, 1, 0}, 4);
-  xyz.points[3].x = NAN;
-  std::vector<std::uint32_t> label(xyz.size());
-  for (std::size_t i = 0; i < label.size(); ++i) label[i] = static_cast<std::uint32_t>(i % 3);
-  writeTruthPcd(dir + "/t.pcd", xyz, label);
-  const CloudFile f = readCloudFile(dir + "/t.pcd");
-  ASSERT_TRUE(f.label.has_value());
-  EXPECT_EQ(*f.label, label);
-  EXPECT_FALSE(f.rgb.has_value());
-  EXPECT_FALSE(f.has_intensity);
-  EXPECT_EQ(f.cloud.rows, 4);
-  // PCL's packed rgb (a float field holding 0x00RRGGBB), written as ASCII by hand.
-  std::ofstream(dir + "/c.pcd") << "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z rgb\nSIZE 4 4 4 4\nTYPE F F F U\n"
-                                   "COUNT 1 1 1 1\nWIDTH 2\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\nDATA ascii\n"
-                                << "0 0 1 " << ((10u << 16) | (20u << 8) | 30u) << "\n1 0 1 " << 0xff0000u << "\n";
-  const CloudFile g = readCloudFile(dir + "/c.pcd");
-  ASSERT_TRUE(g.rgb.has_value());
-  EXPECT_EQ((*g.rgb)[0], (Rgb8{10, 20, 30}));
-  EXPECT_EQ((*g.rgb)[1], (Rgb8{255, 0, 0}));
-  EXPECT_THROW(readCloudFile(dir + "/missing.pcd"), InputError);
-}
+// The CLI
 
 namespace {
 int runCli(const std::string& args, std::string* err = nullptr) {
