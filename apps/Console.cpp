@@ -32,17 +32,6 @@ std::string fixed3(double v) {
   return buf;
 }
 
-std::string formatDuration(double s) {
-  char buf[32];
-  if (!std::isfinite(s)) return "? s";
-  if (s < 1.0) {
-    const double ms = s * 1000.0;
-    std::snprintf(buf, sizeof buf, ms < 10 ? "%.2f ms" : ms < 100 ? "%.1f ms" : "%.0f ms", ms);
-  } else {
-    std::snprintf(buf, sizeof buf, s < 10 ? "%.2f s" : s < 100 ? "%.1f s" : "%.0f s", s);
-  }
-  return buf;
-}
 
 ProgressCallback progressPrinter(const std::string& verb) {
   if (console().verbosity == Verbosity::Quiet) return {};

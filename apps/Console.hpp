@@ -7,6 +7,7 @@
 #include <chrono>
 #include <string>
 
+#include "core/Format.hpp"  // formatDuration: durations in ms or s, three significant digits
 #include "core/Progress.hpp"
 
 namespace rangenav::cli {
@@ -39,8 +40,5 @@ void verboseTiming(const std::string& verb, const std::string& label, double sec
 
 /// `v` with three decimals ("12.345"), for lengths in metres (mm resolution).
 std::string fixed3(double v);
-
-/// Seconds with three significant digits: "0.956 s", "12.3 s", "71 s"; below 1 s in ms ("956 ms").
-std::string formatDuration(double seconds);
 
 }  // namespace rangenav::cli

@@ -14,6 +14,7 @@
 #include "core/DataDir.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
+#include "core/Format.hpp"
 #include "core/Geometry.hpp"
 #include "mapping/MapIO.hpp"
 #include "navigation/Navigation.hpp"
@@ -116,7 +117,7 @@ void addNavigateCommand(CLI::App& app) {
   c->add_option("--map-cell-m", o->map_cell_m, "Cell size of a MovingAI map [m]")->capture_default_str();
   c->add_option("--wall-height-m", o->wall_height_m, "Height of walls extruded from a map [m]")->capture_default_str();
   c->add_option("--seed", o->seed, "Camera noise seed")->capture_default_str();
-  c->add_option("--out", o->out, "Output folder: result.json, safe_map.ppm, safe_map.pgm, trajectory.ppm")->required();
+  c->add_option("-o,--out,--output", o->out, "Output folder: result.json, safe_map.ppm, safe_map.pgm, trajectory.ppm")->required();
   c->add_flag("--png", o->png, "Also render safe_map.png and trajectory.png (rangenav::viz, VTK offscreen; needs Xvfb)");
   c->callback([o]() {
     const PlannerKind planner = plannerFromString(o->planner, "--planner");
@@ -197,7 +198,7 @@ void addNavigateSuiteCommand(CLI::App& app) {
   c->add_option("--planners", o->planners, "Planners to run")->capture_default_str();
   c->add_option("--robot", o->robot, "Robot YAML (default: the built-in HERMIES-like robot)");
   c->add_option("--cell-m", o->cell_m, "Grid cell [m]")->capture_default_str();
-  c->add_option("--out", o->out, "Output folder: suite.md, suite.json")->required();
+  c->add_option("-o,--out,--output", o->out, "Output folder: suite.md, suite.json")->required();
   c->callback([o, worlds_opt]() {
     if (worlds_opt->count() == 0) o->worlds_dir = dataPath("worlds", "--worlds-dir");
     std::vector<PlannerKind> planners;

@@ -10,6 +10,12 @@ rangenav_add_test(test_calibrate_cli
 target_compile_definitions(test_calibrate_cli PRIVATE RANGENAV_CLI="$<TARGET_FILE:rangenav>")
 add_dependencies(test_calibrate_cli rangenav)
 
+rangenav_add_test(test_cli_formats
+  SOURCES test_cli_formats.cpp
+  LIBS rangenav::core nlohmann_json::nlohmann_json)
+target_compile_definitions(test_cli_formats PRIVATE RANGENAV_CLI="$<TARGET_FILE:rangenav>")
+add_dependencies(test_cli_formats rangenav)
+
 # `cmake --install` into a temporary prefix, then navigate-suite and demo from another folder.
 add_test(NAME Install.RunsFromAnotherFolder
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${CMAKE_BINARY_DIR})
