@@ -48,6 +48,11 @@ void runBatchCommand(const BatchCliOptions& batch, const std::string& pipeline, 
 /// Parses "none" or a number for --invalid-value; "" keeps the default (0).
 std::optional<double> parseInvalidValue(const std::string& text);
 
+/// The command line of this run (for provenance), set by main() before parsing; arguments with
+/// spaces or shell characters in single quotes.
+void setCommandLine(int argc, char** argv);
+const std::string& commandLine();
+
 /// The path without its last extension ("dir/a.b.pgm" -> "dir/a.b"; unchanged without one).
 std::string stemOf(const std::string& path);
 

@@ -53,7 +53,7 @@ void addSimulateCommand(CLI::App& app) {
   };
   auto o = std::make_shared<Opts>();
   CLI::App* c = app.add_subcommand("simulate", "Simulate a range image of a scene through a scanner model");
-  c->add_option("--scene", o->scene, "Scene YAML file or built-in scene (calibration-room, flat-target[:Z_M], target-board)")->required();
+  c->add_option("--scene", o->scene, "Scene YAML file or built-in scene (calibration-room, flat-target[:Z_M], target-board, validation-boxes)")->required();
   c->add_option("--model", o->model, "Model YAML file or built-in profile (perceptron5000-paper, segcomp-perceptron)")->capture_default_str();
   c->add_option("--as", o->as, "Override the model kind: mirror | orthogonal | azimuth-elevation");
   c->add_option("-o,--output", o->out, "Output range image: .range (USF), .pcd or .pgm (+ .intensity.pgm)")->required();

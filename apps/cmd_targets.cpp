@@ -59,8 +59,9 @@ IntensityImage loadIntensity(const std::string& path) {
 
 void addCalibrateTargetsCommand(CLI::App& calibrate) {
   struct Opts {
-    std::string image, approx, out, survey, method = toString(TargetRefineOptions{}.method);
+    std::string image, approx, out, survey, report, method = toString(TargetRefineOptions{}.method);
     int window_px = TargetRefineOptions{}.window_px;
+    int min_targets = 3;
     double saturation = TargetRefineOptions{}.saturation_level;
   };
   auto o = std::make_shared<Opts>();
@@ -77,6 +78,10 @@ void addCalibrateTargetsCommand(CLI::App& calibrate) {
   c->add_option("--window-px", o->window_px, "Side of the square window around each target [px], odd")
       ->capture_default_str();
   c->add_option("--saturation", o->saturation, "Intensity at or above which a pixel is saturated")->capture_default_str();
+  c->add_option("--report", o->report, "Also write the step report (JSON): refined centres and the targets left out");
+  c->add_option("--min-targets", o->min_targets,
+                "Fail when fewer targets than this are located (a target the image cannot locate is left out)")
+      ->capture_default_str();
   c->callback([o] {
     TargetRefineOptions opts;
     opts.method = targetMethodFromString(o->method, "--method");
@@ -91,13 +96,20 @@ void addCalibrateTargetsCommand(CLI::App& calibrate) {
     std::vector<SurveyPoint> survey;
     if (!o->survey.empty()) survey = parseSurveyCsv(readFile(o->survey), o->survey);
     const IntensityImage image = loadIntensity(o->image);
-    const std::vector<RefinedTarget> refined = refineTargets(image, approx, opts, o->approx);
+    if (o->min_targets < 1) throw InputError("--min-targets: expected >= 1, got " + std::to_string(o->min_targets));
+    const TargetRefinementResult result =
+        refineTargets(image, approx, opts, o->approx, static_cast<std::size_t>(o->min_targets));
+    const std::vector<RefinedTarget>& refined = result.refined;
     std::string text;
     if (!o->survey.empty())
       text = targetsCsvText(joinWithSurvey(refined, approx, o->approx, survey, o->survey), false);
     else
       text = refinedTargetsCsvText(refined);
-    writeFileAtomically(o->out, text);
+    text += skippedTargetsCsvComment(result.skipped);
+    StagedOutputs outs;
+    writeFileAtomically(outs.stage(o->out), text);
+    if (!o->report.empty()) writeFileAtomically(outs.stage(o->report), targetRefinementJson(result, opts));
+    outs.commit();
     double worst = 0, shift = 0;
     std::string worst_id;
     for (const RefinedTarget& t : refined) {
@@ -107,10 +119,11 @@ void addCalibrateTargetsCommand(CLI::App& calibrate) {
       }
       shift = std::max(shift, t.shift_px);
     }
-    std::printf("calibrate targets: %zu targets (%s, %d px window), largest sigma %.4f px (%s), largest shift from the "
-                "approximate position %.2f px -> %s\n",
-                refined.size(), toString(opts.method).c_str(), opts.window_px, worst, worst_id.c_str(), shift,
-                o->out.c_str());
+    std::printf("calibrate targets: %zu of %zu targets located (%s, %d px window), largest sigma %.4f px (%s), largest "
+                "shift from the approximate position %.2f px -> %s%s\n",
+                refined.size(), approx.size(), toString(opts.method).c_str(), opts.window_px, worst, worst_id.c_str(),
+                shift, o->out.c_str(), o->report.empty() ? "" : (", " + o->report).c_str());
+    for (const SkippedTarget& t : result.skipped) std::printf("  left out: %s\n", t.reason.c_str());
   });
 }
 

@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   rangenav::cli::addRunCommand(app);
   rangenav::cli::addBatchCommand(app);
   rangenav::cli::addMergeManifestsCommand(app);
+  rangenav::cli::setCommandLine(argc, argv);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdlib>
 #include <map>
@@ -116,8 +117,44 @@ std::string resolveModel(const std::string& manifest, const std::string& model) 
 }
 
 // ---------------------------------------------------------------------------------------------
-// CSV.
+// Writing: the counterpart of the parsers.
 
+/// Shortest decimal text that reads back as exactly `v`.
+std::string exactNumber(double v) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+/// `file` relative to the folder of `manifest` when it lies inside it (the inverse of resolveRelativeTo).
+std::string relativeTo(const std::string& manifest, const std::string& file) {
+  const auto slash = manifest.find_last_of('/');
+  if (slash == std::string::npos) return file;
+  const std::string dir = manifest.substr(0, slash + 1);
+  if (file.size() > dir.size() && file.compare(0, dir.size(), dir) == 0) return file.substr(dir.size());
+  if (!file.empty() && file[0] != '/') return "";  // a relative path outside the folder cannot be written relative to it
+  return file;
+}
+
+std::string pathFor(const std::string& manifest, const std::string& file, const std::string& key) {
+  const std::string rel = relativeTo(manifest, file);
+  if (rel.empty())
+    throw InputError(manifest + ": " + key + ": '" + file + "' is neither absolute nor inside the manifest's folder");
+  return rel;
+}
+
+std::string modelFor(const std::string& manifest, const std::string& model, const std::string& key) {
+  return isProfileName(model) ? model : pathFor(manifest, model, key);
+}
+
+std::string commentBlock(const std::string& comment) {
+  std::istringstream in(comment);
+  std::string line, text;
+  while (std::getline(in, line)) text += line.empty() ? "#\n" : "# " + line + "\n";
+  return text;
+}
+
+YAML::Emitter& number(YAML::Emitter& e, double v) { return e << YAML::Value << exactNumber(v); }
 
 }  // namespace
 
@@ -188,6 +225,40 @@ CalibrationManifest parseCalibrationManifest(const std::string& text, const std:
 
 CalibrationManifest loadCalibrationManifest(const std::string& path) {
   return parseCalibrationManifest(readFile(path), path);
+}
+
+std::string calibrationManifestYaml(const CalibrationManifest& m, const std::string& comment) {
+  const CalibrationManifest d;
+  YAML::Emitter e;
+  e << YAML::BeginMap;
+  e << YAML::Key << "model" << YAML::Value << modelFor(m.path, m.model, "model");
+  if (!m.targets.empty()) e << YAML::Key << "targets" << YAML::Value << pathFor(m.path, m.targets, "targets");
+  if (!m.range_report.empty())
+    e << YAML::Key << "range_report" << YAML::Value << pathFor(m.path, m.range_report, "range_report");
+  if (!m.hold.empty()) {
+    e << YAML::Key << "hold" << YAML::Value << YAML::Flow << YAML::BeginSeq;
+    for (RefineParam p : m.hold) e << toString(p);
+    e << YAML::EndSeq;
+  }
+  if (m.window_px != d.window_px) e << YAML::Key << "window_px" << YAML::Value << m.window_px;
+  if (m.pixel_sigma_px != d.pixel_sigma_px) number(e << YAML::Key << "pixel_sigma_px", m.pixel_sigma_px);
+  if (m.survey_sigma_m != d.survey_sigma_m) number(e << YAML::Key << "survey_sigma_m", m.survey_sigma_m);
+  if (m.range_sigma_m != d.range_sigma_m) number(e << YAML::Key << "range_sigma_m", m.range_sigma_m);
+  if (m.plane_distance_sigma_m != d.plane_distance_sigma_m)
+    number(e << YAML::Key << "plane_distance_sigma_m", m.plane_distance_sigma_m);
+  if (m.samples_per_plane != d.samples_per_plane) e << YAML::Key << "samples_per_plane" << YAML::Value << m.samples_per_plane;
+  if (!m.images.empty()) {
+    e << YAML::Key << "images" << YAML::Value << YAML::BeginSeq;
+    for (const ManifestImage& im : m.images) {
+      e << YAML::Flow << YAML::BeginMap << YAML::Key << "file" << YAML::Value << pathFor(m.path, im.file, "images");
+      if (std::isfinite(im.z_m)) number(e << YAML::Key << "z_m", im.z_m);
+      e << YAML::EndMap;
+    }
+    e << YAML::EndSeq;
+  }
+  e << YAML::EndMap;
+  if (!e.good()) throw InputError(m.path + ": cannot write the manifest: " + e.GetLastError());
+  return commentBlock(comment) + e.c_str() + "\n";
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -298,7 +369,8 @@ ValidationManifest parseValidationManifest(const std::string& text, const std::s
   if (m.has("start_model")) out.start_model = resolveModel(path, m.string("start_model"));
   if (m.has("targets")) out.targets = resolveRelativeTo(path, m.string("targets"));
   if (m.has("reports")) {
-    const StrictMap r(m.get("reports"), path, "reports", {"range", "fov", "refine"});
+    const StrictMap r(m.get("reports"), path, "reports", {"range", "fov", "refine", "targets"});
+    if (r.has("targets")) out.targets_report = resolveRelativeTo(path, r.string("targets"));
     if (r.has("range")) out.range_report = resolveRelativeTo(path, r.string("range"));
     if (r.has("fov")) out.fov_report = resolveRelativeTo(path, r.string("fov"));
     if (r.has("refine")) out.refine_report = resolveRelativeTo(path, r.string("refine"));
@@ -379,6 +451,67 @@ ValidationManifest parseValidationManifest(const std::string& text, const std::s
 
 ValidationManifest loadValidationManifest(const std::string& path) {
   return parseValidationManifest(readFile(path), path);
+}
+
+std::string validationManifestYaml(const ValidationManifest& v, const std::string& comment) {
+  const ValidationManifest d;
+  YAML::Emitter e;
+  e << YAML::BeginMap;
+  if (!v.start_model.empty()) e << YAML::Key << "start_model" << YAML::Value << modelFor(v.path, v.start_model, "start_model");
+  if (!v.range_report.empty() || !v.fov_report.empty() || !v.refine_report.empty() || !v.targets_report.empty()) {
+    e << YAML::Key << "reports" << YAML::Value << YAML::Flow << YAML::BeginMap;
+    if (!v.range_report.empty()) e << YAML::Key << "range" << YAML::Value << pathFor(v.path, v.range_report, "reports");
+    if (!v.fov_report.empty()) e << YAML::Key << "fov" << YAML::Value << pathFor(v.path, v.fov_report, "reports");
+    if (!v.refine_report.empty()) e << YAML::Key << "refine" << YAML::Value << pathFor(v.path, v.refine_report, "reports");
+    if (!v.targets_report.empty())
+      e << YAML::Key << "targets" << YAML::Value << pathFor(v.path, v.targets_report, "reports");
+    e << YAML::EndMap;
+  }
+  const ReportThresholds& t = v.thresholds;
+  const ReportThresholds& dt = d.thresholds;
+  if (t.plane_rms_m != dt.plane_rms_m || t.angle_error_deg != dt.angle_error_deg || t.target_rms_px != dt.target_rms_px ||
+      t.range_rms_units != dt.range_rms_units) {
+    e << YAML::Key << "thresholds" << YAML::Value << YAML::Flow << YAML::BeginMap;
+    number(e << YAML::Key << "plane_rms_m", t.plane_rms_m);
+    number(e << YAML::Key << "angle_error_deg", t.angle_error_deg);
+    number(e << YAML::Key << "target_rms_px", t.target_rms_px);
+    number(e << YAML::Key << "range_rms_units", t.range_rms_units);
+    e << YAML::EndMap;
+  }
+  if (v.distance_threshold_m != d.distance_threshold_m || v.min_points != d.min_points) {
+    e << YAML::Key << "plane_extraction" << YAML::Value << YAML::Flow << YAML::BeginMap;
+    number(e << YAML::Key << "distance_threshold_m", v.distance_threshold_m);
+    e << YAML::Key << "min_points" << YAML::Value << v.min_points << YAML::EndMap;
+  }
+  if (!v.targets.empty()) e << YAML::Key << "targets" << YAML::Value << pathFor(v.path, v.targets, "targets");
+  e << YAML::Key << "images" << YAML::Value << YAML::BeginSeq;
+  for (const ValidationImage& im : v.images) {
+    e << YAML::BeginMap << YAML::Key << "file" << YAML::Value << pathFor(v.path, im.file, "images");
+    e << YAML::Key << "planes" << YAML::Value;
+    if (im.auto_planes) {
+      e << "auto";
+    } else {
+      e << YAML::BeginSeq;
+      for (const ValidationPlane& p : im.planes)
+        e << YAML::Flow << YAML::BeginMap << YAML::Key << "id" << YAML::Value << p.id << YAML::Key << "pixel"
+          << YAML::Value << YAML::Flow << YAML::BeginSeq << p.row << p.col << YAML::EndSeq << YAML::EndMap;
+      e << YAML::EndSeq;
+    }
+    if (!im.angles.empty()) {
+      e << YAML::Key << "angles" << YAML::Value << YAML::BeginSeq;
+      for (const ValidationAngle& a : im.angles) {
+        e << YAML::Flow << YAML::BeginMap << YAML::Key << "a" << YAML::Value << a.a << YAML::Key << "b" << YAML::Value
+          << a.b;
+        number(e << YAML::Key << "known_deg", a.known_deg);
+        e << YAML::EndMap;
+      }
+      e << YAML::EndSeq;
+    }
+    e << YAML::EndMap;
+  }
+  e << YAML::EndSeq << YAML::EndMap;
+  if (!e.good()) throw InputError(v.path + ": cannot write the manifest: " + e.GetLastError());
+  return commentBlock(comment) + e.c_str() + "\n";
 }
 
 }  // namespace rangenav

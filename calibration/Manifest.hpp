@@ -31,7 +31,8 @@
 ///
 ///     start_model: perceptron5000-paper   # optional: changes are reported from this model
 ///                                         # (default: the profile of the model under test)
-///     reports: {range: range.json, fov: fov.json, refine: refine.json}   # optional, each optional
+///     reports: {range: range.json, fov: fov.json, refine: refine.json,   # optional, each optional
+///               targets: targets/targets.json}  # `calibrate targets --report`: targets left out
 ///     thresholds: {plane_rms_m: 0.004, angle_error_deg: 0.5, target_rms_px: 0.5,
 ///                  range_rms_units: 1.0}  # optional, each optional (these are the defaults)
 ///     plane_extraction: {distance_threshold_m: 0.012, min_points: 400}   # optional
@@ -82,6 +83,12 @@ struct CalibrationManifest {
 /// Parses manifest text; `path` names the file in messages and anchors relative paths.
 CalibrationManifest parseCalibrationManifest(const std::string& text, const std::string& path);
 CalibrationManifest loadCalibrationManifest(const std::string& path);
+
+/// The manifest as YAML that parseCalibrationManifest(text, m.path) reads back as `m` (the
+/// writer paired with the parser): paths inside m.path's folder written relative to it, numbers
+/// in their shortest exact form, optional keys only when they differ from the defaults, and
+/// `comment` (one or more lines) as a '#' header. `place` fields are not written.
+std::string calibrationManifestYaml(const CalibrationManifest& m, const std::string& comment = "");
 
 /// Targets read from a CSV, with the line each came from.
 struct TargetsCsv {
@@ -139,6 +146,7 @@ struct ValidationManifest {
   std::string path;
   std::string start_model;          ///< resolved file or profile; "" = the model's own profile
   std::string range_report, fov_report, refine_report;  ///< resolved paths, "" when not given
+  std::string targets_report;       ///< `calibrate targets --report`, resolved; "" when not given
   std::string targets;              ///< targets CSV, resolved; "" when not given
   ReportThresholds thresholds;
   double distance_threshold_m = 0.012;  ///< plane extraction inlier band [m]
@@ -148,6 +156,10 @@ struct ValidationManifest {
 
 ValidationManifest parseValidationManifest(const std::string& text, const std::string& path);
 ValidationManifest loadValidationManifest(const std::string& path);
+
+/// The validation manifest as YAML that parseValidationManifest(text, v.path) reads back as `v`
+/// (the same conventions as calibrationManifestYaml).
+std::string validationManifestYaml(const ValidationManifest& v, const std::string& comment = "");
 
 /// `file` relative to the folder of `manifest` (absolute paths unchanged).
 std::string resolveRelativeTo(const std::string& manifest, const std::string& file);

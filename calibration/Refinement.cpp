@@ -355,6 +355,7 @@ RefineResult refineCalibration(const std::vector<FovTarget>& targets, const std:
     }
   }
   Eigen::VectorXd planes0(static_cast<Eigen::Index>(3 * planes.size()));
+  std::vector<std::vector<std::size_t>> sampled;  // per plane: the sampled pixel indices
   for (std::size_t k = 0; k < planes.size(); ++k) {
     const PlaneObservation& po = planes[k];
     const std::string where = po.name.empty() ? "plane image #" + std::to_string(k) : po.name;
@@ -368,12 +369,14 @@ RefineResult refineCalibration(const std::vector<FovTarget>& targets, const std:
       if (po.image.valid[i] && std::isfinite(po.image.range[i])) valid.push_back(i);
     if (valid.size() < 3) throw DegenerateError(where + ": fewer than 3 valid pixels");
     const std::size_t take = std::min(valid.size(), static_cast<std::size_t>(options.samples_per_plane));
+    std::vector<std::size_t> taken;
     std::vector<PlanePixel> px;
     std::vector<Eigen::Vector3d> pts;
     for (std::size_t s = 0; s < take; ++s) {
       const std::size_t i = valid[(2 * s + 1) * valid.size() / (2 * take)];
       const int r = static_cast<int>(i / static_cast<std::size_t>(po.image.cols));
       const int c = static_cast<int>(i % static_cast<std::size_t>(po.image.cols));
+      taken.push_back(i);
       px.push_back({static_cast<double>(r), static_cast<double>(c), po.image.range[i]});
       pts.push_back(start_model.toPoint(r, c, po.image.range[i]));
     }
@@ -386,6 +389,7 @@ RefineResult refineCalibration(const std::vector<FovTarget>& targets, const std:
     planes0(o + 1) = -pl.normal.x() / pl.normal.z();
     planes0(o + 2) = -pl.normal.y() / pl.normal.z();
     pb.pixels.push_back(std::move(px));
+    sampled.push_back(std::move(taken));
     pb.plane_distance.push_back(po.distance_m);
     if (std::isinf(po.distance_m)) throw InputError(where + ": distance_m is infinite");
   }
@@ -459,6 +463,7 @@ RefineResult refineCalibration(const std::vector<FovTarget>& targets, const std:
   const Eigen::MatrixXd Si = S.ldlt().solve(Eigen::MatrixXd::Identity(S.rows(), S.cols()));
   const Eigen::MatrixXd cov = s2 * D.asDiagonal() * Si * D.asDiagonal();
   const Eigen::Index ng = static_cast<Eigen::Index>(free.size());
+  res.covariance = cov.topLeftCorner(ng, ng);
   res.correlation.resize(ng, ng);
   for (Eigen::Index a = 0; a < ng; ++a)
     for (Eigen::Index b = 0; b < ng; ++b) res.correlation(a, b) = cov(a, b) / std::sqrt(cov(a, a) * cov(b, b));
@@ -511,11 +516,39 @@ RefineResult refineCalibration(const std::vector<FovTarget>& targets, const std:
     rpl.plane.d = x(o) / Nn;
     rpl.points = static_cast<int>(solved.pixels[k].size());
     rpl.rms_m = std::sqrt(sk / static_cast<double>(std::max<std::size_t>(1, solved.pixels[k].size())));
+    rpl.samples = sampled[k];
     res.planes.push_back(rpl);
   }
   res.rms_pixel_px = np ? std::sqrt(sp / static_cast<double>(np)) : 0.0;  // per target (hypot of row, col)
   res.rms_target_range_m = nr ? std::sqrt(sr / static_cast<double>(nr)) : 0.0;
   res.rms_plane_m = nl ? std::sqrt(sl / static_cast<double>(nl)) : 0.0;
+
+  // chi^2 and redundancy (1 - h_ii summed) per observation group, in the order of f.
+  {
+    const Eigen::MatrixXd JNi = J * N.ldlt().solve(Eigen::MatrixXd::Identity(N.rows(), N.cols()));
+    ObservationGroup g[4];
+    g[0].name = "target pixels";
+    g[1].name = "target ranges";
+    g[2].name = "plane points";
+    g[3].name = "plane distances";
+    auto add = [&](int k, Eigen::Index row) {
+      g[k].residuals += 1;
+      g[k].chi2 += f(row) * f(row);
+      g[k].redundancy += 1.0 - JNi.row(row).dot(J.row(row));
+    };
+    Eigen::Index row = 0;
+    for (const FovTarget& t : targets) {
+      add(0, row++);
+      add(0, row++);
+      if (std::isfinite(t.range_units)) add(1, row++);
+    }
+    for (std::size_t k = 0; k < planes.size(); ++k) {
+      for (std::size_t q = 0; q < solved.pixels[k].size(); ++q) add(2, row++);
+      if (std::isfinite(solved.plane_distance[k])) add(3, row++);
+    }
+    for (const ObservationGroup& one : g)
+      if (one.residuals > 0) res.groups.push_back(one);
+  }
   return res;
 }
 

@@ -92,6 +92,17 @@ struct RefinedPlane {
   Plane plane;             ///< fitted pose (nuisance)
   int points = 0;          ///< sampled pixels used
   double rms_m = 0.0;      ///< RMS point-to-plane residual [m]
+  std::vector<std::size_t> samples;  ///< the sampled pixels, row-major indices (coverage)
+};
+
+/// One group of observations at the solution, for chi^2 / dof per group next to s.
+struct ObservationGroup {
+  std::string name;          ///< "target pixels", "target ranges", "plane points", "plane distances"
+  std::size_t residuals = 0; ///< weighted residuals in the group
+  double chi2 = 0.0;         ///< sum of the squared weighted residuals [-]
+  /// Redundancy: sum over the group of 1 - h_ii, h_ii the diagonal of the hat matrix
+  /// J (J^T J)^-1 J^T; the groups' redundancies add up to m - n [-].
+  double redundancy = 0.0;
 };
 
 struct RefineResult {
@@ -99,6 +110,8 @@ struct RefineResult {
   std::vector<RefinedParameter> parameters;   ///< every candidate, in RefineParam order
   std::vector<RefineParam> estimated;         ///< the estimated ones, in that order
   Eigen::MatrixXd correlation;                ///< correlation of the estimated parameters
+  Eigen::MatrixXd covariance;                 ///< covariance of the estimated parameters [SI units^2]
+  std::vector<ObservationGroup> groups;       ///< chi^2 and redundancy per observation group (non-empty ones)
   std::vector<RefinedPlane> planes;
   double sigma0 = 0.0;            ///< a-posteriori unit-weight standard deviation s [-]
   double rms_pixel_px = 0.0;      ///< RMS target pixel residual [px]

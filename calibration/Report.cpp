@@ -1,12 +1,16 @@
 #include "calibration/Report.hpp"
 
 #include <nlohmann/json.hpp>
+#include <openssl/evp.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <map>
+#include <optional>
 
+#include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
 
 namespace rangenav {
@@ -16,6 +20,9 @@ using nlohmann::json;
 namespace {
 
 json numberOrNull(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+/// A plane n . p = d as {"normal": [nx, ny, nz], "d_m": d}.
+json planeJson(const Plane& p) { return {{"normal", {p.normal.x(), p.normal.y(), p.normal.z()}}, {"d_m", p.d}}; }
 
 /// Display value of a RefineParam (SI) value: rad -> deg, the rest unchanged.
 double toDisplay(RefineParam p, double v) {
@@ -190,13 +197,35 @@ std::string refineReportJson(const RefineResult& r) {
     for (Eigen::Index k = 0; k < r.correlation.cols(); ++k) row.push_back(r.correlation(i, k));
     corr.push_back(row);
   }
+  json cov = json::array();
+  for (Eigen::Index i = 0; i < r.covariance.rows(); ++i) {
+    json row = json::array();
+    for (Eigen::Index k = 0; k < r.covariance.cols(); ++k)
+      row.push_back(toDisplay(r.estimated[static_cast<std::size_t>(i)], toDisplay(r.estimated[static_cast<std::size_t>(k)],
+                                                                                  r.covariance(i, k))));
+    cov.push_back(row);
+  }
+  json groups = json::array();
+  for (const ObservationGroup& g : r.groups)
+    groups.push_back({{"name", g.name},
+                      {"residuals", g.residuals},
+                      {"chi2", g.chi2},
+                      {"redundancy", g.redundancy},
+                      {"chi2_per_dof", g.redundancy > 0 ? json(g.chi2 / g.redundancy) : json(nullptr)}});
   json planes = json::array();
   for (const RefinedPlane& p : r.planes)
-    planes.push_back({{"image", p.name}, {"points", p.points}, {"rms_m", p.rms_m}});
+    planes.push_back({{"image", p.name},
+                      {"points", p.points},
+                      {"rms_m", p.rms_m},
+                      {"normal", {p.plane.normal.x(), p.plane.normal.y(), p.plane.normal.z()}},
+                      {"d_m", p.plane.d},
+                      {"samples", p.samples}});
   json j = {{"step", "refine"},
             {"parameters", parametersObject(r.params, sig)},
             {"estimates", params},
             {"correlation", {{"names", names}, {"matrix", corr}}},
+            {"covariance", {{"names", names}, {"unit", "display units (deg, range units, m) squared"}, {"matrix", cov}}},
+            {"groups", groups},
             {"sigma0", r.sigma0},
             {"rms_pixel_px", r.rms_pixel_px},
             {"rms_target_range_m", r.rms_target_range_m},
@@ -251,6 +280,10 @@ PlaneCheck checkPlane(const RangeImage& image, const std::vector<std::size_t>& i
   for (std::size_t k = 0; k < pm.size(); ++k) {
     c.residuals_mirror_m.push_back(c.mirror_plane.distance(pm[k]));
     c.residuals_orthogonal_m.push_back(c.orthogonal_plane.distance(po[k]));
+    const double range = pm[k].norm();
+    c.range_m.push_back(range);
+    const double cosi = range > 0 ? std::fabs(pm[k].dot(c.mirror_plane.normal)) / range : 1.0;
+    c.incidence_deg.push_back(rad2deg(std::acos(std::min(1.0, cosi))));
   }
   return c;
 }
@@ -294,6 +327,180 @@ std::vector<TargetCheck> checkTargets(const std::vector<FovTarget>& targets, con
 }
 
 // ---------------------------------------------------------------------------------------------
+// Provenance.
+
+std::string sha256Hex(const std::string& bytes) {
+  unsigned char md[EVP_MAX_MD_SIZE];
+  unsigned int len = 0;
+  if (EVP_Digest(bytes.data(), bytes.size(), md, &len, EVP_sha256(), nullptr) != 1)
+    throw IoError("SHA-256: OpenSSL's EVP_Digest failed");
+  static const char* hex = "0123456789abcdef";
+  std::string out;
+  for (unsigned int i = 0; i < len; ++i) {
+    out += hex[md[i] >> 4];
+    out += hex[md[i] & 15];
+  }
+  return out;
+}
+
+std::string base64Encode(const std::string& bytes) {
+  std::string out(4 * ((bytes.size() + 2) / 3) + 1, '\0');
+  const int n = EVP_EncodeBlock(reinterpret_cast<unsigned char*>(&out[0]),
+                                reinterpret_cast<const unsigned char*>(bytes.data()), static_cast<int>(bytes.size()));
+  out.resize(static_cast<std::size_t>(n));
+  return out;
+}
+
+ReportInputFile describeInputFile(const std::string& role, const std::string& file) {
+  const std::string bytes = readFile(file);
+  return {role, file, sha256Hex(bytes), static_cast<std::uintmax_t>(bytes.size())};
+}
+
+// ---------------------------------------------------------------------------------------------
+// Uncertainty.
+
+namespace {
+
+std::optional<RefineParam> paramNamed(const std::string& name) {
+  for (RefineParam p : allRefineParams())
+    if (toString(p) == name) return p;
+  return std::nullopt;
+}
+
+double displayToSi(RefineParam p) { return unitOf(p) == "rad" ? kPi / 180.0 : 1.0; }
+
+/// Whether the report's display value of `name` is the model's.
+bool sameValue(const json& parameters, const std::string& name, const ScannerParams& model) {
+  if (!parameters.contains(name)) return false;
+  const std::optional<RefineParam> p = paramNamed(name);
+  const double v = parameters[name]["value"].get<double>(), m = toDisplay(*p, getParam(model, *p));
+  return std::fabs(v - m) <= 1e-9 * std::max(1.0, std::fabs(m));
+}
+
+}  // namespace
+
+ParameterCovariance covarianceFromReports(const std::string& range_json, const std::string& fov_json,
+                                          const std::string& refine_json, const ScannerParams& model) {
+  ParameterCovariance out;
+  if (!refine_json.empty()) {
+    const json r = json::parse(refine_json);
+    if (r.contains("covariance")) {
+      const json& names = r["covariance"]["names"];
+      bool same = !names.empty();
+      for (const json& n : names) same = same && sameValue(r["parameters"], n.get<std::string>(), model);
+      if (same) {
+        const std::size_t n = names.size();
+        out.covariance.resize(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
+        for (const json& nm : names) out.params.push_back(*paramNamed(nm.get<std::string>()));
+        for (std::size_t a = 0; a < n; ++a)
+          for (std::size_t b = 0; b < n; ++b)
+            out.covariance(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)) =
+                r["covariance"]["matrix"][a][b].get<double>() * displayToSi(out.params[a]) * displayToSi(out.params[b]);
+        out.source = "refine";
+        return out;
+      }
+    }
+  }
+  // 2 x 2 blocks: (r0, delta) from the range fit, (H, H0) and (V, V0) from the FOV step.
+  struct Block {
+    RefineParam a, b;
+    double sa, sb, rho;  // display units
+  };
+  std::vector<Block> blocks;
+  json range = range_json.empty() ? json(nullptr) : json::parse(range_json);
+  if (range.is_object() && sameValue(range["parameters"], "r0", model) && sameValue(range["parameters"], "delta", model)) {
+    const json& f = range["fit"];
+    blocks.push_back({RefineParam::Standoff, RefineParam::RangeUnit, f["standoff_sigma_units"].get<double>(),
+                      f["range_unit_sigma_m"].get<double>(), f["correlation"].get<double>()});
+  }
+  json fov = !fov_json.empty() ? json::parse(fov_json) : (range.is_object() && range.contains("fov") ? range["fov"] : json(nullptr));
+  if (fov.is_object()) {
+    const json& p = fov["parameters"];
+    if (sameValue(p, "H", model) && sameValue(p, "H0", model))
+      blocks.push_back({RefineParam::HFov, RefineParam::HOffset, p["H"]["sigma"].get<double>(), p["H0"]["sigma"].get<double>(),
+                        fov["h_correlation"].get<double>()});
+    if (sameValue(p, "V", model) && sameValue(p, "V0", model))
+      blocks.push_back({RefineParam::VFov, RefineParam::VOffset, p["V"]["sigma"].get<double>(), p["V0"]["sigma"].get<double>(),
+                        fov["v_correlation"].get<double>()});
+  }
+  if (blocks.empty()) return out;
+  const Eigen::Index n = static_cast<Eigen::Index>(2 * blocks.size());
+  out.covariance = Eigen::MatrixXd::Zero(n, n);
+  for (std::size_t k = 0; k < blocks.size(); ++k) {
+    const Block& b = blocks[k];
+    const Eigen::Index i = static_cast<Eigen::Index>(2 * k);
+    const double sa = b.sa * displayToSi(b.a), sb = b.sb * displayToSi(b.b);
+    out.covariance(i, i) = sa * sa;
+    out.covariance(i + 1, i + 1) = sb * sb;
+    out.covariance(i, i + 1) = out.covariance(i + 1, i) = b.rho * sa * sb;
+    out.params.push_back(b.a);
+    out.params.push_back(b.b);
+  }
+  out.source = "range + fov";
+  return out;
+}
+
+double pointSigma(const ScannerParams& model, const ParameterCovariance& c, double row, double col, double range_units) {
+  const Eigen::Index n = static_cast<Eigen::Index>(c.params.size());
+  Eigen::MatrixXd J(3, n);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const RefineParam p = c.params[static_cast<std::size_t>(j)];
+    const double x = getParam(model, p);
+    const double h = 1e-6 * std::max(std::fabs(x), unitOf(p) == "rad" ? 1.0 : std::fabs(x) > 0 ? std::fabs(x) : 1.0);
+    ScannerParams a = model, b = model;
+    setParam(a, p, x + h);
+    setParam(b, p, x - h);
+    J.col(j) = (ScannerModel(a).toPoint(row, col, range_units) - ScannerModel(b).toPoint(row, col, range_units)) / (2 * h);
+  }
+  return std::sqrt(std::max(0.0, (J * c.covariance * J.transpose()).trace()));
+}
+
+UncertaintyMap uncertaintyMap(const ScannerParams& model, const ParameterCovariance& c, double range_m) {
+  if (c.params.empty()) throw InputError("uncertainty map: no parameter covariance (no step report gives one)");
+  if (!(range_m > model.standoffDistance()) || !(range_m < model.maxPathLength()))
+    throw InputError("uncertainty map: range " + std::to_string(range_m) + " m is outside the model's " +
+                     std::to_string(model.standoffDistance()) + " .. " + std::to_string(model.maxPathLength()) + " m");
+  UncertaintyMap u;
+  u.range_m = range_m;
+  u.rows = model.rows;
+  u.cols = model.cols;
+  u.source = c.source;
+  for (RefineParam p : c.params) u.parameters.push_back(toString(p));
+  const double r = range_m / model.range_unit_m - model.standoff_units;
+  // One model per perturbed parameter, built once: J column j at every pixel.
+  const Eigen::Index n = static_cast<Eigen::Index>(c.params.size());
+  std::vector<ScannerModel> plus, minus;
+  std::vector<double> step;
+  for (RefineParam p : c.params) {
+    const double x = getParam(model, p);
+    const double h = 1e-6 * std::max(std::fabs(x), unitOf(p) == "rad" ? 1.0 : std::fabs(x) > 0 ? std::fabs(x) : 1.0);
+    ScannerParams a = model, b = model;
+    setParam(a, p, x + h);
+    setParam(b, p, x - h);
+    plus.emplace_back(a);
+    minus.emplace_back(b);
+    step.push_back(h);
+  }
+  u.sigma_m.resize(static_cast<std::size_t>(u.rows) * static_cast<std::size_t>(u.cols));
+  Eigen::MatrixXd J(3, n);
+  for (int row = 0; row < u.rows; ++row)
+    for (int col = 0; col < u.cols; ++col) {
+      for (Eigen::Index j = 0; j < n; ++j) {
+        const std::size_t k = static_cast<std::size_t>(j);
+        J.col(j) = (plus[k].toPoint(row, col, r) - minus[k].toPoint(row, col, r)) / (2 * step[k]);
+      }
+      u.sigma_m[static_cast<std::size_t>(row) * static_cast<std::size_t>(u.cols) + static_cast<std::size_t>(col)] =
+          std::sqrt(std::max(0.0, (J * c.covariance * J.transpose()).trace()));
+    }
+  std::vector<double> sorted = u.sigma_m;
+  std::sort(sorted.begin(), sorted.end());
+  u.min_m = sorted.front();
+  u.max_m = sorted.back();
+  u.median_m = sorted[sorted.size() / 2];
+  return u;
+}
+
+// ---------------------------------------------------------------------------------------------
 // Quality report.
 
 std::vector<Verdict> verdicts(const ReportInputs& in) {
@@ -302,6 +509,7 @@ std::vector<Verdict> verdicts(const ReportInputs& in) {
   if (!in.planes.empty() || !in.missing_planes.empty()) {
     Verdict found{"validation planes found (of those listed by seed pixel, missing)", double(in.missing_planes.size()),
                   0.0, "planes", "<=", in.missing_planes.empty()};
+    found.count = true;
     v.push_back(found);
   }
   if (!in.planes.empty()) {
@@ -318,10 +526,17 @@ std::vector<Verdict> verdicts(const ReportInputs& in) {
                  ">", ratio > 1.0});
   }
   if (!in.angles.empty()) {
-    double worst = 0;
-    for (const AngleCheck& a : in.angles) worst = std::max(worst, std::fabs(a.mirror_deg - a.known_deg));
+    double worst = 0, worst_o = 0;
+    for (const AngleCheck& a : in.angles) {
+      worst = std::max(worst, std::fabs(a.mirror_deg - a.known_deg));
+      worst_o = std::max(worst_o, std::fabs(a.orthogonal_deg - a.known_deg));
+    }
     v.push_back({"worst angle error between planes, calibrated mirror model", worst, th.angle_error_deg, "deg", "<=",
                  worst <= th.angle_error_deg});
+    Verdict o{"worst angle error between planes, orthogonal model (same parameters; for comparison)", worst_o,
+              th.angle_error_deg, "deg", "<=", worst_o <= th.angle_error_deg};
+    o.informative = true;
+    v.push_back(o);
   }
   if (!in.targets.empty()) {
     double s = 0;
@@ -389,6 +604,8 @@ std::string qualityReportJson(const ReportInputs& in) {
                       {"points", p.points},
                       {"rms_m", {{"mirror", p.rms_mirror_m}, {"orthogonal", p.rms_orthogonal_m}}},
                       {"max_m", {{"mirror", p.max_mirror_m}, {"orthogonal", p.max_orthogonal_m}}},
+                      {"coefficients",
+                       {{"mirror", planeJson(p.mirror_plane)}, {"orthogonal", planeJson(p.orthogonal_plane)}}},
                       {"pass", p.rms_mirror_m <= in.thresholds.plane_rms_m}});
   json angles = json::array();
   for (const AngleCheck& a : in.angles)
@@ -412,15 +629,74 @@ std::string qualityReportJson(const ReportInputs& in) {
   json verdict_list = json::array();
   bool all = true;
   for (const Verdict& v : verdicts(in)) {
-    all = all && v.pass;
+    if (!v.informative) all = all && v.pass;
     verdict_list.push_back({{"check", v.check},
-                            {"value", numberOrNull(v.value)},
-                            {"threshold", v.threshold},
+                            {"value", v.count ? json(static_cast<long long>(std::llround(v.value))) : numberOrNull(v.value)},
+                            {"threshold", v.count ? json(static_cast<long long>(std::llround(v.threshold))) : json(v.threshold)},
                             {"unit", v.unit},
                             {"rule", v.rule},
-                            {"pass", v.pass}});
+                            {"pass", v.pass},
+                            {"count", v.count},
+                            {"informative", v.informative}});
   }
   for (const std::string& m : in.missing_planes) notes.push_back("plane not found: " + m);
+  for (const std::string& n : in.notes) notes.push_back(n);
+
+  json provenance = {{"version", in.provenance.version},
+                     {"date_utc", in.provenance.date_utc},
+                     {"command_line", in.provenance.command_line},
+                     {"inputs", json::array()}};
+  for (const ReportInputFile& f : in.provenance.inputs)
+    provenance["inputs"].push_back({{"role", f.role}, {"file", f.file}, {"sha256", f.sha256}, {"bytes", f.bytes}});
+
+  // The truth (simulated data): error = value - true, and that error in sigmas.
+  json truth = nullptr;
+  if (in.truth) {
+    truth = {{"file", in.truth_name}, {"parameters", json::object()}};
+    const std::vector<ReportParameter> tp = displayParameters(*in.truth);
+    for (std::size_t i = 0; i < tp.size() && i < now.size(); ++i) {
+      const json& sg = params[now[i].name]["sigma"];
+      const double err = now[i].value - tp[i].value;
+      truth["parameters"][now[i].name] = {{"true", tp[i].value},
+                                          {"value", now[i].value},
+                                          {"error", err},
+                                          {"unit", now[i].unit},
+                                          {"error_in_sigma", sg.is_number() && sg.get<double>() > 0
+                                                                 ? json(err / sg.get<double>())
+                                                                 : json(nullptr)}};
+    }
+  }
+
+  json left_out = json::array();
+  if (!in.targets_json.empty()) {
+    try {
+      const json t = json::parse(in.targets_json);
+      for (const json& k : t.at("skipped")) left_out.push_back(k);
+    } catch (const json::exception& e) {
+      throw FormatError(std::string("targets report: not a `calibrate targets --report`: ") + e.what());
+    }
+  }
+
+  json uncertainty = nullptr;
+  if (in.uncertainty) {
+    const UncertaintyMap& u = *in.uncertainty;
+    json at = json::array();
+    const int rs[] = {0, u.rows / 2, u.rows - 1}, cs[] = {0, u.cols / 2, u.cols - 1};
+    for (int r : rs)
+      for (int c : cs)
+        at.push_back({{"row", r},
+                      {"col", c},
+                      {"sigma_mm", u.sigma_m[static_cast<std::size_t>(r) * static_cast<std::size_t>(u.cols) +
+                                             static_cast<std::size_t>(c)] * 1e3}});
+    uncertainty = {{"range_m", u.range_m},
+                   {"source", u.source},
+                   {"parameters", u.parameters},
+                   {"min_mm", u.min_m * 1e3},
+                   {"median_mm", u.median_m * 1e3},
+                   {"max_mm", u.max_m * 1e3},
+                   {"at", at}};
+  }
+
   json j = {{"model", {{"file", in.model_name}, {"kind", toString(in.model.model)}, {"profile", in.model.profile}}},
             {"start_model", in.start_name},
             {"parameters", params},
@@ -431,7 +707,14 @@ std::string qualityReportJson(const ReportInputs& in) {
                                             : json{{"estimates", refine["estimates"]},
                                                    {"correlation", refine["correlation"]},
                                                    {"sigma0", refine["sigma0"]},
+                                                   {"groups", refine.value("groups", json::array())},
+                                                   {"residuals", refine.value("residuals", json(nullptr))},
+                                                   {"unknowns", refine.value("unknowns", json(nullptr))},
                                                    {"converged", refine["converged"]}}},
+            {"provenance", provenance},
+            {"truth", truth},
+            {"targets_left_out", left_out},
+            {"uncertainty", uncertainty},
             {"targets", targets},
             {"planes", planes},
             {"angles", angles},
@@ -446,38 +729,73 @@ std::string qualityReportJson(const ReportInputs& in) {
   return j.dump(2) + "\n";
 }
 
-std::string qualityReportHtml(const std::string& report_json) {
+std::string qualityReportHtml(const std::string& report_json, const std::vector<ReportPlot>& plots) {
   const json j = json::parse(report_json);
   std::string h;
   h += "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>rangenav calibration report</title>\n"
        "<style>body{font-family:sans-serif;max-width:72em;margin:2em auto;color:#222}"
        "table{border-collapse:collapse;margin:0.5em 0 1.5em}td,th{border:1px solid #bbb;padding:0.2em 0.6em;"
        "text-align:right}th{background:#eee}td.l,th.l{text-align:left}.pass{color:#070;font-weight:bold}"
-       ".fail{color:#b00;font-weight:bold}img{max-width:100%;border:1px solid #ccc;margin:0.3em}</style></head><body>\n";
+       ".fail{color:#b00;font-weight:bold}img{max-width:100%;border:1px solid #ccc;margin:0.3em}figure{margin:0.5em 0}"
+       "figcaption{font-size:90%;color:#444}</style></head><body>\n";
   h += "<h1>Calibration quality report</h1>\n<p>Model: <code>" + esc(j["model"]["file"].get<std::string>()) + "</code> (" +
        esc(j["model"]["kind"].get<std::string>()) + "), compared with the starting model <code>" +
        esc(j["start_model"].get<std::string>()) + "</code>.</p>\n";
+  if (j.contains("provenance") && j["provenance"].is_object()) {
+    const json& pv = j["provenance"];
+    h += "<h2>Provenance</h2>\n<p>rangenav " + esc(pv["version"].get<std::string>()) + ", " +
+         esc(pv["date_utc"].get<std::string>()) + "<br>Command line: <code>" + esc(pv["command_line"].get<std::string>()) +
+         "</code></p>\n<table><tr><th class=\"l\">input</th><th class=\"l\">file</th><th>bytes</th><th "
+         "class=\"l\">SHA-256</th></tr>\n";
+    for (const json& f : pv["inputs"])
+      h += "<tr><td class=\"l\">" + esc(f["role"].get<std::string>()) + "</td><td class=\"l\"><code>" +
+           esc(f["file"].get<std::string>()) + "</code></td><td>" + std::to_string(f["bytes"].get<std::uintmax_t>()) +
+           "</td><td class=\"l\"><code>" + esc(f["sha256"].get<std::string>()) + "</code></td></tr>\n";
+    h += "</table>\n";
+  }
   auto passCell = [](bool p) { return std::string(p ? "<td class=\"pass l\">pass</td>" : "<td class=\"fail l\">FAIL</td>"); };
 
   h += "<h2>Verdicts</h2>\n<table><tr><th class=\"l\">check</th><th>value</th><th>rule</th><th>threshold</th><th "
        "class=\"l\">unit</th><th class=\"l\">verdict</th></tr>\n";
-  for (const json& v : j["verdicts"])
-    h += "<tr><td class=\"l\">" + esc(v["check"].get<std::string>()) + "</td><td>" + fmtJ(v["value"], 5) + "</td><td>" +
-         esc(v["rule"].get<std::string>()) + "</td><td>" + fmtJ(v["threshold"], 5) + "</td><td class=\"l\">" +
-         esc(v["unit"].get<std::string>()) + "</td>" + passCell(v["pass"].get<bool>()) + "</tr>\n";
+  for (const json& v : j["verdicts"]) {
+    const bool count = v.value("count", false);
+    auto cell = [&](const json& x) {
+      return count && x.is_number_integer() ? std::to_string(x.get<long long>()) : fmtJ(x, 5);
+    };
+    const bool informative = v.value("informative", false);
+    h += "<tr><td class=\"l\">" + esc(v["check"].get<std::string>()) + "</td><td>" + cell(v["value"]) + "</td><td>" +
+         esc(v["rule"].get<std::string>()) + "</td><td>" + cell(v["threshold"]) + "</td><td class=\"l\">" +
+         esc(v["unit"].get<std::string>()) + "</td>" +
+         (informative ? std::string("<td class=\"l\">") + (v["pass"].get<bool>() ? "within" : "beyond") +
+                            " (for comparison)</td>"
+                      : passCell(v["pass"].get<bool>())) +
+         "</tr>\n";
+  }
   h += "</table>\n<p>Overall: " + std::string(j["all_pass"].get<bool>() ? "<span class=\"pass\">every check passes</span>"
                                                                        : "<span class=\"fail\">some checks fail</span>") +
        "</p>\n";
 
-  h += "<h2>Parameters</h2>\n<table><tr><th class=\"l\">parameter</th><th>value</th><th>&plusmn; sigma</th><th "
-       "class=\"l\">unit</th><th>start</th><th>change</th><th class=\"l\">sigma from</th></tr>\n";
+  const bool has_truth = j.contains("truth") && j["truth"].is_object();
+  h += "<h2>Parameters</h2>\n";
+  if (has_truth)
+    h += "<p>True values from <code>" + esc(j["truth"]["file"].get<std::string>()) +
+         "</code>; error = value &minus; true, and in units of the reported sigma.</p>\n";
+  h += "<table><tr><th class=\"l\">parameter</th><th>value</th><th>&plusmn; sigma</th><th "
+       "class=\"l\">unit</th><th>start</th><th>change</th><th class=\"l\">sigma from</th>" +
+       std::string(has_truth ? "<th>true</th><th>error</th><th>error [sigma]</th>" : "") + "</tr>\n";
   for (const json& c : j["changes"]) {
     const std::string n = c["name"].get<std::string>();
     const json& p = j["parameters"][n];
     const int prec = precisionFor(n);
     h += "<tr><td class=\"l\">" + esc(n) + "</td><td>" + fmtJ(p["value"], prec) + "</td><td>" + fmtJ(p["sigma"], prec + 1) +
          "</td><td class=\"l\">" + esc(c["unit"].get<std::string>()) + "</td><td>" + fmtJ(c["start"], prec) + "</td><td>" +
-         fmtJ(c["change"], prec) + "</td><td class=\"l\">" + esc(p["sigma_from"].get<std::string>()) + "</td></tr>\n";
+         fmtJ(c["change"], prec) + "</td><td class=\"l\">" + esc(p["sigma_from"].get<std::string>()) + "</td>";
+    if (has_truth) {
+      const json& t = j["truth"]["parameters"][n];
+      h += "<td>" + fmtJ(t["true"], prec) + "</td><td>" + fmtJ(t["error"], prec + 1) + "</td><td>" +
+           fmtJ(t["error_in_sigma"], 2) + "</td>";
+    }
+    h += "</tr>\n";
   }
   h += "</table>\n";
   if (j["refinement"].is_object()) {
@@ -496,7 +814,26 @@ std::string qualityReportHtml(const std::string& report_json) {
       for (const json& v : j["refinement"]["correlation"]["matrix"][r]) h += "<td>" + fmtJ(v, 3) + "</td>";
       h += "</tr>\n";
     }
-    h += "</table>\n<p>Unit-weight standard deviation s = " + fmtJ(j["refinement"]["sigma0"], 3) + ".</p>\n";
+    const json& nres = j["refinement"]["residuals"];
+    const json& nunk = j["refinement"]["unknowns"];
+    h += "</table>\n<h3>Observation groups: &chi;&sup2; / degrees of freedom</h3>\n<p>Unit-weight standard deviation s = " +
+         fmtJ(j["refinement"]["sigma0"], 3) +
+         (nres.is_number_integer() && nunk.is_number_integer()
+              ? " (" + std::to_string(nres.get<long long>()) + " residuals, " + std::to_string(nunk.get<long long>()) +
+                    " unknowns)"
+              : std::string()) +
+         ". Per group, the degrees of freedom are its redundancy (the sum of 1 &minus; h<sub>ii</sub> over "
+         "its residuals, h the hat matrix); they add up to residuals &minus; unknowns, and &chi;&sup2;/dof near 1 in "
+         "every group means the group's sigma is right.</p>\n<table><tr><th class=\"l\">group</th><th>residuals</th>"
+         "<th>&chi;&sup2;</th><th>dof</th><th>&chi;&sup2; / dof</th><th>&radic;(&chi;&sup2; / dof)</th></tr>\n";
+    for (const json& g : j["refinement"]["groups"]) {
+      const json& q = g["chi2_per_dof"];
+      h += "<tr><td class=\"l\">" + esc(g["name"].get<std::string>()) + "</td><td>" +
+           std::to_string(g["residuals"].get<std::size_t>()) + "</td><td>" + fmtJ(g["chi2"], 1) + "</td><td>" +
+           fmtJ(g["redundancy"], 1) + "</td><td>" + fmtJ(q, 3) + "</td><td>" +
+           (q.is_number() ? fmt(std::sqrt(std::max(0.0, q.get<double>())), 3) : fmt(std::numeric_limits<double>::quiet_NaN(), 3)) + "</td></tr>\n";
+    }
+    h += "</table>\n";
   }
 
   if (j["range_fit"].is_object()) {
@@ -539,6 +876,30 @@ std::string qualityReportHtml(const std::string& report_json) {
     h += "</table>\n";
   }
 
+  if (j.contains("targets_left_out") && !j["targets_left_out"].empty()) {
+    h += "<h2>Targets left out</h2>\n<p>" + std::to_string(j["targets_left_out"].size()) +
+         " targets could not be located in the intensity image by <code>calibrate targets</code>:</p>\n<table><tr><th "
+         "class=\"l\">id</th><th>row</th><th>col</th><th class=\"l\">reason</th></tr>\n";
+    for (const json& t : j["targets_left_out"])
+      h += "<tr><td class=\"l\">" + esc(t["id"].get<std::string>()) + "</td><td>" + fmtJ(t["row"], 1) + "</td><td>" +
+           fmtJ(t["col"], 1) + "</td><td class=\"l\">" + esc(t["reason"].get<std::string>()) + "</td></tr>\n";
+    h += "</table>\n";
+  }
+  if (j.contains("uncertainty") && j["uncertainty"].is_object()) {
+    const json& u = j["uncertainty"];
+    std::string names;
+    for (const json& n : u["parameters"]) names += (names.empty() ? "" : ", ") + esc(n.get<std::string>());
+    h += "<h2>Uncertainty map</h2>\n<p>1-&sigma; position error of a point measured at a beam length of " +
+         fmtJ(u["range_m"], 2) + " m, propagated from the covariance of " + names + " (from the " +
+         esc(u["source"].get<std::string>()) + " report): min " + fmtJ(u["min_mm"], 2) + " mm, median " +
+         fmtJ(u["median_mm"], 2) + " mm, max " + fmtJ(u["max_mm"], 2) + " mm.</p>\n<table><tr><th>row</th><th>col</th>"
+         "<th>&sigma; [mm]</th></tr>\n";
+    for (const json& a : u["at"])
+      h += "<tr><td>" + std::to_string(a["row"].get<int>()) + "</td><td>" + std::to_string(a["col"].get<int>()) +
+           "</td><td>" + fmtJ(a["sigma_mm"], 3) + "</td></tr>\n";
+    h += "</table>\n";
+  }
+
   if (!j["planes"].empty()) {
     h += "<h2>Planar surfaces: calibrated mirror model vs orthogonal model</h2>\n<table><tr><th class=\"l\">image</th><th "
          "class=\"l\">plane</th><th>points</th><th>RMS mirror [mm]</th><th>RMS orthogonal [mm]</th><th>max mirror "
@@ -564,7 +925,12 @@ std::string qualityReportHtml(const std::string& report_json) {
            fmtJ(a["error_deg"]["orthogonal"], 3) + "</td></tr>\n";
     h += "</table>\n";
   }
-  if (!j["plots"].empty()) {
+  if (!plots.empty()) {
+    h += "<h2>Plots</h2>\n";
+    for (const ReportPlot& p : plots)
+      h += "<figure><img src=\"data:image/png;base64," + base64Encode(p.png) + "\" alt=\"" + esc(p.name) +
+           "\"><figcaption>" + esc(p.caption) + " (" + esc(p.name) + ")</figcaption></figure>\n";
+  } else if (!j["plots"].empty()) {
     h += "<h2>Plots</h2>\n";
     for (const json& p : j["plots"]) h += "<img src=\"" + esc(p.get<std::string>()) + "\" alt=\"" + esc(p.get<std::string>()) + "\">\n";
   }

@@ -4,6 +4,7 @@
 #include "calibration/Csv.hpp"
 
 #include <Eigen/Dense>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cerrno>
@@ -448,15 +449,33 @@ std::vector<SurveyPoint> parseSurveyCsv(const std::string& text, const std::stri
   return out;
 }
 
-std::vector<RefinedTarget> refineTargets(const IntensityImage& image, const std::vector<ApproxTarget>& approx,
-                                         const TargetRefineOptions& options, const std::string& approx_file) {
+bool targetWindowFits(double row, double col, int rows, int cols, const TargetRefineOptions& options) {
+  const int h = options.window_px / 2;
+  const long ir = std::lround(row), ic = std::lround(col);
+  return ir - h >= 0 && ic - h >= 0 && ir + h <= rows - 1 && ic + h <= cols - 1;
+}
+
+TargetRefinementResult refineTargets(const IntensityImage& image, const std::vector<ApproxTarget>& approx,
+                                     const TargetRefineOptions& options, const std::string& approx_file,
+                                     std::size_t min_targets) {
   if (approx.empty()) throw InputError(approx_file + ": no targets to refine");
-  std::vector<RefinedTarget> out;
+  TargetRefinementResult out;
   for (const ApproxTarget& a : approx) {
-    RefinedTarget t =
-        refineTarget(image, a.row, a.col, options, approx_file + ":" + std::to_string(a.line) + ": target '" + a.id + "'");
-    t.id = a.id;
-    out.push_back(t);
+    const std::string where = approx_file + ":" + std::to_string(a.line) + ": target '" + a.id + "'";
+    try {
+      RefinedTarget t = refineTarget(image, a.row, a.col, options, where);
+      t.id = a.id;
+      out.refined.push_back(t);
+    } catch (const DegenerateError& e) {
+      out.skipped.push_back({a.id, a.line, a.row, a.col, e.what()});
+    }
+  }
+  if (out.refined.size() < min_targets) {
+    std::string reasons;
+    for (std::size_t i = 0; i < out.skipped.size() && i < 3; ++i) reasons += (i ? "; " : "") + out.skipped[i].reason;
+    if (out.skipped.size() > 3) reasons += "; ...";
+    throw DegenerateError(approx_file + ": " + std::to_string(out.refined.size()) + " of " + std::to_string(approx.size()) +
+                          " targets located, " + std::to_string(min_targets) + " needed; left out: " + reasons);
   }
   return out;
 }
@@ -481,10 +500,8 @@ std::vector<FovTarget> joinWithSurvey(const std::vector<RefinedTarget>& refined,
     f.col = t.col;
     out.push_back(f);
   }
-  std::map<std::string, bool> refined_ids;
-  for (const RefinedTarget& t : refined) refined_ids[t.id] = true;
   for (const SurveyPoint& s : survey)
-    if (!refined_ids.count(s.id))
+    if (!approx_line.count(s.id))
       throw InputError(survey_file + ":" + std::to_string(s.line) + ": target '" + s.id +
                        "' has no approximate position in " + approx_file);
   return out;
@@ -497,6 +514,39 @@ std::string refinedTargetsCsvText(const std::vector<RefinedTarget>& refined) {
   for (const RefinedTarget& t : refined)
     os << t.id << "," << t.row << "," << t.col << "," << t.sigma_px << "," << t.peak << "," << t.background << "\n";
   return os.str();
+}
+
+std::string skippedTargetsCsvComment(const std::vector<SkippedTarget>& skipped) {
+  std::string out;
+  for (const SkippedTarget& t : skipped) {
+    std::string reason = t.reason;
+    std::replace(reason.begin(), reason.end(), '\n', ' ');
+    out += "# left out: " + t.id + " " + at(t.row, t.col) + ": " + reason + "\n";
+  }
+  return out;
+}
+
+std::string targetRefinementJson(const TargetRefinementResult& r, const TargetRefineOptions& options) {
+  using nlohmann::json;
+  json refined = json::array(), skipped = json::array();
+  for (const RefinedTarget& t : r.refined)
+    refined.push_back({{"id", t.id},
+                       {"row", t.row},
+                       {"col", t.col},
+                       {"row_sigma_px", t.row_sigma_px},
+                       {"col_sigma_px", t.col_sigma_px},
+                       {"sigma_px", t.sigma_px},
+                       {"peak", t.peak},
+                       {"background", t.background},
+                       {"shift_px", t.shift_px}});
+  for (const SkippedTarget& t : r.skipped)
+    skipped.push_back({{"id", t.id}, {"line", t.line}, {"row", t.row}, {"col", t.col}, {"reason", t.reason}});
+  const json j = {{"step", "targets"},
+                  {"method", toString(options.method)},
+                  {"window_px", options.window_px},
+                  {"refined", refined},
+                  {"skipped", skipped}};
+  return j.dump(2) + "\n";
 }
 
 }  // namespace rangenav

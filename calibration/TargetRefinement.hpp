@@ -107,18 +107,48 @@ std::vector<ApproxTarget> parseApproxCsv(const std::string& text, const std::str
 /// Parses `id,x_m,y_m,z_m` (finite; z_m > 0; ids unique).
 std::vector<SurveyPoint> parseSurveyCsv(const std::string& text, const std::string& where);
 
-/// Refines every target; errors are prefixed "file:line: target 'id'". Throws InputError for
-/// an empty list.
-std::vector<RefinedTarget> refineTargets(const IntensityImage& image, const std::vector<ApproxTarget>& approx,
-                                         const TargetRefineOptions& options, const std::string& approx_file);
+/// A target the image could not locate (its window does not fit the image, or its centroid or
+/// fit failed): left out of the refined list, with the reason.
+struct SkippedTarget {
+  std::string id;
+  int line = 0;                  ///< 1-based line in the approximate-positions file
+  double row = 0.0, col = 0.0;   ///< approximate position [px]
+  std::string reason;            ///< the DegenerateError message, "file:line: target 'id': ..."
+};
+
+struct TargetRefinementResult {
+  std::vector<RefinedTarget> refined;  ///< in the order of the approximate positions
+  std::vector<SkippedTarget> skipped;  ///< left out, in the same order
+};
+
+/// Refines every target; a target the image cannot locate (DegenerateError of refineTarget) is
+/// left out with its reason. Errors are prefixed "file:line: target 'id'". Throws InputError for
+/// an empty list or a position outside the image, DegenerateError (listing the reasons) when
+/// fewer than `min_targets` remain.
+TargetRefinementResult refineTargets(const IntensityImage& image, const std::vector<ApproxTarget>& approx,
+                                     const TargetRefineOptions& options, const std::string& approx_file,
+                                     std::size_t min_targets = 3);
+
+/// Whether the window of `options` around the nearest pixel to (row, col) fits in a
+/// rows x cols image (refineTarget leaves out a target whose window does not fit).
+bool targetWindowFits(double row, double col, int rows, int cols, const TargetRefineOptions& options);
 
 /// Joins refined centres with the survey by id (in the order of `refined`). Throws InputError
-/// naming file:line for an id missing from the other file.
+/// naming file:line for a refined id missing from the survey, or a surveyed id without an
+/// approximate position (a surveyed target that was left out is not an error).
 std::vector<FovTarget> joinWithSurvey(const std::vector<RefinedTarget>& refined, const std::vector<ApproxTarget>& approx,
                                       const std::string& approx_file, const std::vector<SurveyPoint>& survey,
                                       const std::string& survey_file);
 
 /// CSV text `id,row,col,sigma_px,peak,background` (full double precision).
 std::string refinedTargetsCsvText(const std::vector<RefinedTarget>& refined);
+
+/// '#' comment lines, one per left-out target ("# left out: t114 (row 56, col 4): reason"), to
+/// append to either CSV (every reader skips them). "" when nothing was left out.
+std::string skippedTargetsCsvComment(const std::vector<SkippedTarget>& skipped);
+
+/// JSON of a `calibrate targets` run: {"refined": [...], "skipped": [{id, line, row, col,
+/// reason}], "method", "window_px"}.
+std::string targetRefinementJson(const TargetRefinementResult& r, const TargetRefineOptions& options);
 
 }  // namespace rangenav

@@ -2,7 +2,7 @@
 # Installs the Debian 12 packages rangenav needs, only those that are missing.
 # Runs apt-get as root, or through sudo when available.
 set -euo pipefail
-PKGS=(build-essential cmake pkg-config libpcl-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev
+PKGS=(build-essential cmake pkg-config libpcl-dev libyaml-cpp-dev nlohmann-json3-dev libssl-dev libcli11-dev
       libgtest-dev libbenchmark-dev liboctomap-dev libtbb-dev libspdlog-dev libeigen3-dev
       xvfb xauth parallel ccache)
 missing=()

@@ -2,7 +2,7 @@
 # ScannerModel). Plain C++ + Eigen + yaml-cpp, no PCL.
 
 # Embed the built-in scenes: configs/scenes/<name>.yaml is the one source of truth.
-set(RANGENAV_BUILTIN_SCENES calibration-room flat-target target-board)
+set(RANGENAV_BUILTIN_SCENES calibration-room flat-target target-board validation-boxes)
 set(RANGENAV_SCENE_ENTRIES "")
 foreach(scene ${RANGENAV_BUILTIN_SCENES})
   set(scene_file ${PROJECT_SOURCE_DIR}/configs/scenes/${scene}.yaml)
@@ -18,6 +18,6 @@ endforeach()
 configure_file(BuiltinScenes.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/BuiltinScenes.cpp @ONLY)
 
 add_library(rangenav_sim
-  Scene.cpp Simulator.cpp ${CMAKE_CURRENT_BINARY_DIR}/BuiltinScenes.cpp)
+  Scene.cpp Simulator.cpp CalibrationDataSet.cpp ${CMAKE_CURRENT_BINARY_DIR}/BuiltinScenes.cpp)
 add_library(rangenav::sim ALIAS rangenav_sim)
 target_link_libraries(rangenav_sim PUBLIC rangenav::calibration PRIVATE rangenav_warnings)

@@ -7,11 +7,11 @@ find_package(VTK REQUIRED COMPONENTS
   FiltersSources FiltersGeometry RenderingUI)
 find_package(X11 REQUIRED)
 
-add_library(rangenav_viz Display.cpp VtkDetail.cpp Render.cpp Charts.cpp CloudFile.cpp)
+add_library(rangenav_viz Display.cpp VtkDetail.cpp Render.cpp Charts.cpp CloudFile.cpp CalibrationReport.cpp)
 add_library(rangenav::viz ALIAS rangenav_viz)
 target_link_libraries(rangenav_viz
-  PUBLIC rangenav::core rangenav::mapping
-  PRIVATE rangenav::io ${VTK_LIBRARIES} X11::X11 pcl_common pcl_io rangenav_warnings)
+  PUBLIC rangenav::core rangenav::mapping rangenav::calibration
+  PRIVATE rangenav::io rangenav::filters nlohmann_json::nlohmann_json ${VTK_LIBRARIES} X11::X11 pcl_common pcl_io rangenav_warnings)
 target_include_directories(rangenav_viz SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(rangenav_viz PRIVATE ${PCL_DEFINITIONS})
 vtk_module_autoinit(TARGETS rangenav_viz MODULES

@@ -18,11 +18,13 @@
 #include <vtkPlot.h>
 #include <vtkPlotPoints.h>
 #include <vtkProperty.h>
+#include <vtkStringArray.h>
 #include <vtkTable.h>
 #include <vtkTextProperty.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include "core/Error.hpp"
@@ -88,6 +90,9 @@ void plotChart(const ChartSpec& spec, const std::string& png_path) {
     if (s.x.size() != s.y.size())
       throw InputError(what + ": series '" + s.name + "' has " + std::to_string(s.x.size()) + " x values and " +
                        std::to_string(s.y.size()) + " y values");
+    if (s.segments && s.x.size() % 2 != 0)
+      throw InputError(what + ": series '" + s.name + "' of segments has an odd number of points (" +
+                       std::to_string(s.x.size()) + ")");
     for (std::size_t i = 0; i < s.x.size() && !any; ++i) any = std::isfinite(s.x[i]) && std::isfinite(s.y[i]);
   }
   if (!any) throw InputError(what + ": no series has a finite point to draw");
@@ -96,20 +101,84 @@ void plotChart(const ChartSpec& spec, const std::string& png_path) {
   const detail::ThirdPartyLeakScope mesa_leaks;
   ChartWindow cw(spec.width, spec.height, spec.title, spec.x_label, spec.y_label);
   std::vector<vtkSmartPointer<vtkTable>> tables;  // alive until rendered
+  const double ysign = spec.y_down ? -1.0 : 1.0;
+  auto flipped = [&](const std::vector<double>& y) {
+    std::vector<double> out(y);
+    for (double& v : out) v *= ysign;
+    return out;
+  };
+  int legend_entries = 0;
   for (std::size_t k = 0; k < spec.series.size(); ++k) {
     const Series& s = spec.series[k];
-    tables.push_back(xyTable(s.x, s.y, s.name));
+    const std::vector<double> y = flipped(s.y);
+    if (s.segments) {
+      bool labelled = false;
+      for (std::size_t i = 0; i + 1 < s.x.size(); i += 2) {
+        tables.push_back(xyTable({s.x[i], s.x[i + 1]}, {y[i], y[i + 1]}, s.name));
+        if (tables.back()->GetNumberOfRows() < 2) continue;
+        vtkPlot* plot = cw.chart->AddPlot(vtkChart::LINE);
+        plot->SetInputData(tables.back(), 0, 1);
+        colourPlot(plot, static_cast<std::uint32_t>(k + 1));
+        plot->SetWidth(2.0);
+        plot->SetLegendVisibility(!labelled);
+        legend_entries += !labelled;
+        labelled = true;
+      }
+      continue;
+    }
+    tables.push_back(xyTable(s.x, y, s.name));
     if (tables.back()->GetNumberOfRows() == 0) continue;
     vtkPlot* plot = cw.chart->AddPlot(s.points ? vtkChart::POINTS : vtkChart::LINE);
     plot->SetInputData(tables.back(), 0, 1);
     colourPlot(plot, static_cast<std::uint32_t>(k + 1));
     plot->SetWidth(2.0);
+    ++legend_entries;
     if (auto* points = vtkPlotPoints::SafeDownCast(plot); points && s.points) {
       points->SetMarkerStyle(vtkPlotPoints::CIRCLE);
-      points->SetMarkerSize(7);
+      points->SetMarkerSize(static_cast<float>(s.marker_size));
     }
   }
-  cw.chart->SetShowLegend(spec.series.size() > 1);
+  auto fixRange = [](vtkAxis* axis, double lo, double hi) {
+    if (!std::isfinite(lo) || !std::isfinite(hi) || !(hi > lo)) return;
+    axis->SetBehavior(vtkAxis::FIXED);
+    axis->SetRange(lo, hi);
+  };
+  fixRange(cw.chart->GetAxis(vtkAxis::BOTTOM), spec.x_min, spec.x_max);
+  if (spec.y_down) {
+    fixRange(cw.chart->GetAxis(vtkAxis::LEFT), -spec.y_max, -spec.y_min);
+    // Label the negated axis with the rows themselves.
+    vtkAxis* axis = cw.chart->GetAxis(vtkAxis::LEFT);
+    double lo = spec.y_min, hi = spec.y_max;
+    if (!std::isfinite(lo) || !std::isfinite(hi)) {
+      lo = std::numeric_limits<double>::infinity();
+      hi = -lo;
+      for (const Series& s : spec.series)
+        for (double v : s.y)
+          if (std::isfinite(v)) lo = std::min(lo, v), hi = std::max(hi, v);
+    }
+    if (hi > lo) {
+      const double raw = (hi - lo) / 6.0, mag = std::pow(10.0, std::floor(std::log10(raw)));
+      const double step = raw / mag < 2 ? 2 * mag : raw / mag < 5 ? 5 * mag : 10 * mag;
+      vtkNew<vtkDoubleArray> pos;
+      vtkNew<vtkStringArray> labels;
+      for (double v = std::ceil(lo / step) * step; v <= hi + 1e-9 * step; v += step) {
+        pos->InsertNextValue(-v);
+        char buf[32];
+        std::snprintf(buf, sizeof buf, "%g", v);
+        labels->InsertNextValue(buf);
+      }
+      axis->SetCustomTickPositions(pos, labels);
+    }
+  } else {
+    fixRange(cw.chart->GetAxis(vtkAxis::LEFT), spec.y_min, spec.y_max);
+  }
+  cw.chart->SetShowLegend(legend_entries > 1);
+  if (legend_entries > 1) {
+    // Outside the plot area, to its right: the legend never covers a point.
+    cw.chart->GetLegend()->SetInline(false);
+    cw.chart->GetLegend()->SetHorizontalAlignment(vtkChartLegend::RIGHT);
+    cw.chart->GetLegend()->SetVerticalAlignment(vtkChartLegend::TOP);
+  }
   detail::writeWindowPng(cw.window, png_path);
 }
 
@@ -169,7 +238,23 @@ void plotImageMap(const std::vector<double>& values, int rows, int cols, const s
     lo = -m;
     hi = m;
   }
+  if (!(hi > lo)) {  // one distinct value
+    lo -= 0.5;
+    hi += 0.5;
+  }
+  plotImageMap(values, rows, cols, lo, hi, title, colour_label, png_path, width, height);
+}
 
+void plotImageMap(const std::vector<double>& values, int rows, int cols, double lo, double hi, const std::string& title,
+                  const std::string& colour_label, const std::string& png_path, int width, int height) {
+  const std::string what = "image map " + png_path;
+  detail::checkImageSize(width, height, what);
+  if (rows <= 0 || cols <= 0 || values.size() != static_cast<std::size_t>(rows) * cols)
+    throw InputError(what + ": " + std::to_string(values.size()) + " values for " + std::to_string(rows) + " x " +
+                     std::to_string(cols) + " pixels");
+  if (!std::isfinite(lo) || !std::isfinite(hi) || !(hi > lo))
+    throw InputError(what + ": colour range [" + std::to_string(lo) + ", " + std::to_string(hi) + "] is empty");
+  const bool diverging = lo < 0 && hi > 0;
   std::lock_guard<std::mutex> lock(detail::renderMutex());
   const detail::ThirdPartyLeakScope mesa_leaks;
   auto window = detail::makeOffscreenWindow(width, height);

@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <set>
@@ -193,7 +194,9 @@ static void checkReportHasTheFiguresAndTheOrthogonalModelWarpsPlanes() {
   const json& t = j["targets"];
   ASSERT_GE(t.size(), 30u);
   for (std::size_t i = 1; i < t.size(); ++i) EXPECT_GE(t[i - 1]["residual_px"].get<double>(), t[i]["residual_px"].get<double>());
-  for (const json& v : j["verdicts"]) EXPECT_TRUE(v["pass"].get<bool>()) << v;
+  for (const json& v : j["verdicts"]) {
+    if (!v["informative"].get<bool>()) EXPECT_TRUE(v["pass"].get<bool>()) << v;
+  }
   const std::string html = slurp(dir_ + "/report/report.html");
   EXPECT_NE(html.find("<table"), std::string::npos);
   EXPECT_NE(html.find("orthogonal"), std::string::npos);
@@ -202,7 +205,7 @@ static void checkReportHasTheFiguresAndTheOrthogonalModelWarpsPlanes() {
   for (const json& p : j["plots"]) {
     const std::string name = p.get<std::string>();
     EXPECT_GT(slurp(dir_ + "/report/" + name).size(), 1000u) << name;
-    EXPECT_NE(html.find("<img src=\"" + name + "\""), std::string::npos) << name;
+    EXPECT_NE(html.find("\" alt=\"" + name + "\""), std::string::npos) << name;  // inlined
   }
 }
 
@@ -355,4 +358,117 @@ TEST_F(BadData, SimulateCalibrationRefusesAnExistingDataSetAndBadOptions) {
   expectOneLineError(run("simulate-calibration --truth " + d + "/narrow.yaml -o " + d + "/narrow"),
                      {"narrow.yaml", "fewer than 6 targets"});
   EXPECT_FALSE(exists(d + "/narrow"));
+}
+
+// ---------------------------------------------------------------------------------------------
+// A camera unlike both profiles (issue 11): 200 x 240 pixels, nod angle 44 deg, h2 5.8 cm,
+// non-zero H0 and V0, every FOV and range parameter different, started from the paper's FOV and
+// range values. Everything with default options, from simulate-calibration to report, as the
+// README's chain runs it (calibrate fov reads the sub-pixel centres of calibrate targets).
+
+namespace {
+
+const char* kOddTruth =
+    "model: mirror\nrows: 200\ncols: 240\nh_fov_deg: 55.2\nv_fov_deg: 39.4\nh_offset_deg: -2.9\nv_offset_deg: -0.55\n"
+    "standoff_units: 642.5\nrange_unit_m: 0.0021130\nh1_m: 0.030\nh2_m: 0.058\nl_m: -0.055\nfacet_slope_deg: 45\n"
+    "nod_angle_deg: 44\nangle_step: intervals\nrange_bits: 12\n";
+// The paper's FOV and range values on the camera's known geometry and image size.
+const char* kOddStart =
+    "model: mirror\nrows: 200\ncols: 240\nh_fov_deg: 61.03\nv_fov_deg: 37.68\nh_offset_deg: -3.89\nv_offset_deg: -1.05\n"
+    "standoff_units: 656.0\nrange_unit_m: 0.0020644\nh1_m: 0.030\nh2_m: 0.058\nl_m: -0.055\nfacet_slope_deg: 45\n"
+    "nod_angle_deg: 44\nangle_step: intervals\nrange_bits: 12\n";
+
+}  // namespace
+
+TEST(CalibrationRun, ACameraUnlikeTheProfilesWithDefaultOptionsFromSimulationToReport) {
+  const std::string d = testsupport::freshDir("rangenav_calcli_odd");
+  spit(d + "/T.yaml", kOddTruth);
+  spit(d + "/S.yaml", kOddStart);
+  const std::string c = d + "/cal";
+  const CliRun sim = run("simulate-calibration --truth " + d + "/T.yaml --start " + d + "/S.yaml -o " + c);
+  ASSERT_EQ(sim.status, 0) << sim.err;
+  // Targets whose 21 px window does not fit the 200 x 240 image are marked, not dropped.
+  const std::string approx = slurp(c + "/targets/approx.csv");
+  const std::size_t marked = static_cast<std::size_t>(std::count(approx.begin(), approx.end(), '#'));
+  EXPECT_GE(marked, 1u) << approx;
+  EXPECT_NE(sim.out.find("near the border"), std::string::npos) << sim.out;
+
+  const CliRun tg = run("calibrate targets --image " + c + "/targets/board.range --approx " + c +
+                        "/targets/approx.csv --survey " + c + "/targets/survey.csv -o " + c +
+                        "/targets/refined.csv --report " + c + "/targets/targets.json");
+  ASSERT_EQ(tg.status, 0) << tg.err;
+  const json tj = json::parse(slurp(c + "/targets/targets.json"));
+  EXPECT_EQ(tj["skipped"].size(), marked) << tg.out;  // exactly the marked ones are left out
+  for (const json& k : tj["skipped"]) {
+    EXPECT_NE(approx.find("near the border: " + k["id"].get<std::string>() + " "), std::string::npos) << k;
+    EXPECT_NE(k["reason"].get<std::string>().find("too close to the image border"), std::string::npos) << k;
+  }
+  const TargetsCsv refined = loadTargetsCsv(c + "/targets/refined.csv");
+  const TargetsCsv noisy = loadTargetsCsv(c + "/targets/targets.csv");
+  EXPECT_EQ(refined.targets.size() + marked, noisy.targets.size());
+  EXPECT_NE(slurp(c + "/targets/refined.csv").find("# left out: "), std::string::npos);
+
+  const CliRun rg = run("calibrate range --manifest " + c + "/range.yaml -o " + c + "/range-model.yaml --report " + c +
+                        "/range.json");
+  ASSERT_EQ(rg.status, 0) << rg.err;
+  const CliRun fv = run("calibrate fov --model " + c + "/range-model.yaml --targets " + c + "/targets/refined.csv -o " +
+                        c + "/fov-model.yaml --report " + c + "/fov.json");
+  ASSERT_EQ(fv.status, 0) << fv.err;
+  const CliRun rf = run("calibrate refine --manifest " + c + "/refine.yaml -o " + c + "/refined.yaml --report " + c +
+                        "/refine.json");
+  ASSERT_EQ(rf.status, 0) << rf.err;
+  const CliRun rp = run("report --model " + c + "/refined.yaml --validation " + c + "/validation.yaml --truth " + c +
+                        "/truth.yaml -o " + c + "/report");
+  ASSERT_EQ(rp.status, 0) << rp.err;
+
+  // The calibrated camera is the true one.
+  const ScannerParams truth = loadModelFile(c + "/truth.yaml");
+  const ScannerParams fov = loadModelFile(c + "/fov-model.yaml");
+  EXPECT_NEAR(rad2deg(fov.h_fov), rad2deg(truth.h_fov), 0.05);
+  EXPECT_NEAR(rad2deg(fov.v_fov), rad2deg(truth.v_fov), 0.05);
+  EXPECT_NEAR(rad2deg(fov.h_offset), rad2deg(truth.h_offset), 0.02);
+  EXPECT_NEAR(rad2deg(fov.v_offset), rad2deg(truth.v_offset), 0.02);
+  const ScannerParams p = loadModelFile(c + "/refined.yaml");
+  EXPECT_EQ(p.rows, 200);
+  EXPECT_EQ(p.cols, 240);
+  EXPECT_NEAR(p.standoff_units, truth.standoff_units, 1.5);
+  EXPECT_NEAR(p.range_unit_m / truth.range_unit_m - 1.0, 0.0, 1e-3);
+  EXPECT_NEAR(rad2deg(p.h_fov), rad2deg(truth.h_fov), 0.05);
+  EXPECT_NEAR(rad2deg(p.v_fov), rad2deg(truth.v_fov), 0.05);
+  EXPECT_NEAR(rad2deg(p.h_offset), rad2deg(truth.h_offset), 0.02);
+  EXPECT_NEAR(rad2deg(p.v_offset), rad2deg(truth.v_offset), 0.02);
+
+  // The report: truth with errors in sigma, the left-out targets, provenance, groups, uncertainty.
+  const json j = json::parse(slurp(c + "/report/report.json"));
+  ASSERT_TRUE(j["truth"].is_object());
+  for (const char* n : {"H", "V", "H0", "V0", "r0", "delta"}) {
+    const json& t = j["truth"]["parameters"][n];
+    EXPECT_DOUBLE_EQ(t["error"].get<double>(), t["value"].get<double>() - t["true"].get<double>()) << n;
+    ASSERT_TRUE(t["error_in_sigma"].is_number()) << n;
+    EXPECT_LT(std::fabs(t["error_in_sigma"].get<double>()), 5.0) << n;
+  }
+  EXPECT_DOUBLE_EQ(j["truth"]["parameters"]["V0"]["true"].get<double>(), -0.55);
+  EXPECT_EQ(j["targets_left_out"].size(), marked);
+  EXPECT_EQ(j["provenance"]["version"].get<std::string>().empty(), false);
+  EXPECT_NE(j["provenance"]["command_line"].get<std::string>().find("report --model"), std::string::npos);
+  bool has_truth_input = false;
+  for (const json& f : j["provenance"]["inputs"]) {
+    EXPECT_EQ(f["sha256"].get<std::string>().size(), 64u) << f;
+    has_truth_input = has_truth_input || f["role"] == "true model";
+  }
+  EXPECT_TRUE(has_truth_input);
+  std::set<std::string> groups;
+  for (const json& g : j["refinement"]["groups"]) groups.insert(g["name"].get<std::string>());
+  for (const char* g : {"target pixels", "target ranges", "plane points"}) EXPECT_TRUE(groups.count(g)) << g;
+  ASSERT_TRUE(j["uncertainty"].is_object());
+  EXPECT_EQ(j["uncertainty"]["source"], "refine");
+  EXPECT_GT(j["uncertainty"]["median_mm"].get<double>(), 0.0);
+  for (const json& v : j["verdicts"]) {
+    if (!v["informative"].get<bool>()) EXPECT_TRUE(v["pass"].get<bool>()) << v;
+  }
+  const std::string html = slurp(c + "/report/report.html");
+  for (const char* section : {"Provenance", "Targets left out", "Uncertainty map", "&chi;&sup2; / dof", "error [sigma]",
+                              "data:image/png;base64,"})
+    EXPECT_NE(html.find(section), std::string::npos) << section;
+  std::system(("rm -rf '" + d + "'").c_str());
 }

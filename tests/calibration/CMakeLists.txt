@@ -6,7 +6,7 @@ rangenav_add_test(test_calibration_fit
   LIBS rangenav::calibration)
 rangenav_add_test(test_targets
   SOURCES test_targets.cpp
-  LIBS rangenav::calibration rangenav::sim)
+  LIBS rangenav::calibration rangenav::sim nlohmann_json::nlohmann_json)
 target_compile_definitions(test_targets PRIVATE RANGENAV_CLI="$<TARGET_FILE:rangenav>")
 add_dependencies(test_targets rangenav)
 rangenav_add_test(test_calibration_manifest

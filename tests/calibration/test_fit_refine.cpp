@@ -100,6 +100,34 @@ TEST(Refinement, NoisyDataFromTheClosedFormStartMeetTheTolerances) {
   EXPECT_GT(r.sigma0, 0.7);
   EXPECT_LT(r.sigma0, 1.4);
   EXPECT_NEAR(r.rms_plane_m, 0.002, 0.0006);
+  // Observation groups: chi^2 adds up to the cost, redundancies to m - n; each group's
+  // chi^2 / dof is near 1 when its sigma is right; the sampled pixels are listed per plane.
+  ASSERT_GE(r.groups.size(), 3u);
+  double chi2 = 0, red = 0;
+  std::size_t m = 0;
+  for (const ObservationGroup& g : r.groups) {
+    chi2 += g.chi2;
+    red += g.redundancy;
+    m += g.residuals;
+    EXPECT_GT(g.redundancy, 0.0) << g.name;
+    EXPECT_LE(g.redundancy, static_cast<double>(g.residuals)) << g.name;
+  }
+  EXPECT_EQ(m, r.residuals);
+  EXPECT_NEAR(chi2, 2 * r.cost_final, 1e-9 * chi2);
+  EXPECT_NEAR(red, static_cast<double>(r.residuals - r.unknowns), 1e-6 * red);
+  EXPECT_NEAR(std::sqrt(chi2 / red), r.sigma0, 1e-9);
+  EXPECT_EQ(r.groups[0].name, "target pixels");
+  EXPECT_EQ(r.groups[0].residuals, 2 * d.targets.size());
+  ASSERT_EQ(r.covariance.rows(), static_cast<Eigen::Index>(r.estimated.size()));
+  for (std::size_t k = 0; k < r.estimated.size(); ++k)
+    for (const RefinedParameter& e : r.parameters)
+      if (e.which == r.estimated[k]) {
+        EXPECT_NEAR(std::sqrt(r.covariance(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(k))), e.sigma,
+                    1e-12 * e.sigma);
+      }
+  ASSERT_EQ(r.planes.size(), planes.size());
+  EXPECT_EQ(r.planes[0].samples.size(), static_cast<std::size_t>(r.planes[0].points));
+  for (std::size_t i : r.planes[0].samples) EXPECT_TRUE(planes[0].image.valid[i]);
 }
 
 TEST(Refinement, ParametersNoObservationDependsOnAreHeldFixed) {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "calibration/Manifest.hpp"
@@ -198,4 +199,112 @@ TEST(ValidationManifest, ErrorsNameFileLineAndColumn) {
   expectError<ConfigError>([] { parseValidationManifest("images: []\n", "V.yaml"); }, {"V.yaml:1:9", "non-empty"});
   expectError<ConfigError>([] { parseValidationManifest("thresholds: {plane_rms: 1}\nimages: []\n", "V.yaml"); },
                            {"V.yaml:1:14", "unknown key 'plane_rms'"});
+}
+
+namespace {
+
+void expectSameManifest(const CalibrationManifest& a, const CalibrationManifest& b) {
+  EXPECT_EQ(a.path, b.path);
+  EXPECT_EQ(a.model, b.model);
+  EXPECT_EQ(a.targets, b.targets);
+  EXPECT_EQ(a.range_report, b.range_report);
+  EXPECT_EQ(a.hold, b.hold);
+  EXPECT_EQ(a.window_px, b.window_px);
+  EXPECT_EQ(a.pixel_sigma_px, b.pixel_sigma_px);   // exact: the writer gives the shortest exact text
+  EXPECT_EQ(a.survey_sigma_m, b.survey_sigma_m);
+  EXPECT_EQ(a.range_sigma_m, b.range_sigma_m);
+  EXPECT_EQ(a.plane_distance_sigma_m, b.plane_distance_sigma_m);
+  EXPECT_EQ(a.samples_per_plane, b.samples_per_plane);
+  ASSERT_EQ(a.images.size(), b.images.size());
+  for (std::size_t i = 0; i < a.images.size(); ++i) {
+    EXPECT_EQ(a.images[i].file, b.images[i].file);
+    if (std::isnan(a.images[i].z_m))
+      EXPECT_TRUE(std::isnan(b.images[i].z_m));
+    else
+      EXPECT_EQ(a.images[i].z_m, b.images[i].z_m);
+  }
+}
+
+}  // namespace
+
+TEST(ManifestWriter, CalibrationManifestRoundTripsThroughTheParser) {
+  // Every key, awkward numbers, a path with a space and a colon, an image without z_m.
+  CalibrationManifest m;
+  m.path = "data set/range.yaml";
+  m.model = "data set/start model.yaml";
+  m.targets = "data set/targets/t: 1.csv";
+  m.range_report = "/abs/range.json";
+  m.hold = {RefineParam::H2, RefineParam::NodAngle};
+  m.window_px = 9;
+  m.pixel_sigma_px = 0.1 + 0.2;  // 0.30000000000000004
+  m.survey_sigma_m = 1.0 / 3.0;
+  m.range_sigma_m = 2.5e-3;
+  m.plane_distance_sigma_m = 7e-4;
+  m.samples_per_plane = 123;
+  m.images.push_back({"data set/planes/p1.pcd", 1.6000000000000001, ""});
+  m.images.push_back({"data set/planes/p2.pcd", std::numeric_limits<double>::quiet_NaN(), ""});
+  m.images.push_back({"/elsewhere/p3.pcd", 0.1 * 3, ""});
+  const std::string text = calibrationManifestYaml(m, "a header\nof two lines");
+  EXPECT_EQ(text.rfind("# a header\n# of two lines\n", 0), 0u) << text;
+  EXPECT_NE(text.find("start model.yaml"), std::string::npos) << text;
+  EXPECT_EQ(text.find("data set/"), std::string::npos) << text;  // written relative to the manifest
+  expectSameManifest(parseCalibrationManifest(text, m.path), m);
+
+  // Defaults are left out, and a profile is written by name.
+  CalibrationManifest d;
+  d.path = "range.yaml";
+  d.model = "perceptron5000-paper";
+  const std::string dt = calibrationManifestYaml(d);
+  EXPECT_EQ(dt.find("window_px"), std::string::npos) << dt;
+  EXPECT_EQ(dt.find("hold"), std::string::npos) << dt;
+  expectSameManifest(parseCalibrationManifest(dt, d.path), d);
+
+  // A relative path outside the manifest's folder cannot be written relative to it.
+  CalibrationManifest bad = d;
+  bad.path = "a/range.yaml";
+  bad.targets = "b/t.csv";
+  EXPECT_THROW(calibrationManifestYaml(bad), InputError);
+}
+
+TEST(ManifestWriter, ValidationManifestRoundTripsThroughTheParser) {
+  ValidationManifest v;
+  v.path = "d/validation.yaml";
+  v.start_model = "d/start.yaml";
+  v.range_report = "d/range.json";
+  v.refine_report = "d/refine.json";
+  v.targets_report = "d/targets/targets.json";
+  v.targets = "d/targets/targets.csv";
+  v.thresholds.plane_rms_m = 0.0045;
+  v.distance_threshold_m = 0.011;
+  v.min_points = 500;
+  ValidationImage a;
+  a.file = "d/validation/room.range";
+  a.planes = {{"floor", 470, 256, ""}, {"box10-px", 12, 3, ""}};
+  a.angles = {{"floor", "box10-px", 89.99990000000001, ""}};
+  ValidationImage b;
+  b.file = "d/validation/other.range";
+  b.auto_planes = true;
+  v.images = {a, b};
+  const ValidationManifest r = parseValidationManifest(validationManifestYaml(v, "header"), v.path);
+  EXPECT_EQ(r.start_model, v.start_model);
+  EXPECT_EQ(r.range_report, v.range_report);
+  EXPECT_EQ(r.fov_report, "");
+  EXPECT_EQ(r.refine_report, v.refine_report);
+  EXPECT_EQ(r.targets_report, v.targets_report);
+  EXPECT_EQ(r.targets, v.targets);
+  EXPECT_EQ(r.thresholds.plane_rms_m, 0.0045);
+  EXPECT_EQ(r.thresholds.angle_error_deg, v.thresholds.angle_error_deg);
+  EXPECT_EQ(r.distance_threshold_m, 0.011);
+  EXPECT_EQ(r.min_points, 500);
+  ASSERT_EQ(r.images.size(), 2u);
+  EXPECT_EQ(r.images[0].file, a.file);
+  ASSERT_EQ(r.images[0].planes.size(), 2u);
+  EXPECT_EQ(r.images[0].planes[1].id, "box10-px");
+  EXPECT_EQ(r.images[0].planes[1].row, 12);
+  EXPECT_EQ(r.images[0].planes[1].col, 3);
+  ASSERT_EQ(r.images[0].angles.size(), 1u);
+  EXPECT_EQ(r.images[0].angles[0].known_deg, 89.99990000000001);
+  EXPECT_EQ(r.images[0].angles[0].b, "box10-px");
+  EXPECT_TRUE(r.images[1].auto_planes);
+  EXPECT_TRUE(r.images[1].angles.empty());
 }

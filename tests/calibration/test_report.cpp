@@ -303,3 +303,173 @@ TEST(ReportJson, StepReportsCarryTheTablesRoundsAndCorrelations) {
     }
   EXPECT_EQ(held + n, allRefineParams().size());
 }
+
+// ---------------------------------------------------------------------------------------------
+// Provenance, uncertainty, truth and the new report sections.
+
+TEST(ReportProvenance, Sha256AndBase64MatchTheStandardVectors) {
+  // FIPS 180-2 and RFC 4648 test vectors.
+  EXPECT_EQ(sha256Hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(sha256Hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_EQ(base64Encode(""), "");
+  EXPECT_EQ(base64Encode("f"), "Zg==");
+  EXPECT_EQ(base64Encode("fo"), "Zm8=");
+  EXPECT_EQ(base64Encode("foobar"), "Zm9vYmFy");
+  EXPECT_EQ(base64Encode(std::string("\0\xff", 2)), "AP8=");
+}
+
+namespace {
+
+/// Position error at one pixel by a direct propagation: forward differences with another step,
+/// J C J^T summed over the three axes.
+double directSigma(const ScannerParams& model, const ParameterCovariance& c, int row, int col, double r) {
+  const std::size_t n = c.params.size();
+  std::vector<Eigen::Vector3d> d(n);
+  const Eigen::Vector3d p0 = ScannerModel(model).toPoint(row, col, r);
+  for (std::size_t j = 0; j < n; ++j) {
+    ScannerParams q = model;
+    const double x = getParam(model, c.params[j]);
+    const double h = 1e-7 * std::max(1.0, std::fabs(x));
+    setParam(q, c.params[j], x + h);
+    d[j] = (ScannerModel(q).toPoint(row, col, r) - p0) / h;
+  }
+  double var = 0;
+  for (std::size_t a = 0; a < n; ++a)
+    for (std::size_t b = 0; b < n; ++b)
+      var += d[a].dot(d[b]) * c.covariance(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b));
+  return std::sqrt(var);
+}
+
+}  // namespace
+
+TEST(ReportUncertainty, MapIsTheDirectJacobianPropagationAtEveryPixelChecked) {
+  const ScannerParams m = truth();
+  ParameterCovariance c;
+  c.params = {RefineParam::HFov, RefineParam::HOffset, RefineParam::VFov, RefineParam::VOffset, RefineParam::Standoff,
+              RefineParam::RangeUnit};
+  Eigen::VectorXd s(6);
+  s << deg2rad(0.01), deg2rad(0.004), deg2rad(0.012), deg2rad(0.005), 0.3, 2e-7;
+  Eigen::MatrixXd R = Eigen::MatrixXd::Identity(6, 6);
+  R(0, 1) = R(1, 0) = 0.6;
+  R(4, 5) = R(5, 4) = -0.9;
+  c.covariance = s.asDiagonal() * R * s.asDiagonal();
+  c.source = "test";
+  const double range_m = 4.0;
+  const UncertaintyMap u = uncertaintyMap(m, c, range_m);
+  ASSERT_EQ(u.sigma_m.size(), static_cast<std::size_t>(m.rows * m.cols));
+  EXPECT_EQ(u.parameters.size(), 6u);
+  const double r = range_m / m.range_unit_m - m.standoff_units;
+  for (const auto& px : {std::pair<int, int>{0, 0}, {m.rows / 2, m.cols / 2}, {m.rows - 1, 17}, {123, m.cols - 1}}) {
+    const double want = directSigma(m, c, px.first, px.second, r);
+    const double got = u.sigma_m[static_cast<std::size_t>(px.first * m.cols + px.second)];
+    EXPECT_NEAR(got / want, 1.0, 1e-4) << px.first << "," << px.second;
+    EXPECT_NEAR(pointSigma(m, c, px.first, px.second, r), got, 1e-12);
+  }
+  // Only r0 uncertain: the point moves along its ray by sigma(r0) * delta, everywhere.
+  ParameterCovariance r0;
+  r0.params = {RefineParam::Standoff};
+  r0.covariance = Eigen::MatrixXd::Constant(1, 1, 0.25);
+  const UncertaintyMap ur = uncertaintyMap(m, r0, range_m);
+  EXPECT_NEAR(ur.min_m, 0.5 * m.range_unit_m, 1e-9);
+  EXPECT_NEAR(ur.max_m, 0.5 * m.range_unit_m, 1e-9);
+  EXPECT_LE(u.min_m, u.median_m);
+  EXPECT_LE(u.median_m, u.max_m);
+  EXPECT_THROW(uncertaintyMap(m, ParameterCovariance{}, range_m), InputError);
+  EXPECT_THROW(uncertaintyMap(m, c, 0.5), InputError);  // inside the standoff
+}
+
+TEST(ReportUncertainty, CovarianceComesFromTheRefineReportElseTheRangeAndFovBlocks) {
+  using namespace rangenav::testfit;
+  const Dataset d = makeDataset(truthParams(), startParams(), Noise{}, 7);
+  const AlternatingResult a = calibrateAlternating(d.sets, d.targets, startParams());
+  const std::string range = rangeReportJson(a.range, {}, &a);
+  // Without a refine report: (r0, delta) from the range fit, (H, H0), (V, V0) from the FOV step.
+  const ParameterCovariance b = covarianceFromReports(range, "", "", a.params);
+  ASSERT_EQ(b.params.size(), 6u);
+  EXPECT_EQ(b.source, "range + fov");
+  EXPECT_EQ(b.params[0], RefineParam::Standoff);
+  EXPECT_NEAR(std::sqrt(b.covariance(0, 0)), a.range.fit.standoff_sigma_units, 1e-12);
+  EXPECT_NEAR(b.covariance(0, 1) / std::sqrt(b.covariance(0, 0) * b.covariance(1, 1)), a.range.fit.correlation, 1e-12);
+  EXPECT_NEAR(std::sqrt(b.covariance(2, 2)), a.fov.h_fov_sigma, 1e-12);
+  EXPECT_NEAR(b.covariance(2, 3) / std::sqrt(b.covariance(2, 2) * b.covariance(3, 3)), a.fov.h_correlation, 1e-12);
+  EXPECT_EQ(b.covariance(0, 2), 0.0);
+  // A report of another model is not used.
+  ScannerParams other = a.params;
+  other.standoff_units += 1;
+  EXPECT_EQ(covarianceFromReports(range, "", "", other).params.size(), 4u);
+  // The refine report's full matrix, back in SI units.
+  const RefineResult rr = refineCalibration(d.targets, {}, a.params);
+  const ParameterCovariance f = covarianceFromReports(range, "", refineReportJson(rr), rr.params);
+  EXPECT_EQ(f.source, "refine");
+  ASSERT_EQ(f.params, rr.estimated);
+  for (Eigen::Index i = 0; i < rr.covariance.rows(); ++i)
+    for (Eigen::Index k = 0; k < rr.covariance.cols(); ++k)
+      EXPECT_NEAR(f.covariance(i, k), rr.covariance(i, k), 1e-12 * std::sqrt(rr.covariance(i, i) * rr.covariance(k, k)));
+}
+
+TEST(ReportJson, TruthCountsCoefficientsLeftOutTargetsAndTheOrthogonalAngleVerdict) {
+  ReportInputs in = smallInputs();
+  in.planes[0].mirror_plane.normal = Eigen::Vector3d(0, 1, 0);
+  in.planes[0].mirror_plane.d = -1.25;
+  in.refine_json = json{{"parameters", {{"H", {{"value", rad2deg(in.model.h_fov)}, {"sigma", 0.05}, {"unit", "deg"}}}}},
+                        {"estimates", json::array()},
+                        {"correlation", {{"names", json::array()}, {"matrix", json::array()}}},
+                        {"groups", json::array({{{"name", "target pixels"}, {"residuals", 70}, {"chi2", 66.5},
+                                                 {"redundancy", 63.0}, {"chi2_per_dof", 66.5 / 63.0}}})},
+                        {"residuals", 100},
+                        {"unknowns", 6},
+                        {"sigma0", 1.0},
+                        {"converged", true}}
+                       .dump();
+  in.truth = truth();
+  in.truth_name = "truth.yaml";
+  in.targets_json = R"({"skipped": [{"id": "t9", "line": 4, "row": 3.0, "col": 100.0, "reason": "too close"}]})";
+  in.missing_planes = {"room.range: box"};
+  in.provenance.version = "9.9.9";
+  in.provenance.date_utc = "2026-12-17T05:00:00Z";
+  in.provenance.command_line = "rangenav report --model cal.yaml";
+  in.provenance.inputs = {{"model", "cal.yaml", sha256Hex("x"), 1}};
+  const json j = json::parse(qualityReportJson(in));
+  // Truth: H is 0.2 deg off with sigma 0.05 deg: 4 sigma.
+  EXPECT_NEAR(j["truth"]["parameters"]["H"]["error"].get<double>(), 0.2, 1e-9);
+  EXPECT_NEAR(j["truth"]["parameters"]["H"]["error_in_sigma"].get<double>(), 4.0, 1e-6);
+  EXPECT_TRUE(j["truth"]["parameters"]["V"]["error_in_sigma"].is_null());  // no sigma for V
+  EXPECT_EQ(j["truth"]["parameters"]["V"]["error"].get<double>(), 0.0);
+  // Plane coefficients of both models.
+  EXPECT_EQ(j["planes"][0]["coefficients"]["mirror"]["normal"], json::array({0.0, 1.0, 0.0}));
+  EXPECT_EQ(j["planes"][0]["coefficients"]["mirror"]["d_m"].get<double>(), -1.25);
+  EXPECT_TRUE(j["planes"][0]["coefficients"]["orthogonal"].contains("normal"));
+  // Counts are integers; the orthogonal angle verdict is there for comparison only.
+  bool saw_count = false, saw_ortho = false;
+  for (const json& v : j["verdicts"]) {
+    if (v["count"].get<bool>()) {
+      saw_count = true;
+      EXPECT_TRUE(v["value"].is_number_integer()) << v;
+      EXPECT_EQ(v["value"].get<int>(), 1);
+    }
+    if (v["check"].get<std::string>().find("orthogonal model (same parameters") != std::string::npos) {
+      saw_ortho = true;
+      EXPECT_NEAR(v["value"].get<double>(), 2.0, 1e-12);
+      EXPECT_FALSE(v["pass"].get<bool>());
+      EXPECT_TRUE(v["informative"].get<bool>());
+    }
+  }
+  EXPECT_TRUE(saw_count);
+  EXPECT_TRUE(saw_ortho);
+  EXPECT_FALSE(j["all_pass"].get<bool>());  // the missing plane, not the orthogonal angle
+  in.missing_planes.clear();
+  EXPECT_TRUE(json::parse(qualityReportJson(in))["all_pass"].get<bool>());
+  in.missing_planes = {"room.range: box"};
+  EXPECT_EQ(j["targets_left_out"][0]["id"], "t9");
+  EXPECT_EQ(j["refinement"]["groups"][0]["name"], "target pixels");
+  EXPECT_EQ(j["provenance"]["inputs"][0]["sha256"].get<std::string>().size(), 64u);
+
+  // HTML: the sections, counts as counts, plots inlined.
+  const std::vector<ReportPlot> plots = {{"a.png", "caption <a>", std::string("\x89PNG\r\n", 6)}};
+  const std::string html = qualityReportHtml(qualityReportJson(in), plots);
+  for (const char* s : {"<h2>Provenance</h2>", "9.9.9", "rangenav report --model cal.yaml", "<h2>Targets left out</h2>",
+                        "&chi;&sup2; / dof", "<td>1.056</td>", "error [sigma]", "<td>4.00</td>",
+                        "src=\"data:image/png;base64,iVBORw0K\"", "caption &lt;a&gt;", "(for comparison)"})
+    EXPECT_NE(html.find(s), std::string::npos) << s;
+  EXPECT_NE(html.find("<td>1</td><td>&lt;=</td><td>0</td>"), std::string::npos);  // the missing-plane count
+}

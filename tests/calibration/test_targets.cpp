@@ -4,6 +4,7 @@
 // RANGENAV_TARGETS_LONG=1 runs the board measurement with 8x8 intensity supersampling and 20 noise
 // realisations per level (the table in docs/targets.md); CTest runs 4x4 and 3 realisations.
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -329,6 +330,57 @@ TEST(TargetRefinement, ErrorsNameTheTargetAndTheProblem) {
 
 // ---------------------------------------------------------------------------------------------
 // CSV files.
+
+TEST(TargetRefinement, TargetsTheImageCannotLocateAreLeftOutWithTheirReason) {
+  // Four blobs in a 60 x 80 image: three fit a 21 px window, one sits 4 px from the top.
+  IntensityImage im = gaussianBlob(60, 80, 30, 20, 1.5, 1.5, 150, 40);
+  for (const auto& rc : {std::pair<double, double>{30, 55}, {15, 40}, {4, 65}})
+    for (int r = 0; r < im.rows; ++r)
+      for (int c = 0; c < im.cols; ++c)
+        im.value[static_cast<std::size_t>(r * im.cols + c)] +=
+            150 * std::exp(-0.5 * ((r - rc.first) * (r - rc.first) + (c - rc.second) * (c - rc.second)) / 2.25);
+  const auto approx = parseApproxCsv("id,row,col\nt1,30,20\nt2,30,55\nt3,15,40\nt4,4,65\n", "a.csv");
+  const TargetRefineOptions o;
+  EXPECT_TRUE(targetWindowFits(30, 20, 60, 80, o));
+  EXPECT_TRUE(targetWindowFits(10, 10, 60, 80, o));    // exactly 10 px on every side
+  EXPECT_FALSE(targetWindowFits(9.4, 40, 60, 80, o));  // nearest pixel row 9
+  EXPECT_FALSE(targetWindowFits(30, 69.6, 60, 80, o)); // nearest column 70: 9 px to the right border
+  const TargetRefinementResult r = refineTargets(im, approx, o, "a.csv");
+  ASSERT_EQ(r.refined.size(), 3u);
+  EXPECT_EQ(r.refined[2].id, "t3");
+  EXPECT_NEAR(r.refined[1].col, 55.0, 0.05);
+  ASSERT_EQ(r.skipped.size(), 1u);
+  EXPECT_EQ(r.skipped[0].id, "t4");
+  EXPECT_EQ(r.skipped[0].line, 5);
+  EXPECT_EQ(r.skipped[0].row, 4.0);
+  EXPECT_EQ(r.skipped[0].reason.rfind("a.csv:5: target 't4': target too close to the image border", 0), 0u)
+      << r.skipped[0].reason;
+  // Listed in the CSV as comments (which every reader skips) and in the JSON report.
+  const std::string note = skippedTargetsCsvComment(r.skipped);
+  EXPECT_EQ(note.rfind("# left out: t4 (row 4, col 65): a.csv:5: target 't4': target too close", 0), 0u) << note;
+  EXPECT_EQ(std::count(note.begin(), note.end(), '\n'), 1);
+  const auto back = parseApproxCsv("id,row,col\nt1,1,2\n" + note, "b.csv");
+  EXPECT_EQ(back.size(), 1u);
+  const nlohmann::json j = nlohmann::json::parse(targetRefinementJson(r, o));
+  EXPECT_EQ(j["refined"].size(), 3u);
+  ASSERT_EQ(j["skipped"].size(), 1u);
+  EXPECT_EQ(j["skipped"][0]["id"], "t4");
+  EXPECT_EQ(j["skipped"][0]["line"], 5);
+  EXPECT_EQ(j["window_px"], 21);
+  // The survey may list the left-out target: the join takes the located ones.
+  const auto survey = parseSurveyCsv("id,x_m,y_m,z_m\nt1,0,0,5\nt2,1,0,5\nt3,0,1,5\nt4,1,1,5\n", "s.csv");
+  const std::vector<FovTarget> joined = joinWithSurvey(r.refined, approx, "a.csv", survey, "s.csv");
+  ASSERT_EQ(joined.size(), 3u);
+  EXPECT_EQ(joined[2].position_m, Eigen::Vector3d(0, 1, 5));
+  // The step fails only when too few remain: with 4 needed, and the reason is named.
+  const std::string e = errorOf([&] { refineTargets(im, approx, o, "a.csv", 4); });
+  EXPECT_EQ(e.rfind("a.csv: 3 of 4 targets located, 4 needed; left out: a.csv:5: target 't4': target too close", 0), 0u)
+      << e;
+  EXPECT_THROW(refineTargets(im, approx, o, "a.csv", 4), DegenerateError);
+  // A position outside the image is still a bad input, not a target to leave out.
+  const auto outside = parseApproxCsv("id,row,col\nt1,30,20\nt9,75,20\n", "a.csv");
+  EXPECT_THROW(refineTargets(im, outside, o, "a.csv", 1), InputError);
+}
 
 TEST(TargetCsv, ApproximatePositionsParseInAnyColumnOrder) {
   const auto a = parseApproxCsv("# approximate\ncol, id ,row\n\n10.5,t1,20\n 11 , t2 , 21.25\r\n", "a.csv");

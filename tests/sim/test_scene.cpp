@@ -327,7 +327,7 @@ TEST(SceneYaml, BadFileNamesItself) {
 // Built-in scenes
 
 TEST(BuiltinScenes, NamesAndEmbeddedTextEqualTheFiles) {
-  const std::vector<std::string> expected{"calibration-room", "flat-target", "target-board"};
+  const std::vector<std::string> expected{"calibration-room", "flat-target", "target-board", "validation-boxes"};
   EXPECT_EQ(builtinSceneNames(), expected);
   for (const auto& name : expected) {
     const std::string file = kSource + "/configs/scenes/" + name + ".yaml";
