@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   rangenav::cli::addRunCommand(app);
   rangenav::cli::addBatchCommand(app);
   rangenav::cli::addMergeManifestsCommand(app);
+  rangenav::cli::setCommandLine(argc, argv);
   const auto start = std::chrono::steady_clock::now();
   try {
     app.parse(argc, argv);

@@ -397,6 +397,7 @@ RefineResult refineCalibration(const std::vector<FovTarget>& targets, const std:
     }
   }
   Eigen::VectorXd planes0(static_cast<Eigen::Index>(3 * planes.size()));
+  std::vector<std::vector<std::size_t>> sampled;  // per plane: the sampled pixel indices
   for (std::size_t k = 0; k < planes.size(); ++k) {
     const PlaneObservation& po = planes[k];
     const std::string where = po.name.empty() ? "plane image #" + std::to_string(k) : po.name;
@@ -410,6 +411,7 @@ RefineResult refineCalibration(const std::vector<FovTarget>& targets, const std:
       if (po.image.valid[i] && std::isfinite(po.image.range[i])) valid.push_back(i);
     if (valid.size() < 3) throw DegenerateError(where + ": fewer than 3 valid pixels");
     const std::size_t take = std::min(valid.size(), static_cast<std::size_t>(options.samples_per_plane));
+    std::vector<std::size_t> taken;
     std::vector<PlanePixel> px;
     std::vector<Eigen::Vector3d> pts;
     std::vector<double> ranges;
@@ -417,6 +419,7 @@ RefineResult refineCalibration(const std::vector<FovTarget>& targets, const std:
       const std::size_t i = valid[(2 * s + 1) * valid.size() / (2 * take)];
       const int r = static_cast<int>(i / static_cast<std::size_t>(po.image.cols));
       const int c = static_cast<int>(i % static_cast<std::size_t>(po.image.cols));
+      taken.push_back(i);
       px.push_back({static_cast<double>(r), static_cast<double>(c), po.image.range[i]});
       pts.push_back(start_model.toPoint(r, c, po.image.range[i]));
       ranges.push_back(po.image.range[i]);
@@ -433,6 +436,7 @@ RefineResult refineCalibration(const std::vector<FovTarget>& targets, const std:
     // Raw ranges in whole units add their rounding error to the range noise.
     pb.plane_sigma_m.push_back(std::sqrt(options.range_sigma_m * options.range_sigma_m +
                                          (allIntegers(ranges) ? rounding_m2 : 0.0)));
+    sampled.push_back(std::move(taken));
     if (std::isinf(po.distance_m)) throw InputError(where + ": distance_m is infinite");
     if (std::isfinite(po.distance_m)) {  // images with equal distances: one position
       auto pos = std::find_if(pb.positions.begin(), pb.positions.end(),
@@ -539,6 +543,7 @@ RefineResult refineCalibration(const std::vector<FovTarget>& targets, const std:
       res.groups.push_back(grp);
     }
   }
+  res.covariance = cov.topLeftCorner(ng, ng);
   res.correlation.resize(ng, ng);
   for (Eigen::Index a = 0; a < ng; ++a)
     for (Eigen::Index b = 0; b < ng; ++b) res.correlation(a, b) = cov(a, b) / std::sqrt(cov(a, a) * cov(b, b));
@@ -590,11 +595,13 @@ RefineResult refineCalibration(const std::vector<FovTarget>& targets, const std:
     rpl.plane.d = x(o) / Nn;
     rpl.points = static_cast<int>(solved.pixels[k].size());
     rpl.rms_m = std::sqrt(sk / static_cast<double>(std::max<std::size_t>(1, solved.pixels[k].size())));
+    rpl.samples = sampled[k];
     res.planes.push_back(rpl);
   }
   res.rms_pixel_px = np ? std::sqrt(sp / static_cast<double>(np)) : 0.0;  // per target (hypot of row, col)
   res.rms_target_range_m = nr ? std::sqrt(sr / static_cast<double>(nr)) : 0.0;
   res.rms_plane_m = nl ? std::sqrt(sl / static_cast<double>(nl)) : 0.0;
+
   return res;
 }
 

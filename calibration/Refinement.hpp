@@ -98,25 +98,31 @@ struct RefinedPlane {
   Plane plane;             ///< fitted pose (nuisance)
   int points = 0;          ///< sampled pixels used
   double rms_m = 0.0;      ///< RMS point-to-plane residual [m]
+  std::vector<std::size_t> samples;  ///< the sampled pixels, row-major indices (coverage)
 };
 
-/// One group of observations and how well its residuals agree with its sigmas.
-struct RefineGroup {
+/// One group of observations at the solution and how well its residuals agree with its sigmas
+/// (chi^2 / dof per group, shown next to the unit-weight s).
+struct ObservationGroup {
   std::string name;           ///< "target pixels", "target ranges", "plane points", "plane distances"
-  std::size_t residuals = 0;  ///< m_g
+  std::size_t residuals = 0;  ///< m_g: weighted residuals in the group
   double chi2 = 0.0;          ///< sum of the group's squared weighted residuals [-]
-  double redundancy = 0.0;    ///< m_g - trace((J^T J)^-1 J_g^T J_g): its share of the m - n degrees of freedom [-]
+  /// m_g - trace((J^T J)^-1 J_g^T J_g) (= the group's sum of 1 - h_ii of the hat matrix): its share
+  /// of the m - n degrees of freedom [-]
+  double redundancy = 0.0;
   double variance_factor = 0.0;  ///< chi2 / redundancy: about 1 when the group's sigmas are right [-]
 };
+using RefineGroup = ObservationGroup;
 
 struct RefineResult {
   ScannerParams params;                       ///< refined parameters
   std::vector<RefinedParameter> parameters;   ///< every candidate, in RefineParam order
   std::vector<RefineParam> estimated;         ///< the estimated ones, in that order
   Eigen::MatrixXd correlation;                ///< correlation of the estimated parameters
+  Eigen::MatrixXd covariance;                 ///< covariance of the estimated parameters [SI units^2]
   std::vector<RefinedPlane> planes;
   double sigma0 = 0.0;            ///< a-posteriori unit-weight standard deviation s [-]
-  std::vector<RefineGroup> groups;  ///< per observation group (those with residuals), in the order above
+  std::vector<ObservationGroup> groups;  ///< per observation group (those with residuals), in the order above
   double rms_pixel_px = 0.0;      ///< RMS target pixel residual [px]
   double rms_target_range_m = 0.0;  ///< RMS target range residual [m] (0 without ranges)
   double rms_plane_m = 0.0;       ///< RMS point-to-plane residual [m] (0 without planes)
