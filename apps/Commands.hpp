@@ -45,10 +45,19 @@ std::shared_ptr<BatchCliOptions> addBatchOptions(CLI::App& run);
 void runBatchCommand(const BatchCliOptions& batch, const std::string& pipeline, const std::vector<std::string>& sets,
                      const std::vector<std::string>& positional, const std::string& out, bool validate);
 
+/// SIGINT and SIGTERM (apps/Signals.cpp): a verb that does not poll for them ends at once with
+/// status 128 + signal after its unfinished temporaries are removed; one that called
+/// stopCooperatively() (run, batch) stops at its next safe point and exits 130 / 143 itself
+/// (main() maps Interrupted); a second signal ends any verb at once.
+void installSignalHandlers();
+void stopCooperatively();
+/// For tests only (docs/batch.md): the signal named by RANGENAV_TEST_SIGNAL_AFTER_FIRST_INPUT
+/// (TERM, INT, KILL), which `run` and `batch` send themselves right after their first input has
+/// finished (a point every run reaches, so tests need no sleep); 0 when unset. InputError for
+/// another value.
+int testSignalAfterFirstInput();
+
 /// Parses "none" or a number for --invalid-value; "" keeps the default (0).
 std::optional<double> parseInvalidValue(const std::string& text);
-
-/// The path without its last extension ("dir/a.b.pgm" -> "dir/a.b"; unchanged without one).
-std::string stemOf(const std::string& path);
 
 }  // namespace rangenav::cli

@@ -1,4 +1,5 @@
 // Batch mode of `run` (--inputs, -j, --resume, --shard, --shards) and the merge-manifests verb.
+#include <signal.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -10,6 +11,7 @@
 
 #include "apps/Commands.hpp"
 #include "core/Error.hpp"
+#include "core/Interrupt.hpp"
 #include "pipeline/Batch.hpp"
 #include "pipeline/Pipeline.hpp"
 
@@ -115,8 +117,22 @@ void runBatchCommand(const BatchCliOptions& b, const std::string& pipeline_file,
     return;
   }
   ProgressDisplay display(::isatty(STDERR_FILENO) == 1);
-  o.progress = [&display](const BatchProgress& pr) { display(pr); };
+  const int test_signal = testSignalAfterFirstInput();
+  o.progress = [&display, test_signal](const BatchProgress& pr) {
+    display(pr);
+    if (test_signal != 0 && pr.done == 1) ::raise(test_signal);
+  };
+  stopCooperatively();  // SIGINT/SIGTERM: no new inputs, running ones stop between stages
   const BatchResult r = runBatch(p, o);
+  if (r.stop_signal != 0) {
+    std::cout.flush();
+    if (::isatty(STDERR_FILENO) == 1) std::cerr << "\n";  // below the progress bar
+    std::cerr << "rangenav: batch interrupted by " << signalName(r.stop_signal) << ": " << r.ok + r.failed + r.skipped << " of "
+              << r.records.size() << " inputs done (" << r.ok << " ok, " << r.failed << " failed, " << r.skipped << " skipped), "
+              << r.interrupted << " not run; manifest " << r.manifest << " (run again with --resume to finish)\n";
+    std::cerr.flush();
+    std::exit(128 + r.stop_signal);  // 130 for SIGINT, 143 for SIGTERM
+  }
 
   const std::size_t processed = r.ok + r.failed;
   std::cout << "batch " << pipeline_file << ": " << r.records.size() << " inputs";
@@ -164,7 +180,8 @@ void addMergeManifestsCommand(CLI::App& app) {
   c->callback([o]() {
     const MergeResult m = mergeManifests(o->files, o->out);
     std::cout << "merged " << m.manifests << " manifests (" << m.inputs << " inputs: " << m.ok << " ok, " << m.failed << " failed, "
-              << m.skipped << " skipped) into " << o->out;
+              << m.skipped << " skipped" << (m.interrupted ? ", " + std::to_string(m.interrupted) + " interrupted" : std::string())
+              << ") into " << o->out;
     if (!m.ignored.empty()) std::cout << "; ignored " << m.ignored.size() << " other JSON files";
     std::cout << "\n";
     if (!m.missing_shards.empty()) {
@@ -172,7 +189,7 @@ void addMergeManifestsCommand(CLI::App& app) {
       for (const int s : m.missing_shards) std::cerr << " " << s;
       std::cerr << "\n";
     }
-    if (m.failed > 0 || !m.missing_shards.empty()) {
+    if (m.failed > 0 || m.interrupted > 0 || !m.missing_shards.empty()) {
       std::cout.flush();
       std::cerr.flush();
       std::exit(1);

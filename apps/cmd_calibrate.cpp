@@ -24,6 +24,7 @@
 #include "calibration/Report.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
+#include "core/Paths.hpp"
 #include "filters/PlaneExtraction.hpp"
 #include "io/RangeIO.hpp"
 #include "sim/Scene.hpp"
@@ -101,32 +102,6 @@ void writeStepOutputs(const ScannerParams& p, const std::string& out, const std:
   outs.commit();
   std::printf("  -> %s%s\n", out.c_str(), report.empty() ? "" : (", " + report).c_str());
 }
-
-/// Creates a directory (true) unless it exists (false).
-bool makeDir(const std::string& d) {
-  if (::mkdir(d.c_str(), 0755) == 0) return true;
-  if (errno != EEXIST) throw IoError(d + ": cannot create directory");
-  return false;
-}
-
-/// Directories a command created; removed again (if still empty) unless keep() was called, so a
-/// failed command leaves nothing behind.
-class CreatedDirs {
-public:
-  CreatedDirs() = default;
-  CreatedDirs(const CreatedDirs&) = delete;
-  CreatedDirs& operator=(const CreatedDirs&) = delete;
-  void make(const std::string& d) {
-    if (makeDir(d)) dirs_.push_back(d);
-  }
-  void keep() { dirs_.clear(); }
-  ~CreatedDirs() {
-    for (auto it = dirs_.rbegin(); it != dirs_.rend(); ++it) ::rmdir(it->c_str());
-  }
-
-private:
-  std::vector<std::string> dirs_;
-};
 
 // ---------------------------------------------------------------------------------------------
 // calibrate range
@@ -465,7 +440,7 @@ void addSimulateCalibration(CLI::App& app) {
     const int bumped_distance = (2 * nd) / 3;      // its image 'c': the board was bumped 15 cm back
     const int tilted_distance = 1;                 // its image 'd': tilted 20 deg about an off-centre axis
     const std::string dir = o->out;
-    CreatedDirs created;  // declared before outs: the staged files go first, then the folders
+    CreatedDirectories created;  // declared before outs: the staged files go first, then the folders
     for (const std::string& d : {dir, dir + "/planes", dir + "/targets", dir + "/validation"}) created.make(d);
     StagedOutputs outs;
     std::ostringstream range_yaml, refine_yaml;
@@ -748,7 +723,7 @@ void addReport(CLI::App& app) {
         in.angles.push_back(checkAngle(in.planes[ia->second], in.planes[ib->second], a.known_deg));
       }
     }
-    CreatedDirs created;
+    CreatedDirectories created;
     created.make(o->out);
     StagedOutputs outs;
     in.plots = reportPlots(in, o->out, outs);

@@ -15,6 +15,7 @@
 #include "calibration/ModelConfig.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
+#include "core/Paths.hpp"
 #include "filters/PlaneExtraction.hpp"
 #include "io/CloudIO.hpp"
 #include "io/RangeIO.hpp"
@@ -160,8 +161,7 @@ void addDemoCommand(CLI::App& app) {
     }
 
     // 5. Outputs, all or nothing.
-    if (::mkdir(o->out.c_str(), 0755) != 0 && errno != EEXIST)
-      throw IoError(o->out + ": cannot create output directory");
+    CreatedDirectories created(o->out);  // removed again (if empty) when writing fails
     j["timings_s"] = {{"simulate", t_sim}, {"convert", t_convert}, {"planes", t_planes}, {"total", seconds(t_start)}};
     StagedOutputs outs;
     writeRangeImage(outs.stage(o->out + "/room.range"), sim.image);
@@ -169,6 +169,7 @@ void addDemoCommand(CLI::App& app) {
     writeTruthPcd(outs.stage(o->out + "/room.truth.pcd"), sim.truth_xyz, sim.truth_label);
     writeFileAtomically(outs.stage(o->out + "/summary.json"), j.dump(2) + "\n");
     outs.commit();
+    created.keep();
     std::printf("\n  wrote %s/room.range, %s/room.pcd, %s/room.truth.pcd, %s/summary.json (%.2f s)\n", o->out.c_str(),
                 o->out.c_str(), o->out.c_str(), o->out.c_str(), seconds(t_start));
   });

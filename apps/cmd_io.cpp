@@ -7,6 +7,7 @@
 #include "calibration/ModelConfig.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
+#include "core/Paths.hpp"
 #include "io/CloudIO.hpp"
 #include "io/RangeIO.hpp"
 #include "sim/Scene.hpp"
@@ -25,13 +26,6 @@ std::optional<double> parseInvalidValue(const std::string& text) {
   } catch (const std::exception&) {
     throw InputError("--invalid-value: expected a number or 'none', got '" + text + "'");
   }
-}
-
-std::string stemOf(const std::string& path) {
-  const auto dot = path.find_last_of('.');
-  const auto slash = path.find_last_of('/');
-  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return path;
-  return path.substr(0, dot);
 }
 
 namespace {
@@ -78,7 +72,7 @@ void addSimulateCommand(CLI::App& app) {
       RangeImage inten(r.image.rows, r.image.cols);
       inten.range = r.image.intensity;
       inten.valid.assign(inten.size(), 1);
-      writeRangeImage(outs.stage(stemOf(o->out) + ".intensity.pgm"), inten, RangeWriteOptions{std::nullopt});
+      writeRangeImage(outs.stage(withoutExtension(o->out) + ".intensity.pgm"), inten, RangeWriteOptions{std::nullopt});
     }
     if (!o->truth.empty()) writeTruthPcd(outs.stage(o->truth), r.truth_xyz, r.truth_label);
     outs.commit();

@@ -12,6 +12,7 @@
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
 #include "core/Geometry.hpp"
+#include "core/Paths.hpp"
 #include "mapping/MapIO.hpp"
 #include "planning/Navigation.hpp"
 #include "planning/NavigationSuite.hpp"
@@ -82,12 +83,6 @@ nlohmann::json resultJson(const NavigationResult& r, const std::string& planner,
           {"trajectory_m", traj}};
 }
 
-void makeDir(const std::string& dir) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec || !std::filesystem::is_directory(dir)) throw IoError(dir + ": cannot create the output folder: " + ec.message());
-}
-
 RobotConfig robotFrom(const std::string& path) { return path.empty() ? RobotConfig{} : loadRobotFile(path); }
 
 }  // namespace
@@ -146,7 +141,7 @@ void addNavigateCommand(CLI::App& app) {
     nc.seed = o->seed;
     const NavigationResult r = navigate(world, robot, start, yaw, goal, nc);
 
-    makeDir(o->out);
+    CreatedDirectories created(o->out);  // removed again (if empty) when writing fails
     StagedOutputs outs;
     const std::string dir = o->out + "/";
     writeFileAtomically(outs.stage(dir + "result.json"), resultJson(r, o->planner, world).dump(2) + "\n");
@@ -168,6 +163,7 @@ void addNavigateCommand(CLI::App& app) {
       viz::renderGrid(world.truth, path, mo, outs.stage(dir + "trajectory.png"));
     }
     outs.commit();
+    created.keep();
     std::cout << o->planner << " on " << world.name << ": " << (r.reached ? "reached" : "not reached") << " ("
               << r.stop_reason << "), collisions " << r.collisions << ", blind moves " << r.blind_moves << ", path "
               << r.path_length_m << " m (optimal " << r.optimal_length_m << " m), images " << r.images
@@ -257,11 +253,12 @@ void addNavigateSuiteCommand(CLI::App& app) {
                            {"compute_s", n.compute_s}});
     }
     const std::string md = suiteMarkdown(r);
-    makeDir(o->out);
+    CreatedDirectories created(o->out);
     StagedOutputs outs;
     writeFileAtomically(outs.stage(o->out + "/suite.md"), md);
     writeFileAtomically(outs.stage(o->out + "/suite.json"), j.dump(2) + "\n");
     outs.commit();
+    created.keep();
     std::cout << md;
   });
 }

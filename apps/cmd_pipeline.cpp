@@ -1,7 +1,9 @@
 // stages and run: the pipeline verbs.
+#include <csignal>
 #include <iostream>
 
 #include "apps/Commands.hpp"
+#include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
 #include "pipeline/Pipeline.hpp"
 #include "pipeline/Registry.hpp"
@@ -32,9 +34,12 @@ void addRunCommand(CLI::App& app) {
   auto batch = addBatchOptions(*c);  // --inputs, -j, --resume, --shard, --shards (apps/cmd_batch.cpp)
   c->callback([o, batch]() {
     if (batch->active()) return runBatchCommand(*batch, o->pipeline, o->sets, o->inputs, o->out, o->validate);
+    stopCooperatively();  // SIGINT/SIGTERM: runPipeline stops between stages, leaving nothing behind
     const Pipeline p = loadPipeline(o->pipeline, o->sets);
+    if (!o->validate) removeStaleTemporaries(o->out);  // left by killed runs whose process is gone
     std::vector<std::string> inputs = o->inputs;
     if (inputs.empty()) inputs.push_back("");
+    const int test_signal = o->validate ? 0 : testSignalAfterFirstInput();
     for (const auto& input : inputs) {
       RunOptions ro;
       ro.input = input;
@@ -49,6 +54,7 @@ void addRunCommand(CLI::App& app) {
       std::cout << "ran " << o->pipeline << " on " << r.input << ": " << r.stages.size() << " stages in " << r.seconds << " s";
       for (const auto& f : r.outputs) std::cout << (&f == &r.outputs.front() ? " -> " : ", ") << f;
       std::cout << "\n";
+      if (test_signal != 0 && &input == &inputs.front()) ::raise(test_signal);
     }
   });
 }

@@ -8,6 +8,7 @@
 #include "calibration/TargetRefinement.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
+#include "core/Paths.hpp"
 #include "io/RangeIO.hpp"
 
 namespace rangenav::cli {
@@ -26,7 +27,7 @@ IntensityImage loadIntensity(const std::string& path) {
   if (detectRangeFormat(path) == RangeFormat::Pgm) {
     std::string file = path;
     if (!endsWith(path, ".intensity.pgm")) {
-      file = stemOf(path) + ".intensity.pgm";
+      file = withoutExtension(path) + ".intensity.pgm";
       try {
         requireRegularFile(file);
       } catch (const InputError&) {

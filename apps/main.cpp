@@ -11,6 +11,7 @@
 int main(int argc, char** argv) {
   CLI::App app{"rangenav: calibrated point clouds from scanning laser range cameras (Perceptron 5000 mirror model)"};
   app.require_subcommand(1);
+  rangenav::cli::installSignalHandlers();
   rangenav::cli::addSimulateCommand(app);
   rangenav::cli::addConvertCommand(app);
   rangenav::cli::addInfoCommand(app);
@@ -34,6 +35,9 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     std::cerr << "rangenav: " << e.what() << " (see rangenav --help)\n";
     return 2;
+  } catch (const rangenav::Interrupted& e) {
+    std::cerr << "rangenav: " << e.what() << "\n";
+    return 128 + e.signal();
   } catch (const rangenav::InputError& e) {
     std::cerr << "rangenav: " << e.what() << "\n";
     return 2;

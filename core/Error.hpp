@@ -43,4 +43,15 @@ public:
   using Error::Error;
 };
 
+/// The work was asked to stop (SIGINT, SIGTERM; core/Interrupt.hpp) and stopped cleanly at a safe
+/// point. The CLI exits with 128 + signal (130 for SIGINT, 143 for SIGTERM).
+class Interrupted : public Error {
+public:
+  Interrupted(int signal, const std::string& what) : Error(what), signal_(signal) {}
+  int signal() const { return signal_; }
+
+private:
+  int signal_;
+};
+
 }  // namespace rangenav

@@ -1,8 +1,6 @@
 #include "pipeline/Batch.hpp"
 
-#include <dirent.h>
 #include <glob.h>
-#include <signal.h>
 #include <sys/stat.h>
 
 #include <tbb/global_control.h>
@@ -23,6 +21,8 @@
 
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
+#include "core/Interrupt.hpp"
+#include "core/Paths.hpp"
 #include "pipeline/Registry.hpp"
 
 namespace rangenav {
@@ -58,44 +58,24 @@ bool parseNonNegative(const std::string& s, int& out) {
   return true;
 }
 
-/// The file name without its directory and last extension (as runPipeline's {stem}).
-std::string stemOf(const std::string& path) {
-  const auto slash = path.find_last_of('/');
-  std::string base = slash == std::string::npos ? path : path.substr(slash + 1);
-  const auto dot = base.find_last_of('.');
-  if (dot != std::string::npos && dot > 0) base = base.substr(0, dot);
-  return base;
-}
-
 std::string canonicalKey(const std::string& path) {
   std::error_code ec;
   const auto p = std::filesystem::weakly_canonical(std::filesystem::path(path), ec);
   return ec ? path : p.string();
 }
 
-/// Filename patterns of the pipeline's writers (parameters parsed as runPipeline parses them).
-std::vector<std::string> writerPatterns(const Pipeline& p) {
-  std::vector<std::string> out;
-  for (const auto& s : p.stages) {
-    std::unique_ptr<Stage> st = createStage(s.type);
-    st->setTag(s.tag);
-    ParamSet ps(stageLabel(s), s.place);
-    st->declare(ps);
-    ps.parse(s.params);
-    const std::string pattern = st->outputPattern();
-    if (!pattern.empty()) out.push_back(pattern);
-  }
-  return out;
+/// OUT/S.batch.json for an input with stem S.
+std::string recordPath(const Pipeline& p, const std::string& input, const std::string& out_dir) {
+  StagedOutputs unused;
+  return StageContext(out_dir, stemOf(input), p.file, unused).resolveOutput("{stem}.batch.json");
 }
 
-/// Files the batch writes for `input`: the writers' targets and the record (last).
-std::vector<std::string> expectedFiles(const Pipeline& p, const std::vector<std::string>& patterns, const std::string& input,
+/// Files the batch writes for `input`: the writers' outputs and the record (last).
+std::vector<std::string> expectedFiles(const Pipeline& p, const PipelineInstance& inst, const std::string& input,
                                        const std::string& out_dir) {
-  StagedOutputs unused;
-  StageContext ctx(out_dir, stemOf(input), p.file, unused);
   std::vector<std::string> files;
-  for (const auto& pat : patterns) files.push_back(ctx.resolveOutput(pat));
-  files.push_back(ctx.resolveOutput("{stem}.batch.json"));
+  for (const auto& o : plannedOutputs(inst, p, out_dir, stemOf(input))) files.push_back(o.path);
+  files.push_back(recordPath(p, input, out_dir));
   return files;
 }
 
@@ -129,7 +109,10 @@ bool verifiedRecord(const std::string& record_path, const std::string& input, co
     if (::stat(record_path.c_str(), &st) != 0) return false;
     const nlohmann::json j = nlohmann::json::parse(readFile(record_path), nullptr, false);
     if (j.is_discarded() || !j.is_object()) return false;
-    if (j.value("kind", "") != kRecordKind || j.value("status", "") != "ok" || j.value("input", "") != input ||
+    // The same input however it is spelled (absolute or relative glob): its canonical path.
+    const std::string recorded = j.contains("input_canonical") ? j.at("input_canonical").get<std::string>()
+                                                               : canonicalKey(j.value("input", ""));
+    if (j.value("kind", "") != kRecordKind || j.value("status", "") != "ok" || recorded != canonicalKey(input) ||
         j.value("pipeline_fingerprint", "") != fingerprint)
       return false;
     if (::stat(input.c_str(), &st) != 0 || j.at("input_bytes").get<std::uint64_t>() != static_cast<std::uint64_t>(st.st_size) ||
@@ -152,35 +135,6 @@ bool verifiedRecord(const std::string& record_path, const std::string& input, co
     return true;
   } catch (const std::exception&) {
     return false;  // unreadable or malformed record: run the input again
-  }
-}
-
-/// Removes temporaries left beside `targets` by processes that no longer exist: target.tmp.PID.N
-/// (writeAtomically) and .target.tmp.PID.N.ext (StagedOutputs), and nestings of the two.
-void removeStaleTemporaries(const std::vector<std::string>& targets) {
-  std::map<std::string, std::set<std::string>> by_dir;
-  for (const auto& t : targets) {
-    const auto slash = t.find_last_of('/');
-    by_dir[slash == std::string::npos ? "." : t.substr(0, slash == 0 ? 1 : slash)].insert(
-        slash == std::string::npos ? t : t.substr(slash + 1));
-  }
-  for (const auto& [dir, names] : by_dir) {
-    DIR* d = ::opendir(dir.c_str());
-    if (!d) continue;
-    std::vector<std::string> stale;
-    while (const dirent* e = ::readdir(d)) {
-      const std::string name = e->d_name;
-      const auto pos = name.find(".tmp.");
-      if (pos == std::string::npos) continue;
-      const std::string base = name.substr(0, pos);
-      if (!names.count(base) && !(base.size() > 1 && base[0] == '.' && names.count(base.substr(1)))) continue;
-      const auto end = name.find('.', pos + 5);
-      int pid = 0;
-      if (end == std::string::npos || !parseNonNegative(name.substr(pos + 5, end - pos - 5), pid) || pid <= 0) continue;
-      if (::kill(pid, 0) != 0 && errno == ESRCH) stale.push_back(dir + "/" + name);
-    }
-    ::closedir(d);
-    for (const auto& f : stale) std::remove(f.c_str());
   }
 }
 
@@ -220,6 +174,7 @@ std::string toString(InputStatus s) {
     case InputStatus::Ok: return "ok";
     case InputStatus::Failed: return "failed";
     case InputStatus::Skipped: return "skipped";
+    case InputStatus::Interrupted: return "interrupted";
   }
   return "failed";
 }
@@ -349,19 +304,21 @@ nlohmann::json manifestJson(const Pipeline& p, const BatchOptions& o, const Batc
                             {"seconds_mean", totals[tag].first / static_cast<double>(totals[tag].second)},
                             {"runs", totals[tag].second}});
   const std::size_t processed = r.ok + r.failed;
-  return {{"kind", kManifestKind},
-          {"version", 1},
-          {"pipeline", p.file},
-          {"pipeline_fingerprint", pipelineFingerprint(p)},
-          {"out_dir", o.out_dir},
-          {"shard", {{"index", o.shard.index}, {"count", o.shard.count}}},
-          {"threads", o.threads},
-          {"inputs_in_batch", o.inputs.size()},
-          {"counts", {{"ok", r.ok}, {"failed", r.failed}, {"skipped", r.skipped}}},
-          {"seconds", r.seconds},
-          {"files_per_second", r.seconds > 0 ? static_cast<double>(processed) / r.seconds : 0.0},
-          {"stage_totals", stage_totals},
-          {"inputs", inputs}};
+  nlohmann::json j = {{"kind", kManifestKind},
+                      {"version", 1},
+                      {"pipeline", p.file},
+                      {"pipeline_fingerprint", pipelineFingerprint(p)},
+                      {"out_dir", o.out_dir},
+                      {"shard", {{"index", o.shard.index}, {"count", o.shard.count}}},
+                      {"threads", o.threads},
+                      {"inputs_in_batch", o.inputs.size()},
+                      {"counts", {{"ok", r.ok}, {"failed", r.failed}, {"skipped", r.skipped}, {"interrupted", r.interrupted}}},
+                      {"seconds", r.seconds},
+                      {"files_per_second", r.seconds > 0 ? static_cast<double>(processed) / r.seconds : 0.0},
+                      {"stage_totals", stage_totals},
+                      {"inputs", inputs}};
+  if (r.stop_signal != 0) j["interrupted_by"] = signalName(r.stop_signal);
+  return j;
 }
 
 BatchResult runBatch(const Pipeline& p, const BatchOptions& o) {
@@ -371,41 +328,46 @@ BatchResult runBatch(const Pipeline& p, const BatchOptions& o) {
   (void)selectShard({}, o.shard);  // checks the shard
   const std::string fingerprint = pipelineFingerprint(p);
 
-  // Check everything before running anything.
+  // Check everything before running anything: the pipeline with the first input, then every
+  // file every input would write (all outputs of every writer, and the records).
   RunOptions first;
   first.input = o.inputs.front();
   first.out_dir = o.out_dir;
-  validatePipeline(p, first);
-  const std::vector<std::string> patterns = writerPatterns(p);
+  const PipelineInstance inst = instantiatePipeline(p, first, true);  // as validatePipeline; plannedOutputs below checks each run
   std::map<std::string, std::string> writer_of;  // canonical output -> input
   std::set<std::string> input_keys;
   for (const auto& in : o.inputs) input_keys.insert(canonicalKey(in));
   for (const auto& in : o.inputs) {
-    for (const auto& f : expectedFiles(p, patterns, in, o.out_dir)) {
+    const std::vector<PlannedOutput> outs = plannedOutputs(inst, p, o.out_dir, stemOf(in));
+    for (std::size_t k = 0; k <= outs.size(); ++k) {
+      const std::string f = k < outs.size() ? outs[k].path : recordPath(p, in, o.out_dir);
       const std::string key = canonicalKey(f);
       if (input_keys.count(key)) throw InputError("batch: output '" + f + "' of input '" + in + "' would overwrite an input");
       const auto [it, fresh] = writer_of.emplace(key, in);
-      if (!fresh)
-        throw InputError("batch: inputs '" + it->second + "' and '" + in + "' both write '" + f +
-                         "' (outputs are named by the input's stem: give each input its own stem, and every writer {stem})");
+      if (fresh) continue;
+      if (k < outs.size() && !outs[k].per_input)
+        throw InputError("batch: " + inst.stages[outs[k].stage].params->error(
+                                         outs[k].key, "names no {stem}, so every input would write '" + f +
+                                                          "' (put {stem} in the name: it becomes each input's file name stem)"));
+      throw InputError("batch: inputs '" + it->second + "' and '" + in + "' both write '" + f +
+                       "' (outputs are named by the input's stem: give each input its own stem, and every writer {stem})");
     }
   }
 
   const std::vector<std::string> mine = selectShard(o.inputs, o.shard);
+  CreatedDirectories dirs(o.out_dir.empty() ? "." : o.out_dir);  // removed again if the batch ends before its manifest
+  // Temporaries of killed runs (whose process is gone) in every directory this shard writes to.
   {
-    std::error_code ec;
-    std::filesystem::create_directories(o.out_dir.empty() ? "." : o.out_dir, ec);
-    if (ec || !std::filesystem::is_directory(o.out_dir.empty() ? "." : o.out_dir))
-      throw IoError(o.out_dir + ": cannot create the output directory" + (ec ? " (" + ec.message() + ")" : std::string()));
+    std::set<std::string> out_dirs = {o.out_dir.empty() ? std::string(".") : o.out_dir};
+    for (const auto& in : mine)
+      for (const auto& f : expectedFiles(p, inst, in, o.out_dir)) out_dirs.insert(directoryOf(f));
+    for (const auto& d : out_dirs) removeStaleTemporaries(d);
   }
   BatchResult result;
   result.records.resize(mine.size());
-  if (o.resume) {
-    std::vector<std::string> targets;
-    for (const auto& in : mine)
-      for (const auto& f : expectedFiles(p, patterns, in, o.out_dir)) targets.push_back(f);
-    targets.push_back((o.out_dir.empty() ? std::string(".") : o.out_dir) + "/" + manifestFileName(o.shard));
-    removeStaleTemporaries(targets);
+  for (std::size_t i = 0; i < mine.size(); ++i) {
+    result.records[i].input = mine[i];
+    result.records[i].status = InputStatus::Interrupted;  // until it runs (a stop request may come first)
   }
 
   std::mutex mutex;
@@ -413,9 +375,8 @@ BatchResult runBatch(const Pipeline& p, const BatchOptions& o) {
   progress.total = mine.size();
   auto runOne = [&](std::size_t i) {
     InputRecord& r = result.records[i];
-    r.input = mine[i];
     const auto s0 = std::chrono::steady_clock::now();
-    const std::string record_path = expectedFiles(p, {}, r.input, o.out_dir).back();
+    const std::string record_path = recordPath(p, r.input, o.out_dir);
     if (o.resume && verifiedRecord(record_path, r.input, fingerprint, r)) {
       r.status = InputStatus::Skipped;
     } else {
@@ -435,6 +396,13 @@ BatchResult runBatch(const Pipeline& p, const BatchOptions& o) {
         for (const auto& f : run.outputs) r.outputs.push_back(outputRecord(f));
         r.stages = run.stages;
         r.status = InputStatus::Ok;
+      } catch (const Interrupted& e) {
+        // Stopped between two stages: nothing of this input was written; it runs again next time.
+        r.status = InputStatus::Interrupted;
+        r.error = e.what();
+        r.outputs.clear();
+        r.stages.clear();
+        return;
       } catch (const std::exception& e) {
         r.status = InputStatus::Failed;
         r.error = e.what();
@@ -448,6 +416,7 @@ BatchResult runBatch(const Pipeline& p, const BatchOptions& o) {
       try {
         nlohmann::json j = recordJson(r);
         j["kind"] = kRecordKind;
+        j["input_canonical"] = canonicalKey(r.input);
         j["pipeline"] = p.file;
         j["pipeline_fingerprint"] = fingerprint;
         j["input_bytes"] = input_bytes;
@@ -475,7 +444,8 @@ BatchResult runBatch(const Pipeline& p, const BatchOptions& o) {
     }
   };
 
-  // Inputs are handed out in sorted order, one at a time, to `threads` workers.
+  // Inputs are handed out in sorted order, one at a time, to `threads` workers; after a stop
+  // request no worker takes another one.
   {
     const int threads = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(o.threads), std::max<std::size_t>(mine.size(), 1)));
     tbb::global_control allow(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
@@ -485,7 +455,11 @@ BatchResult runBatch(const Pipeline& p, const BatchOptions& o) {
       tbb::task_group group;
       for (int t = 0; t < threads; ++t)
         group.run([&] {
-          for (std::size_t i = next++; i < mine.size(); i = next++) runOne(i);
+          while (stopRequested() == 0) {
+            const std::size_t i = next++;
+            if (i >= mine.size()) break;
+            runOne(i);
+          }
         });
       group.wait();
     });
@@ -494,11 +468,14 @@ BatchResult runBatch(const Pipeline& p, const BatchOptions& o) {
   for (const auto& r : result.records) {
     if (r.status == InputStatus::Ok) ++result.ok;
     else if (r.status == InputStatus::Failed) ++result.failed;
-    else ++result.skipped;
+    else if (r.status == InputStatus::Skipped) ++result.skipped;
+    else ++result.interrupted;
   }
+  if (result.interrupted > 0) result.stop_signal = stopRequested();
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   result.manifest = (o.out_dir.empty() ? std::string(".") : o.out_dir) + "/" + manifestFileName(o.shard);
   writeFileAtomically(result.manifest, manifestJson(p, o, result).dump(2) + "\n");
+  dirs.keep();
   return result;
 }
 
@@ -548,6 +525,7 @@ MergeResult mergeManifests(const std::vector<std::string>& files, const std::str
         if (status == "ok") ++m.ok;
         else if (status == "failed") ++m.failed;
         else if (status == "skipped") ++m.skipped;
+        else if (status == "interrupted") ++m.interrupted;
         else throw FormatError(f + ": input '" + in + "': unknown status '" + status + "'");
         inputs.push_back(rec);
       }
@@ -578,7 +556,7 @@ MergeResult mergeManifests(const std::vector<std::string>& files, const std::str
                                  {"merged_from", merged_from},
                                  {"missing_shards", missing},
                                  {"inputs_in_batch", batch_inputs},
-                                 {"counts", {{"ok", m.ok}, {"failed", m.failed}, {"skipped", m.skipped}}},
+                                 {"counts", {{"ok", m.ok}, {"failed", m.failed}, {"skipped", m.skipped}, {"interrupted", m.interrupted}}},
                                  {"seconds", seconds},
                                  {"inputs", inputs}};
   writeFileAtomically(out, merged.dump(2) + "\n");

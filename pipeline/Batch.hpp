@@ -67,7 +67,9 @@ struct OutputRecord {
   std::string fnv1a64;     ///< its FNV-1a 64 checksum (hex)
 };
 
-enum class InputStatus { Ok, Failed, Skipped };
+/// Interrupted: not run, or stopped between two stages, because of a stop request (SIGINT,
+/// SIGTERM); nothing of it was written and it runs again with --resume.
+enum class InputStatus { Ok, Failed, Skipped, Interrupted };
 std::string toString(InputStatus s);
 
 /// What happened to one input.
@@ -103,19 +105,26 @@ struct BatchOptions {
 struct BatchResult {
   std::vector<InputRecord> records;  ///< this shard's inputs, in sorted order
   std::size_t ok = 0, failed = 0, skipped = 0;
+  std::size_t interrupted = 0;       ///< inputs not run (or stopped) because of a stop request
+  int stop_signal = 0;               ///< the signal that stopped the batch (0: it ran to the end)
   double seconds = 0.0;              ///< [s] wall time of the batch
   std::string manifest;              ///< the manifest written
 };
 
 /// Checks the batch before running anything (ConfigError/InputError): threads >= 1, the pipeline
 /// validates with the first input, and no two inputs (of the whole batch, not only this shard)
-/// write the same file, e.g. a writer without {stem} or two inputs with one stem. Then runs
-/// the shard's inputs in parallel; an input that fails (an exception from any stage, a corrupt
-/// file) is recorded with its error and the others go on, nothing escapes a worker. Writes the
-/// records and, at the end, the manifest atomically. With resume, an input is skipped when its
-/// record says ok, was made by the same pipeline from the same input bytes, and every output it
-/// lists still has the recorded size and checksum; stale temporaries of killed runs (target.tmp.PID.N
-/// of a process that no longer exists) beside this shard's outputs are removed first.
+/// write the same file, e.g. a writer output without {stem} (every output every stage declares,
+/// Stage::outputs) or two inputs with one stem. Removes stale temporaries of killed runs (ours,
+/// of a process that no longer exists: core/AtomicFile.hpp) from the directories it writes to.
+/// Then runs the shard's inputs in parallel; an input that fails (an exception from any stage, a
+/// corrupt file) is recorded with its error and the others go on, nothing escapes a worker.
+/// Writes the records and, at the end, the manifest atomically. With resume, an input is skipped
+/// when its record says ok, was made by the same pipeline from the same input (its canonical path,
+/// however it is spelled, and the same bytes), and every output it lists still has the recorded
+/// size and checksum. After a stop request (core/Interrupt.hpp) no worker takes another input and
+/// running inputs stop at their next stage, leaving nothing behind; the manifest is still
+/// written, with those inputs `interrupted` and `stop_signal` set. A batch that fails before its
+/// manifest removes the output directory it created (if empty).
 BatchResult runBatch(const Pipeline& pipeline, const BatchOptions& options);
 
 /// The manifest JSON of a batch (what runBatch writes).
@@ -125,7 +134,7 @@ struct MergeResult {
   std::size_t manifests = 0;         ///< manifests merged
   std::vector<std::string> ignored;  ///< JSON files that are not batch manifests (e.g. summaries)
   std::size_t inputs = 0;            ///< inputs in the merged manifest
-  std::size_t ok = 0, failed = 0, skipped = 0;
+  std::size_t ok = 0, failed = 0, skipped = 0, interrupted = 0;
   std::vector<int> missing_shards;   ///< shards of 0..N-1 no manifest came from
 };
 

@@ -1,12 +1,9 @@
 #include "pipeline/Pipeline.hpp"
 
-#include <sys/stat.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <chrono>
-#include <cstring>
 #include <map>
 #include <memory>
 #include <new>
@@ -14,6 +11,8 @@
 
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
+#include "core/Interrupt.hpp"
+#include "core/Paths.hpp"
 #include "core/Yaml.hpp"
 #include "pipeline/Registry.hpp"
 
@@ -233,16 +232,48 @@ Pipeline loadPipeline(const std::string& path, const std::vector<std::string>& s
 
 namespace {
 
-struct Instance {
-  std::unique_ptr<Stage> stage;
-  std::unique_ptr<ParamSet> params;
-};
+std::string firstInput(const PipelineInstance& inst) {
+  for (const auto& i : inst.stages)
+    if (std::string* fn = i.stage->inputFilename()) return *fn;
+  return "";
+}
 
-std::vector<Instance> instantiate(const Pipeline& p, const RunOptions& o, bool input_may_come_later) {
-  std::vector<Instance> out;
+/// Rethrows the current exception with `prefix` (and the staged temporaries' paths in its message
+/// replaced by their targets'), keeping its type.
+[[noreturn]] void rethrowPrefixed(const std::string& prefix, const StagedOutputs& staged) {
+  const auto text = [&](const std::exception& e) { return prefix + staged.withTargetNames(e.what()); };
+  try {
+    throw;
+  } catch (const Interrupted&) {
+    throw;
+  } catch (const ConfigError& e) {
+    throw ConfigError(text(e));
+  } catch (const FormatError& e) {
+    throw FormatError(text(e));
+  } catch (const DegenerateError& e) {
+    throw DegenerateError(text(e));
+  } catch (const InputError& e) {
+    throw InputError(text(e));
+  } catch (const IoError& e) {
+    throw IoError(text(e));
+  } catch (const Error& e) {
+    throw Error(text(e));
+  } catch (const std::bad_alloc&) {
+    throw Error(prefix + "out of memory");
+  } catch (const std::exception& e) {
+    throw Error(prefix + "unexpected error: " + staged.withTargetNames(e.what()));
+  } catch (...) {
+    throw Error(prefix + "unexpected error");
+  }
+}
+
+}  // namespace
+
+PipelineInstance instantiatePipeline(const Pipeline& p, const RunOptions& o, bool input_may_come_later) {
+  PipelineInstance out;
   bool first_reader = true;
   for (const auto& s : p.stages) {
-    Instance in;
+    StageInstance in;
     in.stage = createStage(s.type);
     in.stage->setTag(s.tag);
     in.params = std::make_unique<ParamSet>(stageLabel(s), s.place);
@@ -256,94 +287,51 @@ std::vector<Instance> instantiate(const Pipeline& p, const RunOptions& o, bool i
       first_reader = false;
     }
     in.stage->configure(*in.params);
-    out.push_back(std::move(in));
+    out.stages.push_back(std::move(in));
+  }
+  out.input = firstInput(out);
+  return out;
+}
+
+std::vector<PlannedOutput> plannedOutputs(const PipelineInstance& inst, const Pipeline& p, const std::string& out_dir,
+                                          const std::string& stem) {
+  StagedOutputs none;
+  const StageContext ctx(out_dir, stem, p.file, none);
+  std::vector<PlannedOutput> out;
+  std::map<std::string, std::size_t> by_path;  // path -> index into out
+  for (std::size_t i = 0; i < inst.stages.size(); ++i) {
+    for (const auto& spec : inst.stages[i].stage->outputs()) {
+      if (spec.pattern.empty()) continue;
+      PlannedOutput o{ctx.resolveOutput(spec.pattern), i, spec.key, spec.pattern.find("{stem}") != std::string::npos};
+      const auto [it, fresh] = by_path.emplace(o.path, out.size());
+      if (!fresh) {
+        const PlannedOutput& first = out[it->second];
+        const std::string as = first.stage == i ? "as its key '" + first.key + "' does" : "as " + stageLabel(p.stages[first.stage]) + " does";
+        throw ConfigError(inst.stages[i].params->error(spec.key, "writes '" + o.path + "', " + as));
+      }
+      out.push_back(std::move(o));
+    }
   }
   return out;
 }
 
-std::string stemOf(const std::string& path) {
-  std::string base = path.substr(path.find_last_of('/') == std::string::npos ? 0 : path.find_last_of('/') + 1);
-  const auto dot = base.find_last_of('.');
-  if (dot != std::string::npos && dot > 0) base = base.substr(0, dot);
-  return base;
-}
-
-std::string firstInput(std::vector<Instance>& inst) {
-  for (auto& i : inst)
-    if (std::string* fn = i.stage->inputFilename()) return *fn;
-  return "";
-}
-
-void checkOutputs(const Pipeline& p, std::vector<Instance>& inst, const StageContext& ctx) {
-  std::map<std::string, std::size_t> targets;
-  for (std::size_t i = 0; i < inst.size(); ++i) {
-    const std::string pattern = inst[i].stage->outputPattern();
-    if (pattern.empty()) continue;
-    const std::string t = ctx.resolveOutput(pattern);
-    const auto [it, fresh] = targets.emplace(t, i);
-    if (!fresh)
-      throw ConfigError(inst[i].params->error("filename", "writes '" + t + "', as " + stageLabel(p.stages[it->second]) + " does"));
-  }
-}
-
-[[noreturn]] void rethrowPrefixed(const std::string& prefix) {
-  try {
-    throw;
-  } catch (const ConfigError& e) {
-    throw ConfigError(prefix + e.what());
-  } catch (const FormatError& e) {
-    throw FormatError(prefix + e.what());
-  } catch (const DegenerateError& e) {
-    throw DegenerateError(prefix + e.what());
-  } catch (const InputError& e) {
-    throw InputError(prefix + e.what());
-  } catch (const IoError& e) {
-    throw IoError(prefix + e.what());
-  } catch (const Error& e) {
-    throw Error(prefix + e.what());
-  } catch (const std::bad_alloc&) {
-    throw Error(prefix + "out of memory");
-  } catch (const std::exception& e) {
-    throw Error(prefix + "unexpected error: " + e.what());
-  } catch (...) {
-    throw Error(prefix + "unexpected error");
-  }
-}
-
-void makeDirs(const std::string& dir) {
-  if (dir.empty() || dir == ".") return;
-  std::string cur;
-  std::size_t pos = 0;
-  while (pos != std::string::npos) {
-    pos = dir.find('/', pos + 1);
-    cur = dir.substr(0, pos);
-    if (cur.empty()) continue;
-    if (::mkdir(cur.c_str(), 0777) != 0 && errno != EEXIST)
-      throw IoError(dir + ": cannot create the output directory: " + std::strerror(errno));
-  }
-  struct stat st {};
-  if (::stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) throw IoError(dir + ": not a directory");
-}
-
-}  // namespace
-
 void validatePipeline(const Pipeline& p, const RunOptions& o) {
-  std::vector<Instance> inst = instantiate(p, o, true);
-  StagedOutputs none;
-  StageContext ctx(o.out_dir, stemOf(firstInput(inst)), p.file, none);
-  checkOutputs(p, inst, ctx);
+  const PipelineInstance inst = instantiatePipeline(p, o, true);
+  (void)plannedOutputs(inst, p, o.out_dir, stemOf(inst.input));
 }
 
 RunResult runPipeline(const Pipeline& p, const RunOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
-  std::vector<Instance> inst = instantiate(p, o, false);
+  PipelineInstance inst = instantiatePipeline(p, o);
   RunResult result;
-  result.input = firstInput(inst);
-  StagedOutputs staged;
+  result.input = inst.input;
+  std::vector<std::string> declared;
+  for (const auto& po : plannedOutputs(inst, p, o.out_dir, stemOf(result.input))) declared.push_back(po.path);
+  CreatedDirectories dirs(o.out_dir);  // removed again (if empty) unless the run succeeds
+  StagedOutputs staged;                // destroyed first: a failed run's temporaries go before its directory
   StageContext ctx(o.out_dir, stemOf(result.input), p.file, staged);
   ctx.input = result.input;
-  checkOutputs(p, inst, ctx);
-  makeDirs(o.out_dir);
+  ctx.declareOutputs(std::move(declared));
 
   std::vector<DataPtr> data(p.stages.size());
   std::vector<std::size_t> consumers(p.stages.size(), 0);
@@ -351,15 +339,16 @@ RunResult runPipeline(const Pipeline& p, const RunOptions& o) {
     for (const auto u : in) ++consumers[u];
   for (const auto i : p.order) {
     const std::string prefix = p.file + ": " + stageLabel(p.stages[i]) + ": ";
+    throwIfStopRequested("before " + stageLabel(p.stages[i]) + " of " + p.file + (result.input.empty() ? "" : " on " + result.input));
     std::vector<DataPtr> inputs;
     for (const auto u : p.inputs[i]) inputs.push_back(data[u]);
     StageTiming t{p.stages[i].tag, p.stages[i].type, 0.0, inputs.empty() ? 0 : inputs.front()->pointCount(), 0};
     const auto s0 = std::chrono::steady_clock::now();
     try {
-      data[i] = inst[i].stage->process(inputs, ctx);
+      data[i] = inst.stages[i].stage->process(inputs, ctx);
       if (!data[i]) throw Error("produced no data");
     } catch (...) {
-      rethrowPrefixed(prefix);
+      rethrowPrefixed(prefix, staged);
     }
     t.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
     t.points_out = data[i]->pointCount();
@@ -370,12 +359,14 @@ RunResult runPipeline(const Pipeline& p, const RunOptions& o) {
   }
   for (const auto i : p.order) {
     try {
-      inst[i].stage->finish(ctx);
+      inst.stages[i].stage->finish(ctx);
     } catch (...) {
-      rethrowPrefixed(p.file + ": " + stageLabel(p.stages[i]) + ": ");
+      rethrowPrefixed(p.file + ": " + stageLabel(p.stages[i]) + ": ", staged);
     }
   }
+  throwIfStopRequested("before the outputs of " + p.file + (result.input.empty() ? "" : " on " + result.input) + " were renamed into place");
   staged.commit();
+  dirs.keep();
   result.outputs = ctx.outputs();
   result.stages = ctx.timings;
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -401,7 +392,14 @@ std::string StageContext::resolveOutput(const std::string& pattern) const {
   return s;
 }
 
+void StageContext::declareOutputs(std::vector<std::string> targets) {
+  declared_ = std::move(targets);
+  check_declared_ = true;
+}
+
 std::string StageContext::stageOutput(const std::string& target) {
+  if (check_declared_ && std::find(declared_.begin(), declared_.end(), target) == declared_.end())
+    throw Error("writes '" + target + "', which no stage declared (a stage must list every file it writes in Stage::outputs())");
   targets_.push_back(target);
   return outputs_.stage(target);
 }

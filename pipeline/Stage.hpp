@@ -3,6 +3,7 @@
 /// A pipeline stage (PDAL's model): it declares its parameters once (declare), validates every one
 /// of them (configure: throw ConfigError naming the key), turns its inputs into one output
 /// (process) and writes what needs the whole run (finish: summaries with every stage's timing).
+/// Writers declare every file they write (outputs()).
 /// The data flowing between stages is PipelineData: a range image (+ scanner model) and/or a
 /// cloud, plus named results (plane tables, gate counts) for writers.summary.
 #include <nlohmann/json.hpp>
@@ -50,6 +51,12 @@ struct StageTiming {
   std::size_t points_out = 0;    ///< same for the output
 };
 
+/// One file a stage writes (Stage::outputs): the parameter that names it and its file name pattern.
+struct OutputSpec {
+  std::string key;      ///< the parameter it comes from ("filename", "safe_map"), for errors
+  std::string pattern;  ///< "{stem}" = the input's stem; relative names go under the output directory
+};
+
 /// What a stage sees of the run: where outputs go, the input's stem, the outputs staged so far.
 class StageContext {
 public:
@@ -59,7 +66,11 @@ public:
   /// paths taken under the output directory.
   std::string resolveOutput(const std::string& pattern) const;
   /// A temporary path for `target` that becomes `target` when the whole run succeeds (StagedOutputs).
+  /// `target` must be one of the declared outputs once declareOutputs was called: a stage
+  /// writing a file it did not list in Stage::outputs() is an Error.
   std::string stageOutput(const std::string& target);
+  /// The files the run's stages declared (resolved); runPipeline sets them before running.
+  void declareOutputs(std::vector<std::string> targets);
 
   const std::string& stem() const { return stem_; }
   const std::string& pipelineFile() const { return pipeline_file_; }
@@ -72,6 +83,8 @@ private:
   std::string out_dir_, stem_, pipeline_file_;
   StagedOutputs& outputs_;
   std::vector<std::string> targets_;
+  std::vector<std::string> declared_;
+  bool check_declared_ = false;
 };
 
 /// Static description of a stage type.
@@ -96,8 +109,10 @@ public:
 
   /// Readers: the file they read (so `rangenav run PIPE INPUT` can replace it).
   virtual std::string* inputFilename() { return nullptr; }
-  /// Writers: the filename pattern they write (checked for clashes before running).
-  virtual std::string outputPattern() const { return ""; }
+  /// Writers: every file they may write, as patterns (known after configure). The pipeline checks
+  /// them for clashes before running, stages and removes them together, and batch --resume
+  /// verifies them; writing a file not listed here is an error.
+  virtual std::vector<OutputSpec> outputs() const { return {}; }
 
   const std::string& tag() const { return tag_; }
   void setTag(std::string tag) { tag_ = std::move(tag); }

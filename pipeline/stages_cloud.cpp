@@ -120,28 +120,6 @@ private:
 
 // ---- filters.transform ------------------------------------------------------------------------
 
-/// T from position_m + rpy_deg (R = Rz(yaw) Ry(pitch) Rx(roll), as in scene files) or a
-/// row-major 4x4 matrix; `place` names the source in errors.
-Eigen::Isometry3d poseFrom(const std::vector<double>& position, const std::vector<double>& rpy_deg,
-                           const std::vector<double>& matrix, const std::function<std::string(const std::string&, const std::string&)>& err) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  if (!matrix.empty()) {
-    Eigen::Matrix4d M;
-    for (int r = 0; r < 4; ++r)
-      for (int c = 0; c < 4; ++c) M(r, c) = matrix[static_cast<std::size_t>(4 * r + c)];
-    if (!(M.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).isZero(1e-12)) throw ConfigError(err("matrix", "the last row must be [0, 0, 0, 1]"));
-    const Eigen::Matrix3d R = M.topLeftCorner<3, 3>();
-    if (!(R.transpose() * R - Eigen::Matrix3d::Identity()).isZero(1e-6) || R.determinant() < 0)
-      throw ConfigError(err("matrix", "the upper-left 3x3 block must be a rotation (orthonormal, det +1, to 1e-6)"));
-    T.linear() = R;
-    T.translation() = M.topRightCorner<3, 1>();
-    return T;
-  }
-  T.linear() = rotationFromRpy(deg2rad(rpy_deg[0]), deg2rad(rpy_deg[1]), deg2rad(rpy_deg[2]));
-  T.translation() = Eigen::Vector3d(position[0], position[1], position[2]);
-  return T;
-}
-
 class Transform final : public Stage {
 public:
   StageInfo info() const override {
@@ -223,6 +201,31 @@ private:
 };
 
 }  // namespace
+
+Eigen::Isometry3d poseFrom(const std::vector<double>& position, const std::vector<double>& rpy_deg, const std::vector<double>& matrix,
+                           const std::function<std::string(const std::string&, const std::string&)>& err) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  if (!matrix.empty()) {
+    Eigen::Matrix4d M;
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c) M(r, c) = matrix[static_cast<std::size_t>(4 * r + c)];
+    if (!M.allFinite()) throw ConfigError(err("matrix", "expected 16 finite numbers"));
+    if (!(M.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).isZero(1e-12)) throw ConfigError(err("matrix", "the last row must be [0, 0, 0, 1]"));
+    const Eigen::Matrix3d R = M.topLeftCorner<3, 3>();
+    if (!(R.transpose() * R - Eigen::Matrix3d::Identity()).isZero(1e-6) || R.determinant() < 0)
+      throw ConfigError(err("matrix", "the upper-left 3x3 block must be a rotation (orthonormal, det +1, to 1e-6)"));
+    T.linear() = R;
+    T.translation() = M.topRightCorner<3, 1>();
+    return T;
+  }
+  for (const double v : position)
+    if (!std::isfinite(v)) throw ConfigError(err("position_m", "expected three finite numbers"));
+  for (const double v : rpy_deg)
+    if (!std::isfinite(v)) throw ConfigError(err("rpy_deg", "expected three finite numbers"));
+  T.linear() = rotationFromRpy(deg2rad(rpy_deg[0]), deg2rad(rpy_deg[1]), deg2rad(rpy_deg[2]));
+  T.translation() = Eigen::Vector3d(position[0], position[1], position[2]);
+  return T;
+}
 
 std::unique_ptr<Stage> makeVoxel() { return std::make_unique<Voxel>(); }
 std::unique_ptr<Stage> makeOutliers() { return std::make_unique<Outliers>(); }

@@ -13,7 +13,6 @@
 #include "calibration/ScannerModel.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
-#include "core/Geometry.hpp"
 #include "mapping/MapIO.hpp"
 #include "mapping/Projection.hpp"
 #include "mapping/VoxelGrid.hpp"
@@ -21,7 +20,6 @@
 #include "pipeline/Stages.hpp"
 #include "planning/CSpace.hpp"
 #include "planning/Wavefront.hpp"
-#include "sim/Scene.hpp"
 
 namespace rangenav::stages {
 namespace {
@@ -59,8 +57,7 @@ public:
            "carve from each pixel's exit point p_n when the data carries the scanner model (false: sensor origin)");
   }
   void configure(const ParamSet& ps) override {
-    if (!allFinite(position_)) throw ConfigError(ps.error("position_m", "expected three finite numbers"));
-    if (!allFinite(rpy_)) throw ConfigError(ps.error("rpy_deg", "expected three finite numbers"));
+    T_world_sensor_ = poseFrom(position_, rpy_, {}, [&](const std::string& k, const std::string& w) { return ps.error(k, w); });
     if (!(resolution_m_ > 0) || !std::isfinite(resolution_m_))
       throw ConfigError(ps.error("resolution_m", "expected a finite number > 0"));
     if (!allFinite(min_m_)) throw ConfigError(ps.error("min_m", "expected three finite numbers"));
@@ -89,9 +86,6 @@ public:
     const double band_lo = require_floor_ ? z_min_m_ - floor_band_m_ : z_min_m_;
     if (!(z_max_m_ > min_m_[2]) || !(band_lo < max_m_[2]))
       throw ConfigError(ps.error("z_min_m", "the height band (with the floor band) must overlap the box's z range [min_m.z, max_m.z)"));
-    T_world_sensor_.setIdentity();
-    T_world_sensor_.linear() = rotationFromRpy(deg2rad(rpy_[0]), deg2rad(rpy_[1]), deg2rad(rpy_[2]));
-    T_world_sensor_.translation() = Eigen::Vector3d(position_[0], position_[1], position_[2]);
   }
   DataPtr process(const std::vector<DataPtr>& in, StageContext&) override {
     const PipelineData& d = firstInput(in);
@@ -275,7 +269,7 @@ public:
       throw InputError(d.source + ": writers.grid: safe_map/path need planning.plan upstream");
     // The map: the YAML names the final PGM beside it; both are written to staged temporaries.
     const std::string yaml = ctx.resolveOutput(filename_);
-    const std::string pgm = yaml.substr(0, yaml.size() - 5) + ".pgm";
+    const std::string pgm = ctx.resolveOutput(pgmPattern());
     writeRosMap(ctx.stageOutput(yaml), grid, 0.0, std::filesystem::path(pgm).filename().string(), false,
                 ctx.stageOutput(pgm));
     if (planned && !safe_map_.empty()) writeSafeMap(ctx.stageOutput(ctx.resolveOutput(safe_map_)), *d.cspace);
@@ -296,9 +290,21 @@ public:
     }
     return in.front();
   }
-  std::string outputPattern() const override { return filename_; }
+  /// The map YAML and its PGM always; the safe map and the path when named (written only after
+  /// planning.plan, but declared either way so that clash checks and --resume see them).
+  std::vector<OutputSpec> outputs() const override {
+    std::vector<OutputSpec> out = {{"filename", filename_}, {"filename", pgmPattern()}};
+    if (!safe_map_.empty()) out.push_back({"safe_map", safe_map_});
+    if (!path_.empty()) out.push_back({"path", path_});
+    return out;
+  }
 
 private:
+  /// The PGM beside the map YAML: its pattern with .yaml replaced by .pgm.
+  std::string pgmPattern() const {
+    return (endsWith(filename_, ".yaml") ? filename_.substr(0, filename_.size() - 5) : filename_) + ".pgm";
+  }
+
   std::string filename_, safe_map_, path_;
   bool givenSafe_ = false, givenPath_ = false;
 };

@@ -84,7 +84,7 @@ public:
     viz::renderCloud(cloud, opt_, out, labels.empty() ? nullptr : &labels, residual.empty() ? nullptr : &residual);
     return in.front();
   }
-  std::string outputPattern() const override { return filename_; }
+  std::vector<OutputSpec> outputs() const override { return {{"filename", filename_}}; }
 
 private:
   std::string filename_, color_, view_, title_;

@@ -37,7 +37,7 @@ public:
     writeCloudPcd(ctx.stageOutput(ctx.resolveOutput(filename_)), c, enc_);
     return in.front();
   }
-  std::string outputPattern() const override { return filename_; }
+  std::vector<OutputSpec> outputs() const override { return {{"filename", filename_}}; }
 
 private:
   std::string filename_, encoding_;
@@ -86,7 +86,7 @@ public:
                     {"finite_points", d.cloud->validCount()}, {"organized", isOrganized(*d.cloud)}, {"frame", d.frame}};
     writeFileAtomically(path_, j.dump(2) + "\n");
   }
-  std::string outputPattern() const override { return filename_; }
+  std::vector<OutputSpec> outputs() const override { return {{"filename", filename_}}; }
 
 private:
   std::string filename_, target_, path_;

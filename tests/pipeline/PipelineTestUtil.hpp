@@ -44,18 +44,17 @@ inline std::unique_ptr<Stage> configuredStage(const std::string& type, const std
   const std::string text = "- type: " + type + (params_yaml.empty() ? "" : "\n  params: " + params_yaml) + "\n" +
                            (reader ? "" : "  inputs: src\n- {type: readers.pcd, tag: src, params: {filename: x.pcd}}\n");
   const Pipeline p = parsePipeline(text, "test.yaml");
-  auto s = createStage(type);
-  ParamSet ps(stageLabel(p.stages[0]), p.stages[0].place);
-  s->declare(ps);
-  ps.parse(p.stages[0].params);
-  s->configure(ps);
-  return s;
+  PipelineInstance inst = instantiatePipeline(p, {}, true);  // the routine run and batch use
+  return std::move(inst.stages.front().stage);
 }
 
-/// Runs one configured stage on `input`.
+/// Runs one configured stage on `input`, with its declared outputs (as runPipeline does).
 inline DataPtr runStage(Stage& s, const PipelineData& input) {
   StagedOutputs outs;
   StageContext ctx(".", "x", "test.yaml", outs);
+  std::vector<std::string> declared;
+  for (const auto& o : s.outputs()) declared.push_back(ctx.resolveOutput(o.pattern));
+  ctx.declareOutputs(declared);
   return s.process({std::make_shared<PipelineData>(input)}, ctx);
 }
 

@@ -21,6 +21,7 @@
 
 #include "core/Cloud.hpp"
 #include "core/Error.hpp"
+#include "core/Interrupt.hpp"
 #include "io/CloudIO.hpp"
 #include "pipeline/Batch.hpp"
 #include "tests/pipeline/test_batch_util.hpp"
@@ -265,6 +266,171 @@ TEST(Batch, OutputClashesAreRejectedBeforeAnythingRuns) {
   o.out_dir = d + "/out";
   o.threads = 0;
   EXPECT_THROW(runBatch(cropPipeline(d), o), InputError);
+}
+
+/// Random clouds -> occupancy -> plan -> writers.grid (map YAML + PGM, safe map, path) + summary.
+std::string gridPipeline(const std::string& grid_params) {
+  return "- {type: readers.pcd}\n"
+         "- {type: mapping.occupancy, params: {resolution_m: 0.1, min_m: [-2, -2, -0.5], max_m: [2, 2, 4.5], require_floor: false}}\n"
+         "- {type: planning.plan, params: {start_m: [0, 0], goal_m: [1, 1], robot_radius_m: 0.1, blind_radius_m: 0.5, "
+         "clearance_cap_m: 0.5}}\n"
+         "- {type: writers.grid, tag: grid, params: " +
+         grid_params + "}\n- {type: writers.summary}\n";
+}
+
+TEST(Batch, EveryOutputOfAWriterIsCheckedForClashesBeforeAnythingRuns) {
+  const std::string d = tmpDir("gridclash");
+  const std::string in = makeInputs(d, 3);
+  writeText(d + "/grid.yaml", gridPipeline("{safe_map: safe.ppm}"));  // the map has {stem}, the safe map not
+  BatchOptions o;
+  o.inputs = expandInputs({in + "/*.pcd"});
+  o.out_dir = d + "/out";
+  try {
+    runBatch(loadPipeline(d + "/grid.yaml"), o);
+    ADD_FAILURE() << "expected an InputError";
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+    EXPECT_NE(msg.find(d + "/grid.yaml:4"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("key 'safe_map'"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("every input would write '" + d + "/out/safe.ppm'"), std::string::npos) << msg;
+  }
+  EXPECT_FALSE(exists(d + "/out"));  // nothing ran, nothing was created
+  // The same file named twice by one stage, and the PGM beside a map clashing with another writer.
+  writeText(d + "/twice.yaml", gridPipeline("{safe_map: '{stem}.x.ppm', path: '{stem}.x.ppm'}"));
+  EXPECT_THROW(runBatch(loadPipeline(d + "/twice.yaml"), o), ConfigError);
+  writeText(d + "/pgm.yaml", gridPipeline("{filename: '{stem}.map.yaml'}") + "- {type: writers.snapshot, inputs: grid, params: {filename: '{stem}.map.pgm'}}\n");
+  try {
+    validatePipeline(loadPipeline(d + "/pgm.yaml"), RunOptions{o.inputs.front(), o.out_dir});
+    ADD_FAILURE() << "expected a ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("as stage 'grid' (writers.grid) does"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(exists(d + "/out"));
+}
+
+TEST(Batch, ResumeVerifiesEveryOutputOfAWriter) {
+  const std::string d = tmpDir("gridresume");
+  const std::string in = makeInputs(d, 3);
+  writeText(d + "/grid.yaml", gridPipeline("{}"));
+  const Pipeline p = loadPipeline(d + "/grid.yaml");
+  BatchOptions o;
+  o.inputs = expandInputs({in + "/*.pcd"});
+  o.out_dir = d + "/out";
+  const BatchResult first = runBatch(p, o);
+  ASSERT_EQ(first.ok, 3u) << first.records[0].error;
+  // Every file writers.grid wrote is in the record, with its checksum.
+  for (const auto& r : first.records) {
+    std::set<std::string> names;
+    for (const auto& out : r.outputs) names.insert(out.path.substr(out.path.find_last_of('/') + 1));
+    const std::string s = r.input.substr(r.input.find_last_of('/') + 1, 4);
+    EXPECT_EQ(names, (std::set<std::string>{s + ".map.yaml", s + ".map.pgm", s + ".safe.ppm", s + ".path.json", s + ".summary.json"}));
+  }
+  const std::string safe = slurp(d + "/out/c001.safe.ppm");
+  ASSERT_FALSE(safe.empty());
+  std::remove((d + "/out/c001.safe.ppm").c_str());
+  o.resume = true;
+  const BatchResult again = runBatch(p, o);
+  EXPECT_EQ(again.records[0].status, InputStatus::Skipped);
+  EXPECT_EQ(again.records[1].status, InputStatus::Ok);  // its safe map was gone
+  EXPECT_EQ(again.records[2].status, InputStatus::Skipped);
+  EXPECT_EQ(slurp(d + "/out/c001.safe.ppm"), safe);
+  // The PGM beside the map counts as much as the map.
+  std::remove((d + "/out/c002.map.pgm").c_str());
+  const BatchResult third = runBatch(p, o);
+  EXPECT_EQ(third.skipped, 2u);
+  EXPECT_EQ(third.records[2].status, InputStatus::Ok);
+}
+
+TEST(Batch, AStopRequestEndsTheBatchWithAManifestOfWhatIsDone) {
+  const std::string d = tmpDir("stop");
+  const std::string in = makeInputs(d, 6);
+  const Pipeline p = cropPipeline(d);
+  BatchOptions o;
+  o.inputs = expandInputs({in + "/*.pcd"});
+  o.out_dir = d + "/out";
+  o.threads = 2;
+  clearStopRequest();
+  std::size_t finished = 0;
+  o.progress = [&finished](const BatchProgress&) {
+    if (++finished == 1) requestStop(SIGTERM);  // as the CLI's handler does
+  };
+  const BatchResult r = runBatch(p, o);
+  clearStopRequest();
+  EXPECT_EQ(r.stop_signal, SIGTERM);
+  EXPECT_GE(r.ok, 1u);
+  EXPECT_LE(r.ok, 2u);               // the first input, and at most the one running beside it
+  EXPECT_GE(r.interrupted, 4u);
+  EXPECT_EQ(r.ok + r.interrupted, 6u);
+  const auto m = readJson(r.manifest);
+  EXPECT_EQ(m["interrupted_by"], "SIGTERM");
+  EXPECT_EQ(m["counts"]["interrupted"].get<std::size_t>(), r.interrupted);
+  for (std::size_t i = 0; i < 6; ++i) {
+    const auto& rec = m["inputs"][i];
+    const std::string stem = "c00" + std::to_string(i);
+    if (rec["status"] == "ok") {
+      EXPECT_TRUE(exists(d + "/out/" + stem + ".batch.json")) << stem;
+      for (const auto& out : rec["outputs"]) EXPECT_EQ(out["fnv1a64"], fnv1a64File(out["path"].get<std::string>()));
+    } else {
+      EXPECT_EQ(rec["status"], "interrupted") << stem;
+      EXPECT_FALSE(exists(d + "/out/" + stem + ".batch.json")) << stem;
+      EXPECT_FALSE(exists(d + "/out/" + stem + "_crop.pcd")) << stem;
+    }
+  }
+  for (const auto& f : listDir(d + "/out")) EXPECT_EQ(f.find(".tmp."), std::string::npos) << f;
+  // A run cut short between two stages throws Interrupted and leaves nothing.
+  requestStop(SIGINT);
+  try {
+    runPipeline(p, RunOptions{o.inputs[0], d + "/single"});
+    ADD_FAILURE() << "expected Interrupted";
+  } catch (const Interrupted& e) {
+    EXPECT_EQ(e.signal(), SIGINT);
+  }
+  clearStopRequest();
+  EXPECT_FALSE(exists(d + "/single"));
+  // --resume finishes the batch.
+  o.resume = true;
+  o.progress = nullptr;
+  const BatchResult rest = runBatch(p, o);
+  EXPECT_EQ(rest.stop_signal, 0);
+  EXPECT_EQ(rest.skipped, r.ok);
+  EXPECT_EQ(rest.ok, r.interrupted);
+  EXPECT_FALSE(readJson(rest.manifest).contains("interrupted_by"));
+}
+
+TEST(Batch, StaleTemporariesAreRemovedWithOrWithoutResume) {
+  const std::string d = tmpDir("staletmp");
+  const std::string in = makeInputs(d, 2);
+  EXPECT_EQ(std::system(("mkdir -p '" + d + "/out'").c_str()), 0);
+  pid_t child = ::fork();
+  if (child == 0) ::_exit(0);
+  ::waitpid(child, nullptr, 0);  // a pid that no longer exists
+  const std::string dead = std::to_string(child);
+  const std::vector<std::string> stale = {".scan04.pcd.tmp." + dead + ".5.pcd", "c000.batch.json.tmp." + dead + ".2"};
+  for (const auto& f : stale) writeText(d + "/out/" + f, "partial");
+  writeText(d + "/out/notes.tmp.txt", "the user's");
+  BatchOptions o;
+  o.inputs = expandInputs({in + "/*.pcd"});
+  o.out_dir = d + "/out";
+  ASSERT_EQ(runBatch(cropPipeline(d), o).ok, 2u);
+  for (const auto& f : stale) EXPECT_FALSE(exists(d + "/out/" + f)) << f;
+  EXPECT_TRUE(exists(d + "/out/notes.tmp.txt"));
+}
+
+TEST(Batch, AFailedRunLeavesNoDirectoryItCreated) {
+  const std::string d = tmpDir("nodir");
+  const std::string in = makeInputs(d, 1);
+  // The directories it made go again, innermost first.
+  EXPECT_THROW(runPipeline(cropPipeline(d), RunOptions{in + "/missing.pcd", d + "/a/b"}), InputError);
+  EXPECT_FALSE(exists(d + "/a"));
+  // One that existed stays, and so does one that holds something else.
+  EXPECT_EQ(std::system(("mkdir -p '" + d + "/kept'").c_str()), 0);
+  EXPECT_THROW(runPipeline(cropPipeline(d), RunOptions{in + "/missing.pcd", d + "/kept/new"}), InputError);
+  EXPECT_TRUE(exists(d + "/kept"));
+  EXPECT_FALSE(exists(d + "/kept/new"));
+  // A successful run keeps what it made.
+  ASSERT_NO_THROW(runPipeline(cropPipeline(d), RunOptions{in + "/c000.pcd", d + "/made/here"}));
+  EXPECT_TRUE(exists(d + "/made/here/c000_crop.pcd"));
 }
 
 TEST(Batch, MergesShardManifestsAndRejectsOverlaps) {

@@ -1,5 +1,6 @@
 // Batch runs through the CLI as a user runs them: exit codes and log lines, --shards from the
-// environment, GNU parallel over 4 shards against one run, SIGKILL halfway then --resume.
+// environment, GNU parallel over 4 shards against one run, SIGTERM / SIGINT / SIGKILL at a
+// deterministic point (a test hook) then --resume, resume under another spelling of the inputs.
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <fcntl.h>
@@ -8,9 +9,12 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cstdlib>
-#include <thread>
+#include <map>
+#include <tuple>
+#include <vector>
+
+#include "core/Paths.hpp"
 
 #include "pipeline/Batch.hpp"
 #include "tests/pipeline/test_batch_util.hpp"
@@ -119,60 +123,245 @@ std::size_t countSuffix(const std::string& dir, const std::string& suffix) {
   return n;
 }
 
-TEST(BatchCli, KilledHalfwayThenResumedEndsCompleteAndUncorrupted) {
+/// How a child process ended, with what it printed.
+struct Spawned {
+  bool exited = false;
+  int status = -1;  ///< exit status when exited
+  int signal = 0;   ///< the signal that killed it otherwise
+  std::string out, err;
+};
+
+/// Runs rangenav with `args` (no shell) in `cwd` ("" = here), with `env` added to the environment
+/// and SIGINT/SIGTERM at their default actions (whatever the test runner's parent ignores).
+Spawned spawn(const std::vector<std::string>& args, const std::vector<std::string>& env = {}, const std::string& cwd = "") {
+  static int n = 0;
+  const std::string base = ::testing::TempDir() + "rangenav_batch_spawn_" + std::to_string(::getpid()) + "_" + std::to_string(n++);
+  std::vector<std::string> argv_s = {RANGENAV_CLI};
+  argv_s.insert(argv_s.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : argv_s) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const std::string out_path = base + ".out", err_path = base + ".err";
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    if (!cwd.empty() && ::chdir(cwd.c_str()) != 0) ::_exit(126);
+    ::signal(SIGINT, SIG_DFL);
+    ::signal(SIGTERM, SIG_DFL);
+    const int o = ::open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644), e = ::open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(o, 1);
+    ::dup2(e, 2);
+    for (const auto& kv : env) ::putenv(const_cast<char*>(kv.c_str()));
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+  Spawned r;
+  int status = 0;
+  if (pid > 0 && ::waitpid(pid, &status, 0) == pid) {
+    r.exited = WIFEXITED(status);
+    r.status = r.exited ? WEXITSTATUS(status) : -1;
+    r.signal = WIFSIGNALED(status) ? WTERMSIG(status) : 0;
+  }
+  r.out = slurp(out_path);
+  r.err = slurp(err_path);
+  std::remove(out_path.c_str());
+  std::remove(err_path.c_str());
+  return r;
+}
+
+std::string lastLine(const std::string& s) {
+  const std::string t = s.empty() || s.back() != '\n' ? s : s.substr(0, s.size() - 1);
+  const auto nl = t.find_last_of('\n');
+  return nl == std::string::npos ? t : t.substr(nl + 1);
+}
+
+/// Files in `dir` that look like temporaries (ours or anyone's).
+std::vector<std::string> temporaries(const std::string& dir) {
+  std::vector<std::string> t;
+  for (const auto& f : listDir(dir))
+    if (f.find(".tmp.") != std::string::npos) t.push_back(f);
+  return t;
+}
+
+/// Outliers (a k-d tree per input: enough work that a second worker is busy) + PCD + summary.
+constexpr const char* kCleanPipeline =
+    "- {type: readers.pcd}\n- {type: filters.outliers, params: {mean_k: 16, stddev_mult: 1.0}}\n"
+    "- {type: writers.pcd, params: {filename: '{stem}_clean.pcd', encoding: binary_compressed}}\n"
+    "- {type: writers.summary}\n";
+
+/// Input file name -> {output file name -> checksum} from a manifest (names without directories).
+std::map<std::string, std::map<std::string, std::string>> checksums(const nlohmann::json& manifest) {
+  const auto name = [](const std::string& p) { return p.substr(p.find_last_of('/') + 1); };
+  std::map<std::string, std::map<std::string, std::string>> out;
+  for (const auto& rec : manifest["inputs"]) {
+    auto& m = out[name(rec["input"].get<std::string>())];
+    for (const auto& o : rec["outputs"]) m[name(o["path"].get<std::string>())] = o["fnv1a64"].get<std::string>();
+  }
+  return out;
+}
+
+TEST(BatchCli, SigtermAndSigintStopCleanlyWithAManifestOfWhatIsDone) {
+  const std::string d = tmpDir("sigterm");
+  constexpr int kInputs = 8;
+  const std::string in = makeInputs(d, kInputs, 32, 32);
+  writeText(d + "/p.yaml", kCleanPipeline);
+  for (const auto& [name, number, status] : {std::tuple<std::string, int, int>{"TERM", SIGTERM, 143}, {"INT", SIGINT, 130}}) {
+    const std::string out = d + "/out_" + name;
+    // The test hook sends the signal right after the first input's record is written.
+    const Spawned r = spawn({"batch", d + "/p.yaml", "--inputs", in + "/*.pcd", "--out", out, "-j", "2"},
+                            {"RANGENAV_TEST_SIGNAL_AFTER_FIRST_INPUT=" + name});
+    ASSERT_TRUE(r.exited) << name << " killed by signal " << r.signal;
+    EXPECT_EQ(r.status, status) << name << ": " << r.err;
+    EXPECT_EQ(r.out, "") << name;
+    const std::string line = lastLine(r.err);
+    EXPECT_EQ(line.rfind("rangenav: batch interrupted by SIG" + name + ": ", 0), 0u) << r.err;
+    EXPECT_NE(line.find("manifest " + out + "/batch-manifest.json"), std::string::npos) << line;
+    // The manifest: the done inputs marked ok (with verified outputs), the others interrupted.
+    const auto m = readJson(out + "/batch-manifest.json");
+    EXPECT_EQ(m["interrupted_by"], "SIG" + name);
+    const std::size_t ok = m["counts"]["ok"].get<std::size_t>(), stopped = m["counts"]["interrupted"].get<std::size_t>();
+    EXPECT_GE(ok, 1u);
+    EXPECT_LE(ok, 2u);  // the first input, and at most the one running beside it
+    EXPECT_EQ(ok + stopped, static_cast<std::size_t>(kInputs));
+    for (const auto& rec : m["inputs"]) {
+      const std::string stem = stemOf(rec["input"].get<std::string>());
+      if (rec["status"] == "ok") {
+        EXPECT_EQ(readJson(out + "/" + stem + ".batch.json")["status"], "ok") << stem;
+        for (const auto& o : rec["outputs"]) EXPECT_EQ(fnv1a64File(o["path"].get<std::string>()), o["fnv1a64"]) << stem;
+      } else {
+        EXPECT_EQ(rec["status"], "interrupted") << stem;
+        EXPECT_FALSE(exists(out + "/" + stem + ".batch.json")) << stem;
+        EXPECT_FALSE(exists(out + "/" + stem + "_clean.pcd")) << stem;
+      }
+    }
+    EXPECT_EQ(temporaries(out), std::vector<std::string>{}) << name;
+    EXPECT_EQ(countSuffix(out, ".batch.json"), ok);
+    // merge-manifests says the batch is not complete.
+    EXPECT_EQ(cli("merge-manifests " + out + "/batch-manifest.json -o " + d + "/merged_" + name + ".json").status, 1);
+    // --resume finishes it.
+    const CliRun again = cli("batch " + d + "/p.yaml --inputs '" + in + "/*.pcd' --out " + out + " -j 2 --resume");
+    ASSERT_EQ(again.status, 0) << again.err;
+    const auto m2 = readJson(out + "/batch-manifest.json");
+    EXPECT_EQ(m2["counts"]["skipped"].get<std::size_t>(), ok);
+    EXPECT_EQ(m2["counts"]["ok"].get<std::size_t>(), stopped);
+    EXPECT_FALSE(m2.contains("interrupted_by"));
+  }
+  // `run` over two inputs, SIGTERM after the first: the second stops before its first stage,
+  // leaves nothing, one line, exit 143; the first keeps its outputs.
+  const Spawned one = spawn({"run", d + "/p.yaml", in + "/c000.pcd", in + "/c001.pcd", "--out", d + "/single"},
+                            {"RANGENAV_TEST_SIGNAL_AFTER_FIRST_INPUT=TERM"});
+  EXPECT_EQ(one.status, 143) << one.err;
+  EXPECT_EQ(one.err.rfind("rangenav: interrupted by SIGTERM before stage 'readers.pcd' (readers.pcd)", 0), 0u) << one.err;
+  EXPECT_EQ(std::count(one.err.begin(), one.err.end(), '\n'), 1) << one.err;
+  EXPECT_TRUE(exists(d + "/single/c000_clean.pcd"));
+  EXPECT_FALSE(exists(d + "/single/c001_clean.pcd"));
+  EXPECT_FALSE(exists(d + "/single/c001.summary.json"));
+  EXPECT_EQ(temporaries(d + "/single"), std::vector<std::string>{});
+  // The hook is for tests; a bad value is a usage error.
+  const Spawned bad = spawn({"batch", d + "/p.yaml", "--inputs", in + "/*.pcd", "--out", d + "/bad"},
+                            {"RANGENAV_TEST_SIGNAL_AFTER_FIRST_INPUT=HUP"});
+  EXPECT_EQ(bad.status, 2) << bad.err;
+}
+
+TEST(BatchCli, KilledAfterTheFirstRecordThenResumedEqualsAnUninterruptedRun) {
   const std::string d = tmpDir("kill");
-  constexpr int kInputs = 120;
+  constexpr int kInputs = 10;
   const std::string in = makeInputs(d, kInputs, 48, 48);
+  // Two outputs per input that are the same bytes in every run (a summary holds timings).
   writeText(d + "/p.yaml",
             "- {type: readers.pcd}\n- {type: filters.outliers, params: {mean_k: 16, stddev_mult: 1.0}}\n"
             "- {type: writers.pcd, params: {filename: '{stem}_clean.pcd', encoding: binary_compressed}}\n"
-            "- {type: writers.summary}\n");
+            "- {type: writers.pcd, tag: ascii, params: {filename: '{stem}_clean.txt.pcd', encoding: ascii}}\n");
+  const std::vector<std::string> args = {"batch", d + "/p.yaml", "--inputs", in + "/*.pcd", "-j", "2", "--out"};
+  auto with = [&args](std::initializer_list<std::string> more) {
+    std::vector<std::string> a = args;
+    a.insert(a.end(), more);
+    return a;
+  };
+  // The reference: one uninterrupted run.
+  const Spawned ref = spawn(with({d + "/ref"}));
+  ASSERT_EQ(ref.status, 0) << ref.err;
+
+  // SIGKILL (no clean-up possible) right after the first input's record: a point every run
+  // reaches, whatever the machine's speed.
   const std::string out = d + "/out";
-  const pid_t pid = ::fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    const int null = ::open("/dev/null", O_WRONLY);
-    ::dup2(null, 1);
-    ::dup2(null, 2);
-    const std::string pattern = in + "/*.pcd", pipe = d + "/p.yaml";
-    ::execl(RANGENAV_CLI, RANGENAV_CLI, "batch", pipe.c_str(), "--inputs", pattern.c_str(), "--out", out.c_str(), "-j", "2",
-            static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
-  // Kill it once a few inputs are done.
-  const auto t0 = std::chrono::steady_clock::now();
-  while (countSuffix(out, ".batch.json") < 5 && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120))
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  ASSERT_EQ(::kill(pid, SIGKILL), 0);
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  ASSERT_TRUE(WIFSIGNALED(status));
-  const std::size_t done_at_kill = countSuffix(out, ".batch.json");
-  EXPECT_LT(done_at_kill, static_cast<std::size_t>(kInputs)) << "the batch finished before it was killed";
+  const Spawned killed = spawn(with({out}), {"RANGENAV_TEST_SIGNAL_AFTER_FIRST_INPUT=KILL"});
+  ASSERT_FALSE(killed.exited) << killed.err;
+  ASSERT_EQ(killed.signal, SIGKILL);
+  const std::size_t records = countSuffix(out, ".batch.json");
+  EXPECT_GE(records, 1u);
+  EXPECT_LE(records, 2u);
   EXPECT_FALSE(exists(out + "/batch-manifest.json"));
 
-  const CliRun r = cli("batch " + d + "/p.yaml --inputs '" + in + "/*.pcd' --out " + out + " -j 2 --resume");
-  ASSERT_EQ(r.status, 0) << r.err;
+  const Spawned resumed = spawn(with({out, "--resume"}));
+  ASSERT_EQ(resumed.status, 0) << resumed.err;
   const auto m = readJson(out + "/batch-manifest.json");
-  EXPECT_EQ(m["counts"]["ok"].get<std::size_t>() + m["counts"]["skipped"].get<std::size_t>(), static_cast<std::size_t>(kInputs));
-  EXPECT_GE(m["counts"]["skipped"].get<std::size_t>(), done_at_kill);  // every record found was complete
-  // Every output complete: it reads back, has the recorded checksum; no temporaries left.
-  for (const auto& rec : m["inputs"]) {
-    ASSERT_EQ(rec["outputs"].size(), 2u) << rec["input"];
-    for (const auto& o : rec["outputs"]) {
-      const std::string path = o["path"].get<std::string>();
-      EXPECT_EQ(fnv1a64File(path), o["fnv1a64"]) << path;
-      if (path.size() > 4 && path.compare(path.size() - 4, 4, ".pcd") == 0) {
-        const OrganizedCloud c = readCloudPcd(path);
-        EXPECT_EQ(c.rows * c.cols, static_cast<int>(c.size())) << path;
-      } else {
-        EXPECT_NO_THROW(readJson(path)) << path;
-      }
+  EXPECT_EQ(m["counts"]["skipped"].get<std::size_t>(), records);  // every record found was complete
+  EXPECT_EQ(m["counts"]["ok"].get<std::size_t>(), kInputs - records);
+  // Byte for byte what the uninterrupted run wrote: the same files, the same checksums.
+  const auto ref_manifest = readJson(d + "/ref/batch-manifest.json");
+  EXPECT_EQ(checksums(m), checksums(ref_manifest));
+  EXPECT_EQ(checksums(m).size(), static_cast<std::size_t>(kInputs));
+  for (const auto& [input, outs] : checksums(m)) {
+    EXPECT_EQ(outs.size(), 2u) << input;
+    for (const auto& [file, sum] : outs) {
+      EXPECT_EQ(fnv1a64File(out + "/" + file), sum) << file;
+      EXPECT_EQ(slurp(out + "/" + file), slurp(d + "/ref/" + file)) << file;
     }
   }
-  for (const auto& f : listDir(out)) EXPECT_EQ(f.find(".tmp."), std::string::npos) << f;
-  EXPECT_EQ(countSuffix(out, "_clean.pcd"), static_cast<std::size_t>(kInputs));
-  EXPECT_EQ(countSuffix(out, ".summary.json"), static_cast<std::size_t>(kInputs));
+  EXPECT_EQ(listDir(out), listDir(d + "/ref"));  // and nothing else: the killed run's temporaries are gone
+  EXPECT_EQ(temporaries(out), std::vector<std::string>{});
+}
+
+TEST(BatchCli, ResumeKnowsAnInputHoweverItsPathIsSpelled) {
+  const std::string d = tmpDir("spelling");
+  ASSERT_EQ(d.front(), '/');
+  const std::string in = makeInputs(d, 4);
+  writeText(d + "/crop.yaml", kCropPipeline);
+  const Spawned abs = spawn({"batch", d + "/crop.yaml", "--inputs", in + "/*.pcd", "--out", d + "/out"});
+  ASSERT_EQ(abs.status, 0) << abs.err;
+  for (const std::string& pattern : {std::string("in/*.pcd"), std::string("./in/../in/c00?.pcd")}) {
+    const Spawned rel = spawn({"batch", "crop.yaml", "--inputs", pattern, "--out", "out", "--resume"}, {}, d);
+    ASSERT_EQ(rel.status, 0) << rel.err;
+    const auto m = readJson(d + "/out/batch-manifest.json");
+    EXPECT_EQ(m["counts"]["skipped"], 4) << pattern;
+    EXPECT_EQ(m["counts"]["ok"], 0) << pattern;
+  }
+  // The content still counts: a changed input runs again under any spelling.
+  writeCloudPcd(in + "/c002.pcd", randomCloud(77, 16, 16));
+  const Spawned changed = spawn({"batch", "crop.yaml", "--inputs", "in/*.pcd", "--out", "out", "--resume"}, {}, d);
+  ASSERT_EQ(changed.status, 0) << changed.err;
+  EXPECT_EQ(readJson(d + "/out/batch-manifest.json")["counts"]["ok"], 1);
+}
+
+TEST(BatchCli, AWriterOutputWithoutStemIsAOneLineErrorBeforeAnythingRuns) {
+  const std::string d = tmpDir("safeclash");
+  EXPECT_EQ(std::system(("mkdir -p '" + d + "/in'").c_str()), 0);
+  for (const char* f : {"a.range", "b.range", "c.range"}) writeText(d + "/in/" + f, "not read before the checks");
+  const CliRun r = cli("batch " + testsupport::sourcePath("configs/pipelines/range-occupancy-plan.yaml") + " --inputs '" + d +
+                       "/in/*.range' --set grid.safe_map=safe.ppm --out " + d + "/out");
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find("stage 'grid' (writers.grid): key 'safe_map'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("every input would write '" + d + "/out/safe.ppm'"), std::string::npos) << r.err;
+  EXPECT_FALSE(exists(d + "/out"));
+}
+
+TEST(BatchCli, StaleTemporariesOfKilledRunsAreRemovedByTheNextRun) {
+  const std::string d = tmpDir("stalecli");
+  const std::string in = makeInputs(d, 2);
+  writeText(d + "/crop.yaml", kCropPipeline);
+  EXPECT_EQ(std::system(("mkdir -p '" + d + "/out'").c_str()), 0);
+  pid_t child = ::fork();
+  if (child == 0) ::_exit(0);
+  ::waitpid(child, nullptr, 0);
+  const std::string stale = d + "/out/.c000_crop.pcd.tmp." + std::to_string(child) + ".5.pcd";
+  const std::string other = d + "/out/c000_crop.pcd.tmp.notes";
+  writeText(stale, "partial");
+  writeText(other, "someone else's");
+  const CliRun r = cli("run " + d + "/crop.yaml " + in + "/c001.pcd --out " + d + "/out");  // not batch, no --resume
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_FALSE(exists(stale));
+  EXPECT_TRUE(exists(other));
 }
 
 }  // namespace

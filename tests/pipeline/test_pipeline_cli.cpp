@@ -20,6 +20,12 @@ namespace {
 
 std::string tmpDir(const std::string& name) { return freshDir("pipecli_" + name); }
 
+std::string lastLineOf(const std::string& s) {
+  const std::string t = s.empty() || s.back() != '\n' ? s : s.substr(0, s.size() - 1);
+  const auto nl = t.find_last_of('\n');
+  return nl == std::string::npos ? t : t.substr(nl + 1);
+}
+
 TEST(PipelineCli, StagesJsonListsEveryStageWithItsParameters) {
   const CliRun r = runCli("stages --json");
   ASSERT_EQ(r.status, 0) << r.err;
@@ -96,6 +102,60 @@ TEST(PipelineCli, RunTakesInputOutAndSetAndLeavesNothingOnFailure) {
   EXPECT_NE(r.err.find("junk.pcd"), std::string::npos) << r.err;
   EXPECT_FALSE(std::ifstream(d + "/o2/junk_crop.pcd").good());
   EXPECT_FALSE(std::ifstream(d + "/o2/junk.summary.json").good());
+  EXPECT_FALSE(exists(d + "/o2"));  // nor the directory it made for them
+}
+
+/// Runs `rangenav ARGS` with the file size limit at 0 (SIGXFSZ ignored), so that every write to a
+/// regular file fails with EFBIG, "File too large": a full disk as far as the command can tell.
+/// stderr goes through a pipe (not subject to the limit).
+CliRun runCliWithNoRoomToWrite(const std::string& args) {
+  static int n = 0;
+  const std::string base = ::testing::TempDir() + "rangenav_pipecli_full_" + std::to_string(::getpid()) + "_" + std::to_string(n++);
+  const std::string cmd = "( ( trap '' XFSZ; ulimit -f 0; exec " + std::string(RANGENAV_CLI) + " " + args +
+                          " ) 2>&1 >/dev/null; echo $? >" + base + ".status ) | cat >" + base + ".err";
+  EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  CliRun r;
+  r.status = std::atoi(slurp(base + ".status").c_str());
+  r.err = slurp(base + ".err");
+  std::remove((base + ".status").c_str());
+  std::remove((base + ".err").c_str());
+  return r;
+}
+
+TEST(PipelineCli, FailedCommandsNameTheCauseAndLeaveNoDirectoryTheyCreated) {
+  const std::string d = tmpDir("full");
+  rangenav::OrganizedCloud c;
+  c.rows = 8;
+  c.cols = 8;
+  for (int i = 0; i < 64; ++i) c.points.push_back(rangenav::CloudPoint{0.01f * i, 0.02f * i, 2.0f, 1.0f});
+  rangenav::writeCloudPcd(d + "/scan.pcd", c);
+  rangenav::writeCloudPcd(d + "/scan2.pcd", c);
+  writeText(d + "/p.yaml", "- {type: readers.pcd}\n- {type: writers.pcd, params: {filename: '{stem}_copy.pcd'}}\n");
+  // A missing input: exit 2, and no --out directory (nor its parents) left behind.
+  CliRun r = runCli("run " + d + "/p.yaml " + d + "/missing.pcd --out " + d + "/x/y");
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_FALSE(exists(d + "/x"));
+  // No room to write: the error names the cause, and the directories go again.
+  r = runCliWithNoRoomToWrite("run " + d + "/p.yaml " + d + "/scan.pcd --out " + d + "/run");
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_EQ(lineCount(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find(d + "/run/scan_copy.pcd: write failed (File too large)"), std::string::npos) << r.err;
+  EXPECT_FALSE(exists(d + "/run"));
+  r = runCliWithNoRoomToWrite("batch " + d + "/p.yaml --inputs '" + d + "/scan*.pcd' --out " + d + "/batch");
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(lastLineOf(r.err).find("batch-manifest.json: write failed (File too large)"), std::string::npos) << r.err;
+  EXPECT_FALSE(exists(d + "/batch"));
+  // navigate on a small MovingAI room.
+  writeText(d + "/room.map", "type octile\nheight 6\nwidth 8\nmap\n@@@@@@@@\n@......@\n@......@\n@......@\n@......@\n@@@@@@@@\n");
+  r = runCliWithNoRoomToWrite("navigate --world " + d + "/room.map --map-cell-m 0.5 --start-cell 1,1 --goal-cell 6,4 --planner optimistic --out " +
+                              d + "/nav");
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("File too large"), std::string::npos) << r.err;
+  EXPECT_FALSE(exists(d + "/nav"));
+  // The same run with room to write succeeds and keeps its directory.
+  r = runCli("navigate --world " + d + "/room.map --map-cell-m 0.5 --start-cell 1,1 --goal-cell 6,4 --planner optimistic --out " + d + "/nav");
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(exists(d + "/nav/result.json"));
 }
 
 }  // namespace
