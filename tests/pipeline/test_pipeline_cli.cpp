@@ -146,14 +146,15 @@ TEST(PipelineCli, FailedCommandsNameTheCauseAndLeaveNoDirectoryTheyCreated) {
   EXPECT_NE(lastLineOf(r.err).find("batch-manifest.json: write failed (File too large)"), std::string::npos) << r.err;
   EXPECT_FALSE(exists(d + "/batch"));
   // navigate on a small MovingAI room.
-  writeText(d + "/room.map", "type octile\nheight 6\nwidth 8\nmap\n@@@@@@@@\n@......@\n@......@\n@......@\n@......@\n@@@@@@@@\n");
-  r = runCliWithNoRoomToWrite("navigate --world " + d + "/room.map --map-cell-m 0.5 --start-cell 1,1 --goal-cell 6,4 --planner optimistic --out " +
+  writeText(d + "/room.map", "type octile\nheight 8\nwidth 12\nmap\n@@@@@@@@@@@@\n@..........@\n@..........@\n@..........@\n"
+                             "@..........@\n@..........@\n@..........@\n@@@@@@@@@@@@\n");
+  r = runCliWithNoRoomToWrite("navigate --world " + d + "/room.map --map-cell-m 0.5 --start-cell 2,5 --goal-cell 9,2 --planner optimistic --out " +
                               d + "/nav");
   EXPECT_EQ(r.status, 2) << r.err;
   EXPECT_NE(r.err.find("File too large"), std::string::npos) << r.err;
   EXPECT_FALSE(exists(d + "/nav"));
   // The same run with room to write succeeds and keeps its directory.
-  r = runCli("navigate --world " + d + "/room.map --map-cell-m 0.5 --start-cell 1,1 --goal-cell 6,4 --planner optimistic --out " + d + "/nav");
+  r = runCli("navigate --world " + d + "/room.map --map-cell-m 0.5 --start-cell 2,5 --goal-cell 9,2 --planner optimistic --out " + d + "/nav");
   EXPECT_EQ(r.status, 0) << r.err;
   EXPECT_TRUE(exists(d + "/nav/result.json"));
 }
