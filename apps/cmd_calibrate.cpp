@@ -25,6 +25,7 @@
 #include "calibration/Report.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
+#include "core/Paths.hpp"
 #include "io/RangeIO.hpp"
 #include "sim/CalibrationDataSet.hpp"
 #include "viz/CalibrationReport.hpp"
@@ -88,32 +89,6 @@ void writeStepOutputs(const ScannerParams& p, const std::string& out, const std:
   outs.commit();
   std::printf("  -> %s%s\n", out.c_str(), report.empty() ? "" : (", " + report).c_str());
 }
-
-/// Creates a directory (true) unless it exists (false).
-bool makeDir(const std::string& d) {
-  if (::mkdir(d.c_str(), 0755) == 0) return true;
-  if (errno != EEXIST) throw IoError(d + ": cannot create directory");
-  return false;
-}
-
-/// Directories a command created; removed again (if still empty) unless keep() was called, so a
-/// failed command leaves nothing behind.
-class CreatedDirs {
-public:
-  CreatedDirs() = default;
-  CreatedDirs(const CreatedDirs&) = delete;
-  CreatedDirs& operator=(const CreatedDirs&) = delete;
-  void make(const std::string& d) {
-    if (makeDir(d)) dirs_.push_back(d);
-  }
-  void keep() { dirs_.clear(); }
-  ~CreatedDirs() {
-    for (auto it = dirs_.rbegin(); it != dirs_.rend(); ++it) ::rmdir(it->c_str());
-  }
-
-private:
-  std::vector<std::string> dirs_;
-};
 
 // ---------------------------------------------------------------------------------------------
 // calibrate range
@@ -262,7 +237,7 @@ void addSimulateCalibration(CLI::App& app) {
     if (::access((o->out + "/range.yaml").c_str(), F_OK) == 0)
       throw InputError(o->out + ": already holds a calibration data set (range.yaml); choose an empty directory");
     const std::string dir = o->out;
-    CreatedDirs created;  // declared before outs: the staged files go first, then the folders
+    CreatedDirectories created;  // declared before outs: the staged files go first, then the folders
     for (const std::string& d : {dir, dir + "/planes", dir + "/targets", dir + "/validation"}) created.make(d);
     StagedOutputs outs;
     CalibrationDataSet ds;
@@ -314,7 +289,7 @@ void addReport(CLI::App& app) {
     viz::CalibrationReportOptions ro = o->r;
     ro.version = RANGENAV_VERSION;
     ro.command_line = commandLine();
-    CreatedDirs created;
+    CreatedDirectories created;
     created.make(o->out);
     StagedOutputs outs;
     const viz::CalibrationReport rep =

@@ -8,6 +8,7 @@
 #include "calibration/ModelConfig.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
+#include "core/Paths.hpp"
 #include "io/CloudIO.hpp"
 #include "io/RangeIO.hpp"
 #include "sim/Scene.hpp"
@@ -26,13 +27,6 @@ std::optional<double> parseInvalidValue(const std::string& text) {
   } catch (const std::exception&) {
     throw InputError("--invalid-value: expected a number or 'none', got '" + text + "'");
   }
-}
-
-std::string stemOf(const std::string& path) {
-  const auto dot = path.find_last_of('.');
-  const auto slash = path.find_last_of('/');
-  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return path;
-  return path.substr(0, dot);
 }
 
 namespace {

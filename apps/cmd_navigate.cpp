@@ -16,6 +16,7 @@
 #include "core/Error.hpp"
 #include "core/Format.hpp"
 #include "core/Geometry.hpp"
+#include "core/Paths.hpp"
 #include "mapping/MapIO.hpp"
 #include "navigation/Navigation.hpp"
 #include "navigation/NavigationSuite.hpp"
@@ -86,12 +87,6 @@ nlohmann::json resultJson(const NavigationResult& r, const std::string& planner,
           {"trajectory_m", traj}};
 }
 
-void makeDir(const std::string& dir) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec || !std::filesystem::is_directory(dir)) throw IoError(dir + ": cannot create the output folder: " + ec.message());
-}
-
 RobotConfig robotFrom(const std::string& path) { return path.empty() ? RobotConfig{} : loadRobotFile(path); }
 
 }  // namespace
@@ -150,7 +145,7 @@ void addNavigateCommand(CLI::App& app) {
     nc.seed = o->seed;
     const NavigationResult r = navigate(world, robot, start, yaw, goal, nc);
 
-    makeDir(o->out);
+    CreatedDirectories created(o->out);  // removed again (if empty) when writing fails
     StagedOutputs outs;
     const std::string dir = o->out + "/";
     writeFileAtomically(outs.stage(dir + "result.json"), resultJson(r, o->planner, world).dump(2) + "\n");
@@ -170,6 +165,7 @@ void addNavigateCommand(CLI::App& app) {
       viz::renderGrid(world.truth, path, mo, outs.stage(dir + "trajectory.png"));
     }
     outs.commit();
+    created.keep();
     std::ostringstream text;
     text << o->planner << " on " << world.name << ": " << (r.reached ? "reached" : "not reached") << " ("
          << r.stop_reason << "), collisions " << r.collisions << ", blind moves " << r.blind_moves << ", path "
@@ -264,11 +260,12 @@ void addNavigateSuiteCommand(CLI::App& app) {
                            {"compute_s", n.compute_s}});
     }
     const std::string md = suiteMarkdown(r);
-    makeDir(o->out);
+    CreatedDirectories created(o->out);
     StagedOutputs outs;
     writeFileAtomically(outs.stage(o->out + "/suite.md"), md);
     writeFileAtomically(outs.stage(o->out + "/suite.json"), j.dump(2) + "\n");
     outs.commit();
+    created.keep();
     printResult(md, j.dump(2));
   });
 }

@@ -65,7 +65,7 @@ public:
     writeCloud(ctx.stageOutput(ctx.resolveOutput(filename_)), c, options_);
     return in.front();
   }
-  std::string outputPattern() const override { return filename_; }
+  std::vector<OutputSpec> outputs() const override { return {{"filename", filename_}}; }
 
 private:
   std::string filename_, format_, encoding_, invalid_;
@@ -114,7 +114,7 @@ public:
                     {"finite_points", d.cloud->validCount()}, {"organized", isOrganized(*d.cloud)}, {"frame", d.frame}};
     writeFileAtomically(path_, j.dump(2) + "\n");
   }
-  std::string outputPattern() const override { return filename_; }
+  std::vector<OutputSpec> outputs() const override { return {{"filename", filename_}}; }
 
 private:
   std::string filename_, target_, path_;
