@@ -16,7 +16,7 @@ namespace {
 class Median final : public Stage {
 public:
   StageInfo info() const override {
-    return {"filters.median", "k x k median of the raw ranges (pcl::MedianFilter); invalid pixels are ignored and stay invalid", 1, 1};
+    return {"filters.median", "k x k median of the raw ranges (pcl::MedianFilter's values, by SIMD kernels); invalid pixels are ignored and stay invalid", 1, 1};
   }
   void declare(ParamSet& ps) override { ps.add("k", k_, 7, "px", "window side, odd (1 = no change)"); }
   void configure(const ParamSet& ps) override {
