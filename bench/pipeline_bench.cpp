@@ -78,7 +78,7 @@ RunResult runOnce() {
 std::string kernelLabel() {
   return std::string("median,range_gate:") + toString(resolveFilterKernel(FilterKernel::Auto)) +
          " project:" + (convertKernelSupported(ConvertKernel::Avx2) ? "avx2" : convertKernelSupported(ConvertKernel::Sse2) ? "sse2" : "scalar") +
-         " planes:" + toString(resolveFilterKernel(FilterKernel::Auto)) + " pcd:lzf(scalar)";
+         " planes:pcl(scalar) pcd:lzf(scalar)";
 }
 
 void setKernelCounters(benchmark::State& state, FilterKernel k) {
@@ -188,8 +188,8 @@ static void BM_PlanesOrganized(benchmark::State& state) {
   std::size_t planes = extractPlanesOrganized(cloud, o).size();
   for (auto _ : state) benchmark::DoNotOptimize(planes = extractPlanesOrganized(cloud, o).size());
   state.counters["planes"] = static_cast<double>(planes);
-  state.SetLabel(toString(resolveFilterKernel(FilterKernel::Auto)));
-  setKernelCounters(state, FilterKernel::Auto);
+  state.SetLabel("pcl, scalar");
+  setKernelCounters(state, FilterKernel::Scalar);
 }
 BENCHMARK(BM_PlanesOrganized)->Unit(benchmark::kMillisecond);
 
