@@ -486,7 +486,7 @@ TEST(TargetsCli, RefinesTheSimulatedBoardFromEveryImageFormat) {
     ASSERT_EQ(s.status, 0) << s.err;
     const CliRun t = run(kVerb + " --image " + img + " --approx " + d + "/approx.csv -o " + d + "/T_" + ext + ".csv");
     ASSERT_EQ(t.status, 0) << t.err;
-    EXPECT_NE(t.out.find("calibrate targets: 35 targets (centroid"), std::string::npos) << t.out;
+    EXPECT_NE(t.out.find("calibrate targets: 35 of 35 targets located (centroid"), std::string::npos) << t.out;
     // id,row,col,sigma_px,peak,background: every centre within 0.1 px of the truth per axis.
     std::istringstream in(slurp(d + "/T_" + ext + ".csv"));
     std::string line;
