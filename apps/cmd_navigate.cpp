@@ -165,8 +165,8 @@ void addNavigateCommand(CLI::App& app) {
       viz::MapRenderOptions mo;
       mo.title = o->planner + " on " + world.name + ": final safe map";
       viz::renderSafeMap(r.map, r.cspace.classes, path, mo, outs.stage(dir + "safe_map.png"));
-      mo.title = o->planner + " on " + world.name + ": trajectory over the true map";
-      viz::renderGrid(world.truth, path, mo, outs.stage(dir + "trajectory.png"));
+      mo.title = o->planner + " on " + world.name + ": trajectory (grey: never seen)";
+      viz::renderGrid(trajectoryGrid(world, r), path, mo, outs.stage(dir + "trajectory.png"));
     }
     outs.commit();
     std::ostringstream text;

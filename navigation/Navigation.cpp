@@ -590,6 +590,16 @@ NavigationResult navigate(const World& world, const RobotConfig& robot, const Ei
   return res;
 }
 
+Grid2D trajectoryGrid(const World& world, const NavigationResult& r) {
+  Grid2D out = world.truth;
+  const bool has_map = r.map.width == out.width && r.map.height == out.height;
+  if (!has_map) return out;
+  for (int row = 0; row < out.height; ++row)
+    for (int col = 0; col < out.width; ++col)
+      if (out.at(col, row) != Cell::Occupied && r.map.at(col, row) == Cell::Unknown) out.at(col, row) = Cell::Unknown;
+  return out;
+}
+
 std::vector<std::uint8_t> trajectoryImage(const World& world, const NavigationResult& r, int& width, int& height) {
   const Grid2D& g = world.truth;
   width = g.width;
@@ -609,8 +619,8 @@ std::vector<std::uint8_t> trajectoryImage(const World& world, const NavigationRe
   for (const auto& c : r.trajectory) put(c.x(), c.y(), 30, 60, 230);
   for (int dr = -1; dr <= 1; ++dr)
     for (int dc = -1; dc <= 1; ++dc) {
-      put(r.start.x() + dc, r.start.y() + dr, 0, 170, 0);
-      put(r.goal.x() + dc, r.goal.y() + dr, 220, 0, 0);
+      put(r.start.x() + dc, r.start.y() + dr, 0, 210, 230);  // viz::kStartColour
+      put(r.goal.x() + dc, r.goal.y() + dr, 210, 0, 210);    // viz::kGoalColour
     }
   return rgb;
 }

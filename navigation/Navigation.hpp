@@ -96,6 +96,9 @@ NavigationResult navigate(const World& world, const RobotConfig& robot, const Ei
 
 /// The trajectory over the true map as an RGB image (rows top-down): obstacles black, free white,
 /// cells unknown to the robot at the end light grey, trajectory blue, start green, goal red.
+/// The true map with the cells the robot never saw (unknown in its final map, free in truth)
+/// marked unknown: what trajectory.ppm and trajectory.png draw under the path.
+Grid2D trajectoryGrid(const World& world, const NavigationResult& r);
 std::vector<std::uint8_t> trajectoryImage(const World& world, const NavigationResult& r, int& width, int& height);
 /// Writes the trajectory image as PPM (atomically).
 void writeTrajectoryPpm(const std::string& path, const World& world, const NavigationResult& r);

@@ -9,6 +9,7 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/Cloud.hpp"
@@ -26,6 +27,10 @@ constexpr Rgb8 kBackground = {255, 255, 255};
 /// Label 0 means "none" and is drawn in kNoLabel; label k > 0 gets paletteColour(k).
 constexpr Rgb8 kNoLabel = {170, 170, 170};
 Rgb8 paletteColour(std::uint32_t label);
+/// The colour of every distinct label in `labels` (sorted by label): paletteColour(label) when
+/// the labels present get distinct palette colours that way, else the palette in label order,
+/// then generated hues past 12 labels, so no two labels present share a colour. Label 0: kNoLabel.
+std::vector<std::pair<std::uint32_t, Rgb8>> labelColours(const std::vector<std::uint32_t>& labels);
 
 enum class ColorBy {
   Height,     ///< y, the scanner's up axis [m] (colour bar)
@@ -56,6 +61,7 @@ struct RenderOptions {
   std::string title;                ///< drawn at the top when not empty
   float point_size = 2;             ///< [px]
   double sensor_v_fov_rad = 0.6576; ///< [rad] vertical view angle of View::Sensor (Perceptron 5000: 37.68 deg)
+  bool legend = true;               ///< ColorBy::Label: a legend of the labels, beside the data
 };
 
 /// The orthographic views fit the bounding box of the finite points, seen from the view
@@ -77,14 +83,19 @@ struct MapRenderOptions {
   std::string title;        ///< drawn at the top when not empty
   bool scale_bar = true;    ///< a "nice" length bar in metres
   float path_width = 3;     ///< [px] line width of the path
+  bool legend = true;       ///< a legend (cell states or safe-map levels, start and goal) beside the map
+  bool fit_canvas = true;   ///< shrink width or height to the map's aspect (the size is then at most width x height)
 };
 
 /// Colours of the occupancy grid image.
 constexpr Rgb8 kCellUnknown = {128, 128, 128};
 constexpr Rgb8 kCellEmpty = {255, 255, 255};
 constexpr Rgb8 kCellOccupied = {0, 0, 0};
-/// Colour of paths (and the start / goal markers: start green, goal red).
+/// Colour of paths.
 constexpr Rgb8 kPathColour = {0, 90, 255};
+/// Start and goal markers (drawn with a black and a white ring): colours no map level or cell uses.
+constexpr Rgb8 kStartColour = {0, 210, 230};
+constexpr Rgb8 kGoalColour = {210, 0, 210};
 
 /// Renders a Grid2D top-down (x right, y up, in the world frame) with an optional path
 /// (world coordinates [m]; empty = none). The grid fills the image up to kViewFitFactor.

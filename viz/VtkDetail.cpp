@@ -201,13 +201,17 @@ vtkSmartPointer<vtkLookupTable> makeLookupTable(double lo, double hi, bool diver
 }
 
 void addColourBar(vtkRenderer* renderer, vtkLookupTable* lut, const std::string& title) {
+  addColourBar(renderer, lut, title, 0.88, 0.10);
+}
+
+void addColourBar(vtkRenderer* renderer, vtkLookupTable* lut, const std::string& title, double x, double width) {
   vtkNew<vtkScalarBarActor> bar;
   bar->SetLookupTable(lut);
   bar->SetTitle(title.c_str());
   bar->SetNumberOfLabels(5);
   bar->GetPositionCoordinate()->SetCoordinateSystemToNormalizedViewport();
-  bar->GetPositionCoordinate()->SetValue(0.88, 0.12);
-  bar->SetWidth(0.10);
+  bar->GetPositionCoordinate()->SetValue(x, 0.12);
+  bar->SetWidth(width);
   bar->SetHeight(0.75);
   bar->UnconstrainedFontSizeOn();
   bar->SetVerticalTitleSeparation(8);

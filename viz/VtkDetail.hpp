@@ -71,6 +71,8 @@ vtkSmartPointer<vtkLookupTable> makeLookupTable(double lo, double hi, bool diver
 
 /// A scalar bar for `lut` on the right side, black labels, titled `title`.
 void addColourBar(vtkRenderer* renderer, vtkLookupTable* lut, const std::string& title);
+/// The same, at normalized viewport x with the given width (fractions of the window width).
+void addColourBar(vtkRenderer* renderer, vtkLookupTable* lut, const std::string& title, double x, double width);
 
 /// The "nice" scale-bar length [m] for a target length [m] (largest 1/2/5 x 10^k <= target).
 double niceLength(double target_m);

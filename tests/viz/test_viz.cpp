@@ -130,6 +130,7 @@ RenderOptions bare(int w, int h, View view) {
   o.view = view;
   o.colour_bar = false;
   o.scale_bar = false;
+  o.legend = false;
   return o;
 }
 
@@ -311,6 +312,69 @@ TEST(RenderCloud, LabelsAreDrawnInThePaletteColours) {
   EXPECT_EQ(paletteColour(13), paletteColour(1));
 }
 
+TEST(RenderCloud, LabelsThatShareAPaletteSlotGetDistinctColoursAndALegendBesideThePoints) {
+  // Labels 1 and 13 share palette slot 1: the render gives them different colours, and the
+  // legend sits in a margin at the right, so every point is still drawn.
+  const std::string dir = tmpDir("labels_legend");
+  const OrganizedCloud c = plane({0, 0, 2}, {1, 0, 0}, {0, 1, 0}, 201);
+  std::vector<std::uint32_t> labels(c.size());
+  for (std::size_t i = 0; i < c.size(); ++i) labels[i] = c.points[i].x < 0.5f ? 1 : 13;
+  const auto colours = labelColours(labels);
+  ASSERT_EQ(colours.size(), 2u);
+  EXPECT_NE(colours[0].second, colours[1].second);
+  RenderOptions o = bare(600, 400, View::Front);
+  o.color = ColorBy::Label;
+  o.legend = true;
+  const std::string png = dir + "/labels.png";
+  renderCloud(c, o, png, &labels);
+  const Png p = readPng(png);
+  const auto n = [&](const Rgb8& col) { return count(p, [&](const Rgb8& px) { return px == col; }); };
+  const std::size_t n1 = n(colours[0].second), n13 = n(colours[1].second);
+  EXPECT_NEAR(double(n1) / n13, 1.0, 0.05);
+  EXPECT_GT(n1, 20000u);
+  // No point is right of the margin's edge except the legend's squares.
+  std::size_t right_of_margin = 0;
+  for (int y = 0; y < p.height; ++y)
+    for (int x = 450; x < p.width; ++x) right_of_margin += p.at(x, y) == colours[0].second;
+  EXPECT_LT(right_of_margin, 400u);  // the legend square only (font x font px)
+  EXPECT_GT(right_of_margin, 50u);
+  // Many labels: all distinct.
+  std::vector<std::uint32_t> many(40);
+  for (std::uint32_t k = 0; k < 40; ++k) many[k] = 3 * k + 1;
+  const auto mc = labelColours(many);
+  ASSERT_EQ(mc.size(), 40u);
+  for (std::size_t a = 0; a < mc.size(); ++a) {
+    EXPECT_NE(mc[a].second, kNoLabel);
+    EXPECT_NE(mc[a].second, kBackground);
+    for (std::size_t b = a + 1; b < mc.size(); ++b) EXPECT_NE(mc[a].second, mc[b].second) << a << " " << b;
+  }
+}
+
+TEST(RenderCloud, ColourBarBesideTheDataInTheTopView) {
+  // A 4 m x 3 m floor seen from the top fills a 4:3 canvas: without a margin its right edge
+  // would run under the colour bar. The bar gets a margin of max(120, W/7) px at the right and
+  // the data is fitted into the rest: a band of columns between the two stays empty.
+  const std::string dir = tmpDir("bar_top");
+  const OrganizedCloud c = plane({-2, 0, 1}, {4, 0, 0}, {0, 0, 3}, 401);
+  RenderOptions o = bare(800, 600, View::Top);
+  o.color = ColorBy::Intensity;
+  o.colour_bar = true;
+  const std::string png = dir + "/bar.png";
+  renderCloud(c, o, png);
+  const Png p = readPng(png);
+  const int margin = std::max(120, 800 / 7), data_w = 800 - margin;
+  const double box_w = data_w / kViewFitFactor;  // the floor's width on screen [px]
+  std::size_t in_gap = 0, in_box = 0;
+  for (int y = 0; y < p.height; ++y)
+    for (int x = 0; x < p.width; ++x) {
+      const bool bg = p.at(x, y) == kBackground;
+      if (x > data_w / 2 + box_w / 2 + 4 && x < 800 - margin + 10) in_gap += !bg;
+      if (std::abs(x - data_w / 2.0) < box_w / 2 - 4 && std::abs(y - 300.0) < box_w * 0.75 / 2 - 4) in_box += !bg;
+    }
+  EXPECT_EQ(in_gap, 0u);
+  EXPECT_GT(double(in_box), 0.97 * (box_w - 8) * (box_w * 0.75 - 8));
+}
+
 TEST(RenderCloud, HeightRampAndResidualDivergingMap) {
   const std::string dir = tmpDir("height");
   const OrganizedCloud c = plane({0, 0, 2}, {1, 0, 0}, {0, 1, 0}, 201);
@@ -411,6 +475,8 @@ TEST(RenderGrid, OccupiedCellsAndPathWhereTheyBelong) {
   o.width = 800;
   o.height = 400;
   o.scale_bar = false;
+  o.legend = false;
+  o.fit_canvas = false;
   const std::string png = dir + "/grid.png";
   renderGrid(g, {}, o, png);
   Png p = readPng(png);
@@ -448,8 +514,9 @@ TEST(RenderSafeMap, FourLevelsInTheirQuadrants) {
     for (int k = 0; k < 20; ++k) levels[geom.index(k, r)] = static_cast<ConfigClass>((r >= 10) * 2 + (k >= 10));
   MapRenderOptions o;
   o.width = o.height = 440;
-  o.scale_bar = true;
-  o.title = "safe map";
+  o.scale_bar = false;
+  o.title = "";
+  o.legend = false;
   const std::string png = dir + "/safe.png";
   renderSafeMap(geom, levels, {}, o, png);
   const Png p = readPng(png);
@@ -458,14 +525,69 @@ TEST(RenderSafeMap, FourLevelsInTheirQuadrants) {
   EXPECT_EQ(p.at(120, 120), safeLevelColour(ConfigClass::Collision));
   EXPECT_EQ(p.at(320, 120), safeLevelColour(ConfigClass::PhysicalSafe));
   EXPECT_EQ(p.at(120, 320), safeLevelColour(ConfigClass::VisionSafe));
-  EXPECT_EQ(p.at(320, 250), safeLevelColour(ConfigClass::Unknown));
-  // Quadrant shares (the legend covers part of the top-right quadrant): each lower quadrant
-  // holds (200 px)^2 of its colour.
+  EXPECT_EQ(p.at(320, 320), safeLevelColour(ConfigClass::Unknown));
+  // Each quadrant holds (200 px)^2 of its colour.
   const double q = 200.0 * 200.0;
-  EXPECT_NEAR(count(p, [](const Rgb8& c) { return c == safeLevelColour(ConfigClass::Collision); }) / q, 1.0, 0.03);
-  EXPECT_NEAR(count(p, [](const Rgb8& c) { return c == safeLevelColour(ConfigClass::PhysicalSafe); }) / q, 1.0, 0.03);
+  for (ConfigClass c : {ConfigClass::Collision, ConfigClass::PhysicalSafe, ConfigClass::VisionSafe, ConfigClass::Unknown})
+    EXPECT_NEAR(count(p, [&](const Rgb8& px) { return px == safeLevelColour(c); }) / q, 1.0, 0.03) << toString(c);
   levels[5] = static_cast<ConfigClass>(7);
   EXPECT_THROW(renderSafeMap(geom, levels, {}, o, png), InputError);
+}
+
+TEST(RenderSafeMap, LegendAndTitleBesideTheMapAndMarkersStandOut) {
+  // With the legend and a title, every cell is still drawn in full (nothing covers the map),
+  // and the start and goal markers use colours no level uses, ringed in black and white.
+  const std::string dir = tmpDir("safe_legend");
+  Grid2D geom(20, 20, 0.25);
+  std::vector<ConfigClass> levels(400, ConfigClass::VisionSafe);
+  for (int r = 0; r < 20; ++r)
+    for (int k = 0; k < 20; ++k) levels[geom.index(k, r)] = static_cast<ConfigClass>((r >= 10) * 2 + (k >= 10));
+  MapRenderOptions o;
+  o.width = o.height = 600;
+  o.scale_bar = true;
+  o.title = "safe map";
+  const std::string png = dir + "/safe.png";
+  // Start on vision safe (upper left), goal on collision (lower left).
+  renderSafeMap(geom, levels, {{1.25, 3.75}, {1.25, 1.25}}, o, png);
+  const Png p = readPng(png);
+  // The canvas keeps the map square: the legend's margin is added to the map's width.
+  EXPECT_GT(p.width, p.height);
+  EXPECT_LE(p.width, 600);
+  // The cells' colour counts are equal: the legend covers none of them (the path covers a
+  // strip of the two left quadrants only).
+  const auto n = [&](ConfigClass c) { return count(p, [&](const Rgb8& px) { return px == safeLevelColour(c); }); };
+  EXPECT_NEAR(double(n(ConfigClass::PhysicalSafe)) / n(ConfigClass::Unknown), 1.0, 0.02);
+  EXPECT_GT(n(ConfigClass::Unknown), 1000u);
+  for (const Rgb8& marker : {kStartColour, kGoalColour}) {
+    for (ConfigClass c : {ConfigClass::Collision, ConfigClass::PhysicalSafe, ConfigClass::VisionSafe, ConfigClass::Unknown})
+      EXPECT_NE(marker, safeLevelColour(c));
+    for (const Rgb8& cell : {kCellEmpty, kCellOccupied, kCellUnknown, kPathColour}) EXPECT_NE(marker, cell);
+    // Marker pixels: on the map and in the legend.
+    EXPECT_GT(count(p, [&](const Rgb8& px) { return px == marker; }), 2u * 20) << int(marker[0]);
+  }
+}
+
+TEST(RenderGrid, CanvasFollowsTheMapAspect) {
+  const std::string dir = tmpDir("grid_aspect");
+  Grid2D g(100, 25, 0.1, Cell::Empty);  // 10 m x 2.5 m
+  MapRenderOptions o;  // 900 x 900 asked
+  o.legend = false;
+  o.scale_bar = false;
+  const std::string png = dir + "/wide.png";
+  renderGrid(g, {}, o, png);
+  Png p = readPng(png);
+  EXPECT_EQ(p.width, 900);
+  EXPECT_NEAR(p.height, 900 / 4.0, 2);
+  // The white cells fill the canvas up to kViewFitFactor.
+  const double white = double(count(p, [](const Rgb8& c) { return c == kCellEmpty; })) / (p.width * p.height);
+  EXPECT_NEAR(white, 1.0, 0.02);  // background is white too: all of it
+  Grid2D tall(25, 100, 0.1, Cell::Occupied);
+  renderGrid(tall, {}, o, png);
+  p = readPng(png);
+  EXPECT_EQ(p.height, 900);
+  EXPECT_NEAR(p.width, 900 / 4.0, 2);
+  const double black = double(count(p, [](const Rgb8& c) { return c == kCellOccupied; })) / (p.width * p.height);
+  EXPECT_NEAR(black, 1 / (kViewFitFactor * kViewFitFactor), 0.03);
 }
 
 // ---------------------------------------------------------------------------------------------
