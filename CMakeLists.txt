@@ -43,6 +43,7 @@ find_package(PCL REQUIRED COMPONENTS common io filters sample_consensus segmenta
 enable_testing()
 
 add_subdirectory(core)
+add_subdirectory(camera)
 add_subdirectory(calibration)
 add_subdirectory(sim)
 add_subdirectory(io)

@@ -15,13 +15,13 @@
 #include <sstream>
 
 #include "apps/Commands.hpp"
-#include "calibration/ConversionTable.hpp"
 #include "calibration/FovCalibration.hpp"
 #include "calibration/Manifest.hpp"
-#include "calibration/ModelConfig.hpp"
 #include "calibration/RangeCalibration.hpp"
 #include "calibration/Refinement.hpp"
 #include "calibration/Report.hpp"
+#include "camera/ConversionTable.hpp"
+#include "camera/ModelConfig.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
 #include "filters/PlaneExtraction.hpp"
@@ -184,7 +184,7 @@ void addRange(CLI::App& parent) {
                   m.images.size(), sets.size(), t.targets.size(), a.rounds.size(), a.converged ? "converged" : "NOT converged");
       for (const AlternatingRound& r : a.rounds)
         std::printf("  round %d: centre pixel (%.2f, %.2f)  r0 %.4f  delta %.9f  H0 %.5f deg  V0 %.5f deg\n", r.round,
-                    r.centre_row, r.centre_col, r.standoff_units, r.range_unit_m, rad2deg(r.h_offset), rad2deg(r.v_offset));
+                    r.centre_row, r.centre_col, r.standoff_units, r.range_unit_m, rad2deg(r.h_offset_rad), rad2deg(r.v_offset_rad));
       std::printf("  %d of %zu distances inliers, RMS %.3f range units; FOV RMS %.3f px\n", a.range.fit.inliers,
                   a.range.fit.table.size(), a.range.fit.rms_units, a.fov.rms_px);
     } else {

@@ -11,8 +11,8 @@
 #include <map>
 
 #include "apps/Commands.hpp"
-#include "calibration/ConversionTable.hpp"
-#include "calibration/ModelConfig.hpp"
+#include "camera/ConversionTable.hpp"
+#include "camera/ModelConfig.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
 #include "filters/PlaneExtraction.hpp"

@@ -3,8 +3,8 @@
 #include <iostream>
 
 #include "apps/Commands.hpp"
-#include "calibration/ConversionTable.hpp"
-#include "calibration/ModelConfig.hpp"
+#include "camera/ConversionTable.hpp"
+#include "camera/ModelConfig.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
 #include "io/CloudIO.hpp"

@@ -5,8 +5,8 @@
 #include <iostream>
 
 #include "apps/Commands.hpp"
-#include "calibration/ConversionTable.hpp"
-#include "calibration/ModelConfig.hpp"
+#include "camera/ConversionTable.hpp"
+#include "camera/ModelConfig.hpp"
 #include "core/Error.hpp"
 #include "core/Geometry.hpp"
 #include "io/CloudIO.hpp"
@@ -95,7 +95,7 @@ void addRenderCommand(CLI::App& app) {
     ro.scale_bar = !o->no_scale_bar;
     ScannerParams params = loadModel(o->model);
     if (!o->as.empty()) params.model = modelKindFromString(o->as, "--as");
-    ro.sensor_v_fov_rad = params.v_fov;
+    ro.sensor_v_fov_rad = params.v_fov_rad;
 
     const RangeReadOptions read_options{parseInvalidValue(o->invalid)};
     const auto info = nlohmann::json::parse(describeFile(o->in, read_options));

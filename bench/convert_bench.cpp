@@ -5,8 +5,8 @@
 #include <cstring>
 #include <random>
 
-#include "calibration/ConversionTable.hpp"
-#include "calibration/ModelConfig.hpp"
+#include "camera/ConversionTable.hpp"
+#include "camera/ModelConfig.hpp"
 
 using namespace rangenav;
 

@@ -113,7 +113,7 @@ FovResult calibrateFov(const std::vector<FovTarget>& targets, const ScannerParam
 
   // The angle-step convention lives in ScannerModel: u = (alpha(col) - H0) / H for any H, H0.
   const ScannerModel start_model(start);
-  const double u_scale = start.h_fov, v_scale = start.v_fov;
+  const double u_scale = start.h_fov_rad, v_scale = start.v_fov_rad;
   Eigen::VectorXd u(n), v(n), a(n), b(n);
   FovResult res;
   std::vector<TargetAngles> angles(n);
@@ -121,32 +121,32 @@ FovResult calibrateFov(const std::vector<FovTarget>& targets, const ScannerParam
     const FovTarget& t = targets[i];
     angles[i] = targetAngles(t.position_m, start, options);
     res.max_angle_iterations = std::max(res.max_angle_iterations, angles[i].iterations);
-    u(i) = (start_model.alpha(t.col) - start.h_offset) / u_scale;
-    v(i) = (start_model.beta(t.row) - start.v_offset) / v_scale;
+    u(i) = (start_model.alpha(t.col) - start.h_offset_rad) / u_scale;
+    v(i) = (start_model.beta(t.row) - start.v_offset_rad) / v_scale;
     a(i) = angles[i].alpha;
     b(i) = angles[i].beta;
   }
   // 4. Least squares h = A+ a, v = B+ b (erratum applied).
   const LineFit fh = fitLine(u, a), fv = fitLine(v, b);
-  res.h_offset = fh.c0;
-  res.h_fov = fh.c1;
-  res.v_offset = fv.c0;
-  res.v_fov = fv.c1;
+  res.h_offset_rad = fh.c0;
+  res.h_fov_rad = fh.c1;
+  res.v_offset_rad = fv.c0;
+  res.v_fov_rad = fv.c1;
   res.h_offset_sigma = fh.s0;
   res.h_fov_sigma = fh.s1;
   res.v_offset_sigma = fv.s0;
   res.v_fov_sigma = fv.s1;
   res.h_correlation = fh.corr;
   res.v_correlation = fv.corr;
-  if (!(res.h_fov > 0) || !(res.v_fov > 0))
-    throw DegenerateError("FOV calibration: fitted H = " + std::to_string(rad2deg(res.h_fov)) + " deg, V = " +
-                          std::to_string(rad2deg(res.v_fov)) +
+  if (!(res.h_fov_rad > 0) || !(res.v_fov_rad > 0))
+    throw DegenerateError("FOV calibration: fitted H = " + std::to_string(rad2deg(res.h_fov_rad)) + " deg, V = " +
+                          std::to_string(rad2deg(res.v_fov_rad)) +
                           " deg (expected both > 0: are rows/columns of the targets mirrored?)");
   res.params = start;
-  res.params.h_fov = res.h_fov;
-  res.params.v_fov = res.v_fov;
-  res.params.h_offset = res.h_offset;
-  res.params.v_offset = res.v_offset;
+  res.params.h_fov_rad = res.h_fov_rad;
+  res.params.v_fov_rad = res.v_fov_rad;
+  res.params.h_offset_rad = res.h_offset_rad;
+  res.params.v_offset_rad = res.v_offset_rad;
   const ScannerModel fitted(res.params);  // validates the fitted FOV
 
   double sa = 0, sb = 0, sp = 0;
@@ -158,8 +158,8 @@ FovResult calibrateFov(const std::vector<FovTarget>& targets, const ScannerParam
     r.col = targets[i].col;
     r.alpha = a(i);
     r.beta = b(i);
-    r.alpha_residual_deg = rad2deg(res.h_offset + res.h_fov * u(i) - a(i));
-    r.beta_residual_deg = rad2deg(res.v_offset + res.v_fov * v(i) - b(i));
+    r.alpha_residual_deg = rad2deg(res.h_offset_rad + res.h_fov_rad * u(i) - a(i));
+    r.beta_residual_deg = rad2deg(res.v_offset_rad + res.v_fov_rad * v(i) - b(i));
     r.col_residual_px = fitted.colFromAlpha(a(i)) - r.col;
     r.row_residual_px = fitted.rowFromBeta(b(i)) - r.row;
     r.residual_deg = std::hypot(r.alpha_residual_deg, r.beta_residual_deg);

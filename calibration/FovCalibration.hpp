@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "calibration/ScannerModel.hpp"
+#include "camera/ScannerModel.hpp"
 
 namespace rangenav {
 
@@ -65,10 +65,10 @@ struct FovTargetResidual {
 
 struct FovResult {
   ScannerParams params;           ///< the starting params with H, V, H0, V0 replaced by the fit
-  double h_fov = 0.0;             ///< H [rad]
-  double v_fov = 0.0;             ///< V [rad]
-  double h_offset = 0.0;          ///< H0 [rad]
-  double v_offset = 0.0;          ///< V0 [rad]
+  double h_fov_rad = 0.0;         ///< H [rad]
+  double v_fov_rad = 0.0;         ///< V [rad]
+  double h_offset_rad = 0.0;      ///< H0 [rad]
+  double v_offset_rad = 0.0;      ///< V0 [rad]
   double h_fov_sigma = 0.0;       ///< standard error of H from the residual variance [rad]
   double v_fov_sigma = 0.0;       ///< [rad]
   double h_offset_sigma = 0.0;    ///< [rad]

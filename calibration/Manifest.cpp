@@ -12,7 +12,7 @@
 #include <set>
 #include <sstream>
 
-#include "calibration/ModelConfig.hpp"
+#include "camera/ModelConfig.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
 #include "core/Yaml.hpp"

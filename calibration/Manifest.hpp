@@ -50,7 +50,7 @@
 
 #include "calibration/FovCalibration.hpp"
 #include "calibration/Refinement.hpp"
-#include "calibration/ScannerModel.hpp"
+#include "camera/ScannerModel.hpp"
 
 namespace rangenav {
 

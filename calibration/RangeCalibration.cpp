@@ -228,11 +228,11 @@ AlternatingResult calibrateAlternating(const std::vector<RangeImageSet>& sets, c
     r.centre_col = res.range.centre_col;
     r.standoff_units = p.standoff_units;
     r.range_unit_m = p.range_unit_m;
-    r.h_fov = p.h_fov;
-    r.v_fov = p.v_fov;
-    r.h_offset = p.h_offset;
-    r.v_offset = p.v_offset;
-    r.max_offset_change_rad = std::max(std::fabs(p.h_offset - before.h_offset), std::fabs(p.v_offset - before.v_offset));
+    r.h_fov_rad = p.h_fov_rad;
+    r.v_fov_rad = p.v_fov_rad;
+    r.h_offset_rad = p.h_offset_rad;
+    r.v_offset_rad = p.v_offset_rad;
+    r.max_offset_change_rad = std::max(std::fabs(p.h_offset_rad - before.h_offset_rad), std::fabs(p.v_offset_rad - before.v_offset_rad));
     r.standoff_change_units = std::fabs(p.standoff_units - before.standoff_units);
     r.range_unit_change = std::fabs(p.range_unit_m - before.range_unit_m) / p.range_unit_m;
     res.rounds.push_back(r);

@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "calibration/FovCalibration.hpp"
-#include "calibration/ScannerModel.hpp"
+#include "camera/ScannerModel.hpp"
 #include "core/RangeImage.hpp"
 
 namespace rangenav {
@@ -129,7 +129,7 @@ struct AlternatingRound {
   double centre_col = 0.0;       ///< [px]
   double standoff_units = 0.0;   ///< r0 [range units]
   double range_unit_m = 0.0;     ///< delta [m]
-  double h_fov = 0.0, v_fov = 0.0, h_offset = 0.0, v_offset = 0.0;  ///< [rad]
+  double h_fov_rad = 0.0, v_fov_rad = 0.0, h_offset_rad = 0.0, v_offset_rad = 0.0;  ///< [rad]
   double max_offset_change_rad = 0.0;    ///< max |change| of H0, V0 since the previous round [rad]
   double standoff_change_units = 0.0;    ///< |change| of r0 [range units]
   double range_unit_change = 0.0;        ///< |change| of delta, relative [-]

@@ -45,15 +45,15 @@ std::string unitOf(RefineParam p) {
 
 double getParam(const ScannerParams& s, RefineParam p) {
   switch (p) {
-    case RefineParam::HFov: return s.h_fov;
-    case RefineParam::VFov: return s.v_fov;
-    case RefineParam::HOffset: return s.h_offset;
-    case RefineParam::VOffset: return s.v_offset;
+    case RefineParam::HFov: return s.h_fov_rad;
+    case RefineParam::VFov: return s.v_fov_rad;
+    case RefineParam::HOffset: return s.h_offset_rad;
+    case RefineParam::VOffset: return s.v_offset_rad;
     case RefineParam::Standoff: return s.standoff_units;
     case RefineParam::RangeUnit: return s.range_unit_m;
     case RefineParam::H2: return s.h2_m;
     case RefineParam::H1: return s.h1_m;
-    case RefineParam::NodAngle: return s.nod_angle;
+    case RefineParam::NodAngle: return s.nod_angle_rad;
     case RefineParam::L: return s.l_m;
   }
   return 0.0;
@@ -61,15 +61,15 @@ double getParam(const ScannerParams& s, RefineParam p) {
 
 void setParam(ScannerParams& s, RefineParam p, double v) {
   switch (p) {
-    case RefineParam::HFov: s.h_fov = v; break;
-    case RefineParam::VFov: s.v_fov = v; break;
-    case RefineParam::HOffset: s.h_offset = v; break;
-    case RefineParam::VOffset: s.v_offset = v; break;
+    case RefineParam::HFov: s.h_fov_rad = v; break;
+    case RefineParam::VFov: s.v_fov_rad = v; break;
+    case RefineParam::HOffset: s.h_offset_rad = v; break;
+    case RefineParam::VOffset: s.v_offset_rad = v; break;
     case RefineParam::Standoff: s.standoff_units = v; break;
     case RefineParam::RangeUnit: s.range_unit_m = v; break;
     case RefineParam::H2: s.h2_m = v; break;
     case RefineParam::H1: s.h1_m = v; break;
-    case RefineParam::NodAngle: s.nod_angle = v; break;
+    case RefineParam::NodAngle: s.nod_angle_rad = v; break;
     case RefineParam::L: s.l_m = v; break;
   }
 }
@@ -345,8 +345,8 @@ RefineResult refineCalibration(const std::vector<FovTarget>& targets, const std:
   pb.delta_ref = start.range_unit_m;
   // Per-target sigmas: pixel (or range) noise and the survey noise seen across (or along) the ray.
   {
-    const double col_rad = start.h_fov / (start.angle_step == AngleStep::Intervals ? start.cols - 1 : start.cols);
-    const double row_rad = start.v_fov / (start.angle_step == AngleStep::Intervals ? start.rows - 1 : start.rows);
+    const double col_rad = start.h_fov_rad / (start.angle_step == AngleStep::Intervals ? start.cols - 1 : start.cols);
+    const double row_rad = start.v_fov_rad / (start.angle_step == AngleStep::Intervals ? start.rows - 1 : start.rows);
     for (const FovTarget& t : targets) {
       const double across = options.survey_sigma_m / t.position_m.norm();  // [rad]
       pb.target_sigma.emplace_back(std::hypot(options.pixel_sigma_px, across / col_rad),

@@ -38,7 +38,7 @@
 #include <vector>
 
 #include "calibration/FovCalibration.hpp"
-#include "calibration/ScannerModel.hpp"
+#include "camera/ScannerModel.hpp"
 #include "core/Geometry.hpp"
 #include "core/RangeImage.hpp"
 

@@ -19,7 +19,7 @@
 #include "calibration/Manifest.hpp"
 #include "calibration/RangeCalibration.hpp"
 #include "calibration/Refinement.hpp"
-#include "calibration/ScannerModel.hpp"
+#include "camera/ScannerModel.hpp"
 #include "core/Geometry.hpp"
 #include "core/RangeImage.hpp"
 

@@ -6,7 +6,7 @@ add_library(rangenav_pipeline
   Batch.cpp)
 add_library(rangenav::pipeline ALIAS rangenav_pipeline)
 target_link_libraries(rangenav_pipeline
-  PUBLIC rangenav::core rangenav::calibration rangenav::filters rangenav::mapping nlohmann_json::nlohmann_json
+  PUBLIC rangenav::core rangenav::camera rangenav::filters rangenav::mapping nlohmann_json::nlohmann_json
   PRIVATE rangenav::io rangenav::sim rangenav::planning rangenav::viz rangenav_warnings)
 find_package(TBB REQUIRED)
 target_link_libraries(rangenav_pipeline PRIVATE TBB::tbb)

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "calibration/ScannerModel.hpp"
+#include "camera/ScannerModel.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Cloud.hpp"
 #include "core/RangeImage.hpp"

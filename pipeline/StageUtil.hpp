@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "calibration/ScannerModel.hpp"
+#include "camera/ScannerModel.hpp"
 #include "pipeline/Stage.hpp"
 
 namespace rangenav::stages {

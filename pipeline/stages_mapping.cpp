@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "calibration/ScannerModel.hpp"
+#include "camera/ScannerModel.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
 #include "core/Geometry.hpp"

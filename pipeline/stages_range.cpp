@@ -2,7 +2,7 @@
 /// Range-image stages: filters.median, filters.range_gate, filters.project.
 #include <cmath>
 
-#include "calibration/ConversionTable.hpp"
+#include "camera/ConversionTable.hpp"
 #include "core/Error.hpp"
 #include "filters/RangeFilters.hpp"
 #include "pipeline/StageUtil.hpp"

@@ -5,7 +5,7 @@
 #include <cstdlib>
 #include <fstream>
 
-#include "calibration/ModelConfig.hpp"
+#include "camera/ModelConfig.hpp"
 #include "core/Error.hpp"
 #include "filters/CloudFileIO.hpp"
 #include "filters/CloudFilters.hpp"

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <unordered_set>
 
-#include "calibration/ConversionTable.hpp"
+#include "camera/ConversionTable.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
 #include "core/Geometry.hpp"

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <limits>
 
-#include "calibration/ModelConfig.hpp"
+#include "camera/ModelConfig.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
 #include "core/Geometry.hpp"
@@ -132,7 +132,7 @@ SensorFootprint sensorFootprint(const ScannerModel& camera, const Eigen::Isometr
     }
   }
   if (!any) throw DegenerateError("robot camera: no pixel ray meets the floor beyond the standoff distance");
-  f.fov_half_rad = 0.5 * p.h_fov;
+  f.fov_half_rad = 0.5 * p.h_fov_rad;
   return f;
 }
 

@@ -19,7 +19,7 @@
 
 #include <string>
 
-#include "calibration/ScannerModel.hpp"
+#include "camera/ScannerModel.hpp"
 
 namespace rangenav {
 

@@ -20,4 +20,4 @@ configure_file(BuiltinScenes.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/BuiltinScenes.cp
 add_library(rangenav_sim
   Scene.cpp Simulator.cpp ${CMAKE_CURRENT_BINARY_DIR}/BuiltinScenes.cpp)
 add_library(rangenav::sim ALIAS rangenav_sim)
-target_link_libraries(rangenav_sim PUBLIC rangenav::calibration PRIVATE rangenav_warnings)
+target_link_libraries(rangenav_sim PUBLIC rangenav::camera PRIVATE rangenav_warnings)

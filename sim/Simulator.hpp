@@ -26,7 +26,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "calibration/ScannerModel.hpp"
+#include "camera/ScannerModel.hpp"
 #include "core/Cloud.hpp"
 #include "core/RangeImage.hpp"
 #include "sim/Scene.hpp"

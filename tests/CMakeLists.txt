@@ -12,7 +12,7 @@ function(rangenav_add_test name)
 endfunction()
 
 # One folder of tests per library; each folder's CMakeLists.txt is owned by that library's authors.
-foreach(dir core calibration sim io filters mapping planning pipeline viz apps)
+foreach(dir core camera calibration sim io filters mapping planning pipeline viz apps)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

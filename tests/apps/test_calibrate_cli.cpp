@@ -17,7 +17,7 @@
 #include <string>
 
 #include "calibration/Manifest.hpp"
-#include "calibration/ModelConfig.hpp"
+#include "camera/ModelConfig.hpp"
 #include "core/Geometry.hpp"
 
 #include "tests/support/CliTest.hpp"
@@ -65,10 +65,10 @@ void tearDownRun() { std::system(("rm -rf '" + dir_ + "'").c_str()); }
 void expectRecovered(const ScannerParams& p, const ScannerParams& t, const std::string& what) {
     EXPECT_NEAR(p.standoff_units, t.standoff_units, 1.0) << what;
     EXPECT_NEAR(p.range_unit_m / t.range_unit_m - 1.0, 0.0, 5e-4) << what;
-    EXPECT_NEAR(rad2deg(p.h_fov), rad2deg(t.h_fov), 0.05) << what;
-    EXPECT_NEAR(rad2deg(p.v_fov), rad2deg(t.v_fov), 0.05) << what;
-    EXPECT_NEAR(rad2deg(p.h_offset), rad2deg(t.h_offset), 0.02) << what;
-    EXPECT_NEAR(rad2deg(p.v_offset), rad2deg(t.v_offset), 0.02) << what;
+    EXPECT_NEAR(rad2deg(p.h_fov_rad), rad2deg(t.h_fov_rad), 0.05) << what;
+    EXPECT_NEAR(rad2deg(p.v_fov_rad), rad2deg(t.v_fov_rad), 0.05) << what;
+    EXPECT_NEAR(rad2deg(p.h_offset_rad), rad2deg(t.h_offset_rad), 0.02) << what;
+    EXPECT_NEAR(rad2deg(p.v_offset_rad), rad2deg(t.v_offset_rad), 0.02) << what;
 }
 
 }  // namespace
@@ -340,8 +340,8 @@ TEST_F(BadData, TooFewTargetsTargetsOnOneRowAndTargetsBehindTheScanner) {
   EXPECT_EQ(ok.status, 0) << ok.err;
   const ScannerParams p = loadModelFile(d + "/out.yaml"), t = profile("perceptron5000-paper");
   // Exact but for the CSV's rounding (1 um, 1e-4 px).
-  EXPECT_NEAR(rad2deg(p.h_fov), rad2deg(t.h_fov), 1e-4);
-  EXPECT_NEAR(rad2deg(p.v_offset), rad2deg(t.v_offset), 1e-4);
+  EXPECT_NEAR(rad2deg(p.h_fov_rad), rad2deg(t.h_fov_rad), 1e-4);
+  EXPECT_NEAR(rad2deg(p.v_offset_rad), rad2deg(t.v_offset_rad), 1e-4);
 }
 
 TEST_F(BadData, SimulateCalibrationRefusesAnExistingDataSetAndBadOptions) {

@@ -1,6 +1,3 @@
-rangenav_add_test(test_calibration_model
-  SOURCES test_scanner_model.cpp test_model_config.cpp
-  LIBS rangenav::calibration)
 rangenav_add_test(test_calibration_fit
   SOURCES test_fit_range.cpp test_fit_fov.cpp test_fit_refine.cpp test_fit_montecarlo.cpp
   LIBS rangenav::calibration)

@@ -78,15 +78,15 @@ TEST(CalibrateFov, NoiseFreeTargetsGiveTheExactFov) {
   const std::vector<FovTarget> targets = makeTargets(ScannerModel(truth), noNoise(), rng);
   ASSERT_GE(targets.size(), 30u);
   const FovResult r = calibrateFov(targets, startParams());
-  EXPECT_NEAR(r.h_fov, truth.h_fov, 1e-12);
-  EXPECT_NEAR(r.v_fov, truth.v_fov, 1e-12);
-  EXPECT_NEAR(r.h_offset, truth.h_offset, 1e-12);
-  EXPECT_NEAR(r.v_offset, truth.v_offset, 1e-12);
+  EXPECT_NEAR(r.h_fov_rad, truth.h_fov_rad, 1e-12);
+  EXPECT_NEAR(r.v_fov_rad, truth.v_fov_rad, 1e-12);
+  EXPECT_NEAR(r.h_offset_rad, truth.h_offset_rad, 1e-12);
+  EXPECT_NEAR(r.v_offset_rad, truth.v_offset_rad, 1e-12);
   EXPECT_LT(r.rms_px, 1e-9);
   EXPECT_LT(r.h_fov_sigma, 1e-12);
   // Everything but the FOV is carried over from the starting parameters.
   EXPECT_EQ(r.params.standoff_units, startParams().standoff_units);
-  EXPECT_EQ(r.params.h_fov, r.h_fov);
+  EXPECT_EQ(r.params.h_fov_rad, r.h_fov_rad);
 }
 
 TEST(CalibrateFov, NoisyTargetsMeetTolerancesAndMatchAnIndependentLineFit) {
@@ -94,10 +94,10 @@ TEST(CalibrateFov, NoisyTargetsMeetTolerancesAndMatchAnIndependentLineFit) {
   std::mt19937 rng(17);
   std::vector<FovTarget> targets = makeTargets(ScannerModel(truth), Noise{}, rng);
   const FovResult r = calibrateFov(targets, startParams());
-  EXPECT_NEAR(rad2deg(r.h_fov), rad2deg(truth.h_fov), 0.05);
-  EXPECT_NEAR(rad2deg(r.v_fov), rad2deg(truth.v_fov), 0.05);
-  EXPECT_NEAR(rad2deg(r.h_offset), rad2deg(truth.h_offset), 0.02);
-  EXPECT_NEAR(rad2deg(r.v_offset), rad2deg(truth.v_offset), 0.02);
+  EXPECT_NEAR(rad2deg(r.h_fov_rad), rad2deg(truth.h_fov_rad), 0.05);
+  EXPECT_NEAR(rad2deg(r.v_fov_rad), rad2deg(truth.v_fov_rad), 0.05);
+  EXPECT_NEAR(rad2deg(r.h_offset_rad), rad2deg(truth.h_offset_rad), 0.02);
+  EXPECT_NEAR(rad2deg(r.v_offset_rad), rad2deg(truth.v_offset_rad), 0.02);
   // Independent least squares alpha = H0 + H u from the textbook sums, with u from eq. (9).
   const double n = static_cast<double>(r.residuals.size());
   double mu = 0, ma = 0;
@@ -111,8 +111,8 @@ TEST(CalibrateFov, NoisyTargetsMeetTolerancesAndMatchAnIndependentLineFit) {
   const double H = sua / suu, H0 = ma - H * mu;
   for (const auto& t : r.residuals) rss += std::pow(t.alpha - H0 - H * (255.5 - t.col) / 511.0, 2);
   const double s = std::sqrt(rss / (n - 2));
-  EXPECT_NEAR(r.h_fov, H, 1e-12);
-  EXPECT_NEAR(r.h_offset, H0, 1e-12);
+  EXPECT_NEAR(r.h_fov_rad, H, 1e-12);
+  EXPECT_NEAR(r.h_offset_rad, H0, 1e-12);
   EXPECT_NEAR(r.h_fov_sigma, s / std::sqrt(suu), 1e-12);
   EXPECT_NEAR(r.h_offset_sigma, s * std::sqrt(1 / n + mu * mu / suu), 1e-12);
   EXPECT_NEAR(r.rms_alpha_deg, rad2deg(std::sqrt(rss / n)), 1e-10);
@@ -153,18 +153,18 @@ TEST(CalibrateFov, EveryProfileAndModelIsRecoveredExactlyWithoutNoise) {
     for (ModelKind kind : {ModelKind::Mirror, ModelKind::Orthogonal, ModelKind::AzimuthElevation}) {
       ScannerParams truth = profile(name);
       truth.model = kind;
-      truth.h_offset = deg2rad(2.5);
-      truth.v_offset = deg2rad(-1.5);
+      truth.h_offset_rad = deg2rad(2.5);
+      truth.v_offset_rad = deg2rad(-1.5);
       std::mt19937 rng(21);
       const std::vector<FovTarget> targets = makeTargets(ScannerModel(truth), noNoise(), rng);
       ScannerParams start = truth;
-      start.h_fov *= 0.97;
-      start.v_fov *= 1.02;
-      start.h_offset = start.v_offset = 0.0;
+      start.h_fov_rad *= 0.97;
+      start.v_fov_rad *= 1.02;
+      start.h_offset_rad = start.v_offset_rad = 0.0;
       const FovResult r = calibrateFov(targets, start);
-      EXPECT_NEAR(r.h_fov, truth.h_fov, 1e-12) << name << " " << toString(kind);
-      EXPECT_NEAR(r.v_fov, truth.v_fov, 1e-12) << name << " " << toString(kind);
-      EXPECT_NEAR(r.h_offset, truth.h_offset, 1e-12) << name << " " << toString(kind);
-      EXPECT_NEAR(r.v_offset, truth.v_offset, 1e-12) << name << " " << toString(kind);
+      EXPECT_NEAR(r.h_fov_rad, truth.h_fov_rad, 1e-12) << name << " " << toString(kind);
+      EXPECT_NEAR(r.v_fov_rad, truth.v_fov_rad, 1e-12) << name << " " << toString(kind);
+      EXPECT_NEAR(r.h_offset_rad, truth.h_offset_rad, 1e-12) << name << " " << toString(kind);
+      EXPECT_NEAR(r.v_offset_rad, truth.v_offset_rad, 1e-12) << name << " " << toString(kind);
     }
 }

@@ -71,10 +71,10 @@ TEST(MonteCarlo, EstimatesAreUnbiasedAndSigmasMatchTheSpread) {
     ASSERT_TRUE(a.converged) << "trial " << t;
     add("closed r0", a.params.standoff_units - truth.standoff_units, a.range.fit.standoff_sigma_units);
     add("closed delta", a.params.range_unit_m - truth.range_unit_m, a.range.fit.range_unit_sigma_m);
-    add("closed H", a.params.h_fov - truth.h_fov, a.fov.h_fov_sigma);
-    add("closed V", a.params.v_fov - truth.v_fov, a.fov.v_fov_sigma);
-    add("closed H0", a.params.h_offset - truth.h_offset, a.fov.h_offset_sigma);
-    add("closed V0", a.params.v_offset - truth.v_offset, a.fov.v_offset_sigma);
+    add("closed H", a.params.h_fov_rad - truth.h_fov_rad, a.fov.h_fov_sigma);
+    add("closed V", a.params.v_fov_rad - truth.v_fov_rad, a.fov.v_fov_sigma);
+    add("closed H0", a.params.h_offset_rad - truth.h_offset_rad, a.fov.h_offset_sigma);
+    add("closed V0", a.params.v_offset_rad - truth.v_offset_rad, a.fov.v_offset_sigma);
 
     std::mt19937 rng(seed + 100000u);
     const std::vector<PlaneObservation> planes = refinementPlanes(truth, Noise{}, rng);

@@ -197,7 +197,7 @@ TEST(CalibrateRange, NoiseFreeImagesAtTheTrueCentrePixelGiveTheTruth) {
   RangeCalibrationOptions opt;
   opt.window = 1;  // the centre pixel itself: no window curvature
   const RangeCalibrationResult r = calibrateRange(d.sets, truth, opt);
-  EXPECT_NEAR(r.centre_col, 255.5 + deg2rad(-3.89) / truth.h_fov * 511.0, 1e-9);  // colFromAlpha(0)
+  EXPECT_NEAR(r.centre_col, 255.5 + deg2rad(-3.89) / truth.h_fov_rad * 511.0, 1e-9);  // colFromAlpha(0)
   // The nearest pixel is up to half a pixel (0.06 deg) off axis: R = z / cos, 5e-7 relative.
   EXPECT_NEAR(r.fit.standoff_units, truth.standoff_units, 0.01);
   EXPECT_NEAR(r.fit.range_unit_m / truth.range_unit_m - 1.0, 0.0, 1e-6);
@@ -217,17 +217,17 @@ TEST(CalibrateAlternating, ConvergesFromWrongOffsetsAndMeetsTheTolerances) {
   EXPECT_NEAR(a.rounds.back().centre_row, tc.first, 0.5);
   // The wrong pixel looks 3.9 deg off axis, so its ranges read z / cos(alpha) and the slope is
   // 0.25 % steep: delta comes out 0.25 % short in round 1.
-  EXPECT_NEAR(a.rounds.front().range_unit_m / truth.range_unit_m - 1.0, std::cos(truth.h_offset) * std::cos(truth.v_offset) - 1.0, 3e-4);
+  EXPECT_NEAR(a.rounds.front().range_unit_m / truth.range_unit_m - 1.0, std::cos(truth.h_offset_rad) * std::cos(truth.v_offset_rad) - 1.0, 3e-4);
   const ScannerParams& p = a.params;
   EXPECT_NEAR(p.standoff_units, truth.standoff_units, 1.0);
   EXPECT_NEAR(p.range_unit_m / truth.range_unit_m - 1.0, 0.0, 5e-4);
-  EXPECT_NEAR(rad2deg(p.h_fov), rad2deg(truth.h_fov), 0.05);
-  EXPECT_NEAR(rad2deg(p.v_fov), rad2deg(truth.v_fov), 0.05);
-  EXPECT_NEAR(rad2deg(p.h_offset), rad2deg(truth.h_offset), 0.02);
-  EXPECT_NEAR(rad2deg(p.v_offset), rad2deg(truth.v_offset), 0.02);
+  EXPECT_NEAR(rad2deg(p.h_fov_rad), rad2deg(truth.h_fov_rad), 0.05);
+  EXPECT_NEAR(rad2deg(p.v_fov_rad), rad2deg(truth.v_fov_rad), 0.05);
+  EXPECT_NEAR(rad2deg(p.h_offset_rad), rad2deg(truth.h_offset_rad), 0.02);
+  EXPECT_NEAR(rad2deg(p.v_offset_rad), rad2deg(truth.v_offset_rad), 0.02);
   // The errors are consistent with the reported standard errors.
   EXPECT_LT(std::fabs(p.standoff_units - truth.standoff_units), 5 * a.range.fit.standoff_sigma_units);
   EXPECT_LT(std::fabs(p.range_unit_m - truth.range_unit_m), 5 * a.range.fit.range_unit_sigma_m);
-  EXPECT_LT(std::fabs(p.h_fov - truth.h_fov), 5 * a.fov.h_fov_sigma);
+  EXPECT_LT(std::fabs(p.h_fov_rad - truth.h_fov_rad), 5 * a.fov.h_fov_sigma);
   EXPECT_EQ(a.range.fit.inliers, 14);
 }

@@ -41,10 +41,10 @@ TEST(Refinement, NoiseFreeDataAreRecoveredExactlyAndLIsHeldFixed) {
   const std::vector<FovTarget> targets = makeTargets(ScannerModel(truth), noNoise(), rng);
   const std::vector<PlaneObservation> planes = refinementPlanes(truth, noNoise(), rng);
   ScannerParams start = truth;
-  start.h_fov += deg2rad(0.1);
-  start.v_fov -= deg2rad(0.1);
-  start.h_offset += deg2rad(0.05);
-  start.v_offset -= deg2rad(0.05);
+  start.h_fov_rad += deg2rad(0.1);
+  start.v_fov_rad -= deg2rad(0.1);
+  start.h_offset_rad += deg2rad(0.05);
+  start.v_offset_rad -= deg2rad(0.05);
   start.standoff_units += 2.0;
   start.range_unit_m *= 1.0005;
   start.h2_m += 0.003;
@@ -87,10 +87,10 @@ TEST(Refinement, NoisyDataFromTheClosedFormStartMeetTheTolerances) {
   const ScannerParams& p = r.params;
   EXPECT_NEAR(p.standoff_units, truth.standoff_units, 1.0);
   EXPECT_NEAR(p.range_unit_m / truth.range_unit_m - 1.0, 0.0, 5e-4);
-  EXPECT_NEAR(rad2deg(p.h_fov), rad2deg(truth.h_fov), 0.05);
-  EXPECT_NEAR(rad2deg(p.v_fov), rad2deg(truth.v_fov), 0.05);
-  EXPECT_NEAR(rad2deg(p.h_offset), rad2deg(truth.h_offset), 0.02);
-  EXPECT_NEAR(rad2deg(p.v_offset), rad2deg(truth.v_offset), 0.02);
+  EXPECT_NEAR(rad2deg(p.h_fov_rad), rad2deg(truth.h_fov_rad), 0.05);
+  EXPECT_NEAR(rad2deg(p.v_fov_rad), rad2deg(truth.v_fov_rad), 0.05);
+  EXPECT_NEAR(rad2deg(p.h_offset_rad), rad2deg(truth.h_offset_rad), 0.02);
+  EXPECT_NEAR(rad2deg(p.v_offset_rad), rad2deg(truth.v_offset_rad), 0.02);
   // Errors are consistent with the reported sigmas, and the weighting is right (s ~ 1).
   for (const RefinedParameter& e : r.parameters) {
     if (!e.estimated) continue;
@@ -117,7 +117,7 @@ TEST(Refinement, ParametersNoObservationDependsOnAreHeldFixed) {
     EXPECT_EQ(param(r, q).held_reason, "no observation depends on it");
   }
   EXPECT_EQ(r.estimated.size(), 4u);
-  EXPECT_NEAR(rad2deg(r.params.h_fov), rad2deg(truth.h_fov), 0.05);
+  EXPECT_NEAR(rad2deg(r.params.h_fov_rad), rad2deg(truth.h_fov_rad), 0.05);
 }
 
 TEST(Refinement, BadInputsAreRefused) {

@@ -14,10 +14,10 @@
 #include <vector>
 
 #include "calibration/FovCalibration.hpp"
-#include "calibration/ModelConfig.hpp"
 #include "calibration/RangeCalibration.hpp"
 #include "calibration/Refinement.hpp"
-#include "calibration/ScannerModel.hpp"
+#include "camera/ModelConfig.hpp"
+#include "camera/ScannerModel.hpp"
 #include "core/Geometry.hpp"
 #include "core/RangeImage.hpp"
 
@@ -29,10 +29,10 @@ inline ScannerParams truthParams() { return profile("perceptron5000-paper"); }
 /// A deliberately wrong starting point (as before any calibration).
 inline ScannerParams startParams() {
   ScannerParams p = truthParams();
-  p.h_fov = deg2rad(60.0);
-  p.v_fov = deg2rad(37.0);
-  p.h_offset = 0.0;
-  p.v_offset = 0.0;
+  p.h_fov_rad = deg2rad(60.0);
+  p.v_fov_rad = deg2rad(37.0);
+  p.h_offset_rad = 0.0;
+  p.v_offset_rad = 0.0;
   p.standoff_units = 600.0;
   p.range_unit_m = 0.0020;
   return p;

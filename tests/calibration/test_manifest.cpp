@@ -6,7 +6,7 @@
 #include <string>
 
 #include "calibration/Manifest.hpp"
-#include "calibration/ModelConfig.hpp"
+#include "camera/ModelConfig.hpp"
 #include "core/Error.hpp"
 
 using namespace rangenav;

@@ -7,8 +7,8 @@
 #include <cmath>
 #include <random>
 
-#include "calibration/ModelConfig.hpp"
 #include "calibration/Report.hpp"
+#include "camera/ModelConfig.hpp"
 #include "core/Error.hpp"
 #include "test_fit_synthetic.hpp"
 
@@ -52,8 +52,8 @@ double independentOrthogonalRms(const RangeImage& img, const std::vector<std::si
   for (std::size_t k = 0; k < idx.size(); ++k) {
     const double row = static_cast<double>(idx[k] / static_cast<std::size_t>(img.cols));
     const double col = static_cast<double>(idx[k] % static_cast<std::size_t>(img.cols));
-    const double a = p.h_offset + p.h_fov * ((p.cols - 1) / 2.0 - col) / (p.cols - 1);
-    const double b = p.v_offset + p.v_fov * ((p.rows - 1) / 2.0 - row) / (p.rows - 1);
+    const double a = p.h_offset_rad + p.h_fov_rad * ((p.cols - 1) / 2.0 - col) / (p.cols - 1);
+    const double b = p.v_offset_rad + p.v_fov_rad * ((p.rows - 1) / 2.0 - row) / (p.rows - 1);
     const double R = (img.range[idx[k]] + p.standoff_units) * p.range_unit_m;
     pts.row(static_cast<Eigen::Index>(k)) << R * std::sin(a), R * std::cos(a) * std::sin(b), R * std::cos(a) * std::cos(b);
   }
@@ -136,7 +136,7 @@ TEST(ReportTargets, ResidualsAreZeroForExactTargetsAndRankedWorstFirst) {
   c = checkTargets(targets, p);
   EXPECT_EQ(c.front().id, targets[5].id);
   EXPECT_NEAR(c.front().col_residual_px, -0.5, 1e-6);
-  EXPECT_NEAR(c.front().residual_deg, 0.5 * rad2deg(p.h_fov) / (p.cols - 1), 1e-6);
+  EXPECT_NEAR(c.front().residual_deg, 0.5 * rad2deg(p.h_fov_rad) / (p.cols - 1), 1e-6);
   for (const TargetCheck& t : c) {
     if (t.id == targets[9].id) {
       EXPECT_NEAR(t.range_residual_m, -10 * p.range_unit_m, 1e-9);
@@ -160,7 +160,7 @@ ReportInputs smallInputs() {
   ReportInputs in;
   in.model_name = "cal.yaml";
   in.model = truth();
-  in.model.h_fov += deg2rad(0.2);
+  in.model.h_fov_rad += deg2rad(0.2);
   in.start_name = "perceptron5000-paper";
   in.start = truth();
   PlaneCheck a;
@@ -229,7 +229,7 @@ TEST(ReportVerdicts, EachCheckUsesItsThreshold) {
 
 TEST(ReportJson, HasTheRequiredKeysAndTakesSigmasOnlyForTheSameValues) {
   ReportInputs in = smallInputs();
-  const double h_deg = rad2deg(in.model.h_fov);
+  const double h_deg = rad2deg(in.model.h_fov_rad);
   in.refine_json = json{{"parameters",
                          {{"H", {{"value", h_deg}, {"sigma", 0.01}, {"unit", "deg"}}},
                           {"r0", {{"value", 999.0}, {"sigma", 1.5}, {"unit", "range units"}}}}},
@@ -279,7 +279,7 @@ TEST(ReportJson, StepReportsCarryTheTablesRoundsAndCorrelations) {
   EXPECT_EQ(r["fit"]["table"].size(), a.range.fit.table.size());
   EXPECT_EQ(r["alternation"]["rounds"].size(), a.rounds.size());
   EXPECT_DOUBLE_EQ(r["parameters"]["r0"]["sigma"].get<double>(), a.range.fit.standoff_sigma_units);
-  EXPECT_DOUBLE_EQ(r["parameters"]["H0"]["value"].get<double>(), rad2deg(a.params.h_offset));
+  EXPECT_DOUBLE_EQ(r["parameters"]["H0"]["value"].get<double>(), rad2deg(a.params.h_offset_rad));
   EXPECT_NEAR(r["parameters"]["V"]["sigma"].get<double>(), rad2deg(a.fov.v_fov_sigma), 1e-15);
   EXPECT_TRUE(r["parameters"]["h1"]["sigma"].is_null());
   EXPECT_EQ(r["fov"]["residuals"].size(), d.targets.size());

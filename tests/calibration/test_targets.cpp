@@ -19,8 +19,8 @@
 #include <string>
 
 #include "calibration/Manifest.hpp"
-#include "calibration/ModelConfig.hpp"
 #include "calibration/TargetRefinement.hpp"
+#include "camera/ModelConfig.hpp"
 #include "core/Error.hpp"
 #include "core/Geometry.hpp"
 #include "sim/Scene.hpp"

@@ -1,6 +1,6 @@
 rangenav_add_test(test_filters
   SOURCES test_plane_extraction.cpp test_plane_accuracy.cpp
-  LIBS rangenav::filters rangenav::sim rangenav::calibration)
+  LIBS rangenav::filters rangenav::sim rangenav::camera)
 rangenav_add_test(test_cloud_filters
   SOURCES test_cloud_filters.cpp
   LIBS rangenav::filters pcl_common pcl_filters)

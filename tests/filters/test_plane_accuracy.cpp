@@ -5,8 +5,8 @@
 #include <cmath>
 #include <cstdio>
 
-#include "calibration/ConversionTable.hpp"
-#include "calibration/ModelConfig.hpp"
+#include "camera/ConversionTable.hpp"
+#include "camera/ModelConfig.hpp"
 #include "core/Geometry.hpp"
 #include "filters/PlaneExtraction.hpp"
 #include "sim/Scene.hpp"

@@ -5,9 +5,9 @@
 #include <set>
 #include <tuple>
 
-#include "calibration/ConversionTable.hpp"
-#include "calibration/ModelConfig.hpp"
-#include "calibration/ScannerModel.hpp"
+#include "camera/ConversionTable.hpp"
+#include "camera/ModelConfig.hpp"
+#include "camera/ScannerModel.hpp"
 #include "core/Error.hpp"
 #include "core/RangeImage.hpp"
 #include "mapping/VoxelGrid.hpp"

@@ -1,7 +1,7 @@
 // The example pipelines in configs/pipelines/, each run on seeded synthetic data.
 #include <gtest/gtest.h>
 
-#include "calibration/ModelConfig.hpp"
+#include "camera/ModelConfig.hpp"
 #include "io/CloudIO.hpp"
 #include "io/RangeIO.hpp"
 #include "sim/Scene.hpp"

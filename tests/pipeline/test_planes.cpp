@@ -6,8 +6,8 @@
 #include <algorithm>
 #include <map>
 
-#include "calibration/ConversionTable.hpp"
-#include "calibration/ModelConfig.hpp"
+#include "camera/ConversionTable.hpp"
+#include "camera/ModelConfig.hpp"
 #include "core/Geometry.hpp"
 #include "sim/Scene.hpp"
 #include "sim/Simulator.hpp"

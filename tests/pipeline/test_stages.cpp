@@ -10,8 +10,8 @@
 #include <set>
 #include <tuple>
 
-#include "calibration/ModelConfig.hpp"
-#include "calibration/ScannerModel.hpp"
+#include "camera/ModelConfig.hpp"
+#include "camera/ScannerModel.hpp"
 #include "filters/CloudFilters.hpp"
 #include "io/CloudIO.hpp"
 #include "io/RangeIO.hpp"

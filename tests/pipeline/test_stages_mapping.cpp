@@ -6,7 +6,7 @@
 
 #include <cmath>
 
-#include "calibration/ModelConfig.hpp"
+#include "camera/ModelConfig.hpp"
 #include "io/RangeIO.hpp"
 #include "mapping/MapIO.hpp"
 #include "planning/CSpace.hpp"

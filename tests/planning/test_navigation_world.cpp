@@ -6,7 +6,7 @@
 #include <fstream>
 #include <string>
 
-#include "calibration/ModelConfig.hpp"
+#include "camera/ModelConfig.hpp"
 #include "core/Error.hpp"
 #include "core/Geometry.hpp"
 #include "mapping/MapIO.hpp"
@@ -35,10 +35,10 @@ ScannerParams sphericalCamera(double h_fov_deg, double v_fov_deg, double standof
   p.model = ModelKind::AzimuthElevation;
   p.rows = 301;
   p.cols = 201;
-  p.h_fov = deg2rad(h_fov_deg);
-  p.v_fov = deg2rad(v_fov_deg);
-  p.h_offset = 0.0;
-  p.v_offset = 0.0;
+  p.h_fov_rad = deg2rad(h_fov_deg);
+  p.v_fov_rad = deg2rad(v_fov_deg);
+  p.h_offset_rad = 0.0;
+  p.v_offset_rad = 0.0;
   p.standoff_units = standoff_m / p.range_unit_m;
   return p;
 }
@@ -96,7 +96,7 @@ TEST(Robot, HermiesDefaultsAndYaml) {
   const ScannerParams p = robotCameraParams(r);
   EXPECT_EQ(p.rows, 128);
   EXPECT_EQ(p.cols, 160);
-  EXPECT_NEAR(p.h_fov, deg2rad(61.03), 1e-12);  // same FOV as the paper's calibration
+  EXPECT_NEAR(p.h_fov_rad, deg2rad(61.03), 1e-12);  // same FOV as the paper's calibration
   // Mirror model: the lowest row is depressed tilt - (V0 - V/2) = 30 + 19.89 deg; the floor
   // point lies 1.5 / tan(49.89 deg) = 1.264 m ahead of the camera, 0.2 m ahead of the centre.
   // The exit points p_n move the beam by a few centimetres.

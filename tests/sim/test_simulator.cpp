@@ -7,8 +7,8 @@
 #include <random>
 #include <set>
 
-#include "calibration/ConversionTable.hpp"
-#include "calibration/ModelConfig.hpp"
+#include "camera/ConversionTable.hpp"
+#include "camera/ModelConfig.hpp"
 #include "core/Error.hpp"
 #include "core/Geometry.hpp"
 #include "sim/Simulator.hpp"
@@ -22,7 +22,7 @@ namespace {
 ScannerParams centred(const std::string& name, ModelKind kind = ModelKind::Mirror, int size = 513) {
   ScannerParams p = profile(name);
   p.rows = p.cols = size;
-  p.h_offset = p.v_offset = 0.0;
+  p.h_offset_rad = p.v_offset_rad = 0.0;
   p.model = kind;
   return p;
 }

@@ -21,23 +21,23 @@ std::string toString(AngleStep s);
 ModelKind modelKindFromString(const std::string& s, const std::string& where);
 AngleStep angleStepFromString(const std::string& s, const std::string& where);
 
-/// Every parameter of the camera model. Field names follow the model YAML keys (paper-notes §3),
-/// but angles are held in radians.
+/// Every parameter of the camera model. Field names follow the model YAML keys with their unit:
+/// the file's `h_fov_deg` is `h_fov_rad` here (converted once, at parse time).
 struct ScannerParams {
   ModelKind model = ModelKind::Mirror;
   int rows = 512;                 ///< image rows (paper's n + 1)
   int cols = 512;                 ///< image columns (paper's m + 1)
-  double h_fov = 0.0;             ///< H [rad]
-  double v_fov = 0.0;             ///< V [rad]
-  double h_offset = 0.0;          ///< H0 [rad]
-  double v_offset = 0.0;          ///< V0 [rad]
+  double h_fov_rad = 0.0;         ///< H [rad]
+  double v_fov_rad = 0.0;         ///< V [rad]
+  double h_offset_rad = 0.0;      ///< H0 [rad]
+  double v_offset_rad = 0.0;      ///< V0 [rad]
   double standoff_units = 0.0;    ///< r0 [range units]
   double range_unit_m = 0.0;      ///< delta [m per range unit]
   double h1_m = 0.030;            ///< rotating-mirror axis to beam r1 [m]
   double h2_m = 0.055;            ///< nodding-mirror axis to beam r1 [m]
   double l_m = -0.055;            ///< length of r1 at alpha = 0 [m]
-  double facet_slope = 0.0;       ///< gamma [rad]
-  double nod_angle = 0.0;         ///< theta [rad]
+  double facet_slope_rad = 0.0;   ///< gamma [rad]
+  double nod_angle_rad = 0.0;     ///< theta [rad]
   AngleStep angle_step = AngleStep::Intervals;
   int range_bits = 12;            ///< raw range word width [bits]
   std::string profile;            ///< built-in profile these values started from ("" if none)

@@ -1,4 +1,4 @@
-#include "calibration/ConversionTable.hpp"
+#include "camera/ConversionTable.hpp"
 
 #include <cmath>
 #include <cstring>
@@ -31,7 +31,7 @@ ConversionTable::ConversionTable(const ScannerModel& model)
   for (int col = 0; col < cols_; ++col) {
     const double a = model.alpha(col);
     const double sa = std::sin(a), ca = std::cos(a), ta = std::tan(a);
-    const double dz = mirror ? -p.h1_m * (1.0 - ca) / std::tan(p.facet_slope) : 0.0;
+    const double dz = mirror ? -p.h1_m * (1.0 - ca) / std::tan(p.facet_slope_rad) : 0.0;
     col_dx_[col] = float(sa);
     col_dy_[col] = float(ae ? 1.0 : ca);
     col_dz_[col] = float(ca);
@@ -43,7 +43,7 @@ ConversionTable::ConversionTable(const ScannerModel& model)
     const double b = model.beta(row);
     const double sb = std::sin(b), cb = std::cos(b);
     row_[row] = ae ? RowFactors{float(cb), float(sb), float(cb), 0.0f}
-                   : RowFactors{1.0f, float(sb), float(cb), float(mirror ? std::tan(p.nod_angle + b / 2.0) : 0.0)};
+                   : RowFactors{1.0f, float(sb), float(cb), float(mirror ? std::tan(p.nod_angle_rad + b / 2.0) : 0.0)};
   }
   const double r0_delta = p.standoffDistance();
   for (int row = 0; row < rows_; ++row)

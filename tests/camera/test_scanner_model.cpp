@@ -3,9 +3,9 @@
 #include <cmath>
 #include <random>
 
-#include "calibration/ConversionTable.hpp"
-#include "calibration/ModelConfig.hpp"
-#include "calibration/ScannerModel.hpp"
+#include "camera/ConversionTable.hpp"
+#include "camera/ModelConfig.hpp"
+#include "camera/ScannerModel.hpp"
 #include "core/Error.hpp"
 #include "core/Geometry.hpp"
 
@@ -14,7 +14,7 @@ using namespace rangenav;
 TEST(MirrorModel, CentrePixelHasZeroInternalPathAndZEqualsPathLength) {
   for (const auto& name : profileNames()) {
     ScannerParams p = profile(name);
-    p.h_offset = p.v_offset = 0.0;  // centre of the image is then alpha = beta = 0
+    p.h_offset_rad = p.v_offset_rad = 0.0;  // centre of the image is then alpha = beta = 0
     const ScannerModel m(p);
     const double c = (p.rows - 1) / 2.0;
     const PixelRay r = m.ray(c, c);
@@ -61,13 +61,13 @@ TEST(MirrorModel, AngleConventions) {
   ScannerParams p = profile("segcomp-perceptron");
   p.angle_step = AngleStep::Intervals;
   const ScannerModel mi(p);
-  EXPECT_NEAR(mi.alpha(0), p.h_fov / 2, 1e-15);
-  EXPECT_NEAR(mi.alpha(p.cols - 1), -p.h_fov / 2, 1e-15);
-  EXPECT_NEAR(mi.beta(0), p.v_fov / 2, 1e-15);
+  EXPECT_NEAR(mi.alpha(0), p.h_fov_rad / 2, 1e-15);
+  EXPECT_NEAR(mi.alpha(p.cols - 1), -p.h_fov_rad / 2, 1e-15);
+  EXPECT_NEAR(mi.beta(0), p.v_fov_rad / 2, 1e-15);
   p.angle_step = AngleStep::Pixels;
   const ScannerModel mp(p);
-  EXPECT_NEAR(mp.alpha(0), p.h_fov * 255.5 / 512, 1e-15);
-  EXPECT_NEAR(mp.alpha(-0.5), p.h_fov / 2, 1e-15);
+  EXPECT_NEAR(mp.alpha(0), p.h_fov_rad * 255.5 / 512, 1e-15);
+  EXPECT_NEAR(mp.alpha(-0.5), p.h_fov_rad / 2, 1e-15);
   // Fractional pixels are linear in between.
   EXPECT_NEAR(mp.alpha(10.25), 0.75 * mp.alpha(10) + 0.25 * mp.alpha(11), 1e-15);
   EXPECT_NEAR(mp.colFromAlpha(mp.alpha(123.375)), 123.375, 1e-12);
@@ -80,8 +80,8 @@ TEST(MirrorModel, OffsetsShiftTheCentreFovPixel) {
   const double col0 = m.colFromAlpha(0.0), row0 = m.rowFromBeta(0.0);
   EXPECT_NEAR(m.alpha(col0), 0.0, 1e-15);
   EXPECT_LT(col0, 255.5);  // H0 < 0 puts alpha = 0 left of centre... of the column axis
-  EXPECT_NEAR(col0, 255.5 + p.h_offset * 511 / p.h_fov, 1e-9);
-  EXPECT_NEAR(row0, 255.5 + p.v_offset * 511 / p.v_fov, 1e-9);
+  EXPECT_NEAR(col0, 255.5 + p.h_offset_rad * 511 / p.h_fov_rad, 1e-9);
+  EXPECT_NEAR(row0, 255.5 + p.v_offset_rad * 511 / p.v_fov_rad, 1e-9);
 }
 
 TEST(SimplifiedModels, SphericalFormulas) {

@@ -3,7 +3,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "calibration/ModelConfig.hpp"
+#include "camera/ModelConfig.hpp"
 #include "core/Error.hpp"
 #include "core/Geometry.hpp"
 
@@ -22,18 +22,18 @@ std::string errorOf(const std::string& yaml) {
 
 TEST(ModelConfig, ProfilesHaveThePaperNotesValues) {
   const ScannerParams a = profile("perceptron5000-paper");
-  EXPECT_NEAR(rad2deg(a.h_fov), 61.03, 1e-12);
-  EXPECT_NEAR(rad2deg(a.v_fov), 37.68, 1e-12);
-  EXPECT_NEAR(rad2deg(a.h_offset), -3.89, 1e-12);
-  EXPECT_NEAR(rad2deg(a.v_offset), -1.05, 1e-12);
+  EXPECT_NEAR(rad2deg(a.h_fov_rad), 61.03, 1e-12);
+  EXPECT_NEAR(rad2deg(a.v_fov_rad), 37.68, 1e-12);
+  EXPECT_NEAR(rad2deg(a.h_offset_rad), -3.89, 1e-12);
+  EXPECT_NEAR(rad2deg(a.v_offset_rad), -1.05, 1e-12);
   EXPECT_EQ(a.standoff_units, 656.0);
   EXPECT_EQ(a.range_unit_m, 0.0020644);
   EXPECT_EQ(a.angle_step, AngleStep::Intervals);
   EXPECT_NEAR(a.standoffDistance(), 1.3542464, 1e-9);
   EXPECT_NEAR(a.ambiguityInterval(), 8.4557824, 1e-9);
   const ScannerParams b = profile("segcomp-perceptron");
-  EXPECT_NEAR(rad2deg(b.h_fov), 51.65, 1e-12);
-  EXPECT_NEAR(rad2deg(b.v_fov), 36.73, 1e-12);
+  EXPECT_NEAR(rad2deg(b.h_fov_rad), 51.65, 1e-12);
+  EXPECT_NEAR(rad2deg(b.v_fov_rad), 36.73, 1e-12);
   EXPECT_EQ(b.standoff_units, 830.3);
   EXPECT_EQ(b.range_unit_m, 0.0020236);
   EXPECT_EQ(b.angle_step, AngleStep::Pixels);
@@ -42,7 +42,7 @@ TEST(ModelConfig, ProfilesHaveThePaperNotesValues) {
 
 TEST(ModelConfig, ProfileFillsMissingKeys) {
   const ScannerParams p = parseModelYaml("profile: segcomp-perceptron\nh_fov_deg: 50\nmodel: orthogonal\n", "m.yaml");
-  EXPECT_NEAR(rad2deg(p.h_fov), 50.0, 1e-12);
+  EXPECT_NEAR(rad2deg(p.h_fov_rad), 50.0, 1e-12);
   EXPECT_EQ(p.standoff_units, 830.3);
   EXPECT_EQ(p.model, ModelKind::Orthogonal);
 }
@@ -54,8 +54,8 @@ TEST(ModelConfig, RoundTripThroughYaml) {
     const ScannerParams q = parseModelYaml(modelToYaml(p), "m.yaml");
     EXPECT_EQ(q.model, p.model);
     EXPECT_EQ(q.rows, p.rows);
-    EXPECT_NEAR(q.h_fov, p.h_fov, 1e-15);
-    EXPECT_NEAR(q.v_offset, p.v_offset, 1e-15);
+    EXPECT_NEAR(q.h_fov_rad, p.h_fov_rad, 1e-15);
+    EXPECT_NEAR(q.v_offset_rad, p.v_offset_rad, 1e-15);
     EXPECT_EQ(q.standoff_units, p.standoff_units);
     EXPECT_EQ(q.range_unit_m, p.range_unit_m);
     EXPECT_EQ(q.l_m, p.l_m);
@@ -110,17 +110,17 @@ TEST(ModelConfig, ShippedModelFilesEqualTheBuiltInProfiles) {
     const ScannerParams p = profile(name);
     EXPECT_EQ(f.rows, p.rows);
     EXPECT_EQ(f.cols, p.cols);
-    EXPECT_NEAR(f.h_fov, p.h_fov, 1e-15) << name;
-    EXPECT_NEAR(f.v_fov, p.v_fov, 1e-15) << name;
-    EXPECT_NEAR(f.h_offset, p.h_offset, 1e-15) << name;
-    EXPECT_NEAR(f.v_offset, p.v_offset, 1e-15) << name;
+    EXPECT_NEAR(f.h_fov_rad, p.h_fov_rad, 1e-15) << name;
+    EXPECT_NEAR(f.v_fov_rad, p.v_fov_rad, 1e-15) << name;
+    EXPECT_NEAR(f.h_offset_rad, p.h_offset_rad, 1e-15) << name;
+    EXPECT_NEAR(f.v_offset_rad, p.v_offset_rad, 1e-15) << name;
     EXPECT_EQ(f.standoff_units, p.standoff_units);
     EXPECT_EQ(f.range_unit_m, p.range_unit_m);
     EXPECT_EQ(f.h1_m, p.h1_m);
     EXPECT_EQ(f.h2_m, p.h2_m);
     EXPECT_EQ(f.l_m, p.l_m);
-    EXPECT_NEAR(f.facet_slope, p.facet_slope, 1e-15);
-    EXPECT_NEAR(f.nod_angle, p.nod_angle, 1e-15);
+    EXPECT_NEAR(f.facet_slope_rad, p.facet_slope_rad, 1e-15);
+    EXPECT_NEAR(f.nod_angle_rad, p.nod_angle_rad, 1e-15);
     EXPECT_EQ(f.angle_step, p.angle_step);
     EXPECT_EQ(f.range_bits, p.range_bits);
   }

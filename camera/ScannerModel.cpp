@@ -1,4 +1,4 @@
-#include "calibration/ScannerModel.hpp"
+#include "camera/ScannerModel.hpp"
 
 #include <Eigen/LU>
 #include <cmath>
@@ -41,27 +41,27 @@ void validate(const ScannerParams& p, const std::string& where) {
   if (p.cols < 2) bad("cols", "must be at least 2, got " + std::to_string(p.cols));
   if (p.rows > 65536) bad("rows", "must be at most 65536");
   if (p.cols > 65536) bad("cols", "must be at most 65536");
-  const double h = rad2deg(p.h_fov), v = rad2deg(p.v_fov);
+  const double h = rad2deg(p.h_fov_rad), v = rad2deg(p.v_fov_rad);
   if (!(h > 0 && h < 180)) bad("h_fov_deg", "must be in (0, 180) degrees, got " + std::to_string(h));
   if (!(v > 0 && v < 180)) bad("v_fov_deg", "must be in (0, 180) degrees, got " + std::to_string(v));
-  if (!(std::fabs(rad2deg(p.h_offset)) < 90)) bad("h_offset_deg", "must be in (-90, 90) degrees");
-  if (!(std::fabs(rad2deg(p.v_offset)) < 90)) bad("v_offset_deg", "must be in (-90, 90) degrees");
-  if (std::fabs(p.h_offset) + p.h_fov / 2 >= deg2rad(90)) bad("h_fov_deg", "with h_offset_deg reaches 90 degrees off axis");
-  if (std::fabs(p.v_offset) + p.v_fov / 2 >= deg2rad(90)) bad("v_fov_deg", "with v_offset_deg reaches 90 degrees off axis");
+  if (!(std::fabs(rad2deg(p.h_offset_rad)) < 90)) bad("h_offset_deg", "must be in (-90, 90) degrees");
+  if (!(std::fabs(rad2deg(p.v_offset_rad)) < 90)) bad("v_offset_deg", "must be in (-90, 90) degrees");
+  if (std::fabs(p.h_offset_rad) + p.h_fov_rad / 2 >= deg2rad(90)) bad("h_fov_deg", "with h_offset_deg reaches 90 degrees off axis");
+  if (std::fabs(p.v_offset_rad) + p.v_fov_rad / 2 >= deg2rad(90)) bad("v_fov_deg", "with v_offset_deg reaches 90 degrees off axis");
   if (!(p.range_unit_m > 0) || !std::isfinite(p.range_unit_m)) bad("range_unit_m", "must be > 0");
   if (!std::isfinite(p.standoff_units) || p.standoff_units < 0) bad("standoff_units", "must be >= 0");
   if (!(p.h1_m >= 0) || !std::isfinite(p.h1_m)) bad("h1_m", "must be >= 0");
   if (!(p.h2_m >= 0) || !std::isfinite(p.h2_m)) bad("h2_m", "must be >= 0");
   if (!std::isfinite(p.l_m)) bad("l_m", "must be finite");
-  const double g = rad2deg(p.facet_slope), t = rad2deg(p.nod_angle);
+  const double g = rad2deg(p.facet_slope_rad), t = rad2deg(p.nod_angle_rad);
   if (!(g > 0 && g < 90)) bad("facet_slope_deg", "must be in (0, 90) degrees");
   if (!(t > 0 && t < 90)) bad("nod_angle_deg", "must be in (0, 90) degrees");
   if (p.range_bits < 1 || p.range_bits > 31) bad("range_bits", "must be in [1, 31]");
 }
 
 void mirrorExitPoint(const ScannerParams& p, double a, double b, Eigen::Vector3d& pn, double& s) {
-  const double dz = -p.h1_m * (1.0 - std::cos(a)) / std::tan(p.facet_slope);
-  const double y0 = dz * std::tan(p.nod_angle + b / 2.0);
+  const double dz = -p.h1_m * (1.0 - std::cos(a)) / std::tan(p.facet_slope_rad);
+  const double y0 = dz * std::tan(p.nod_angle_rad + b / 2.0);
   const double x0 = (p.h2_m + y0) * std::tan(a);
   pn = Eigen::Vector3d(x0, y0, dz);
   s = (p.l_m + dz) + std::sqrt(x0 * x0 + (p.h2_m + y0) * (p.h2_m + y0));
@@ -76,13 +76,13 @@ ScannerModel::ScannerModel(const ScannerParams& params) : p_(params) {
     dh_ = p_.cols;
     dv_ = p_.rows;
   }
-  tan_gamma_ = std::tan(p_.facet_slope);
+  tan_gamma_ = std::tan(p_.facet_slope_rad);
 }
 
-double ScannerModel::alpha(double col) const { return p_.h_offset + p_.h_fov * ((p_.cols - 1) / 2.0 - col) / dh_; }
-double ScannerModel::beta(double row) const { return p_.v_offset + p_.v_fov * ((p_.rows - 1) / 2.0 - row) / dv_; }
-double ScannerModel::colFromAlpha(double a) const { return (p_.cols - 1) / 2.0 - (a - p_.h_offset) * dh_ / p_.h_fov; }
-double ScannerModel::rowFromBeta(double b) const { return (p_.rows - 1) / 2.0 - (b - p_.v_offset) * dv_ / p_.v_fov; }
+double ScannerModel::alpha(double col) const { return p_.h_offset_rad + p_.h_fov_rad * ((p_.cols - 1) / 2.0 - col) / dh_; }
+double ScannerModel::beta(double row) const { return p_.v_offset_rad + p_.v_fov_rad * ((p_.rows - 1) / 2.0 - row) / dv_; }
+double ScannerModel::colFromAlpha(double a) const { return (p_.cols - 1) / 2.0 - (a - p_.h_offset_rad) * dh_ / p_.h_fov_rad; }
+double ScannerModel::rowFromBeta(double b) const { return (p_.rows - 1) / 2.0 - (b - p_.v_offset_rad) * dv_ / p_.v_fov_rad; }
 
 PixelRay ScannerModel::rayFromAngles(double a, double b) const {
   PixelRay r;

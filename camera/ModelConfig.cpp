@@ -1,4 +1,4 @@
-#include "calibration/ModelConfig.hpp"
+#include "camera/ModelConfig.hpp"
 
 #include <cstdio>
 #include <sstream>
@@ -27,22 +27,22 @@ ScannerParams profile(const std::string& name) {
   p.h1_m = 0.030;
   p.h2_m = 0.055;
   p.l_m = -0.055;
-  p.facet_slope = deg2rad(45.0);
-  p.nod_angle = deg2rad(45.0);
+  p.facet_slope_rad = deg2rad(45.0);
+  p.nod_angle_rad = deg2rad(45.0);
   p.range_bits = 12;
   if (name == "perceptron5000-paper") {  // paper §2.3.3
-    p.h_fov = deg2rad(61.03);
-    p.v_fov = deg2rad(37.68);
-    p.h_offset = deg2rad(-3.89);
-    p.v_offset = deg2rad(-1.05);
+    p.h_fov_rad = deg2rad(61.03);
+    p.v_fov_rad = deg2rad(37.68);
+    p.h_offset_rad = deg2rad(-3.89);
+    p.v_offset_rad = deg2rad(-1.05);
     p.standoff_units = 656.0;
     p.range_unit_m = 0.0020644;
     p.angle_step = AngleStep::Intervals;
   } else if (name == "segcomp-perceptron") {  // USF SegComp conversion code
-    p.h_fov = deg2rad(51.65);
-    p.v_fov = deg2rad(36.73);
-    p.h_offset = 0.0;
-    p.v_offset = 0.0;
+    p.h_fov_rad = deg2rad(51.65);
+    p.v_fov_rad = deg2rad(36.73);
+    p.h_offset_rad = 0.0;
+    p.v_offset_rad = 0.0;
     p.standoff_units = 830.3;
     p.range_unit_m = 0.0020236;
     p.angle_step = AngleStep::Pixels;
@@ -77,10 +77,10 @@ ScannerParams parseModelYaml(const std::string& text, const std::string& where) 
   p.model = modelKindFromString(m.getString("model", "mirror"), m.place("model"));
   p.rows = integer("rows", p.rows);
   p.cols = integer("cols", p.cols);
-  p.h_fov = deg2rad(num("h_fov_deg", rad2deg(p.h_fov)));
-  p.v_fov = deg2rad(num("v_fov_deg", rad2deg(p.v_fov)));
-  p.h_offset = deg2rad(num("h_offset_deg", rad2deg(p.h_offset)));
-  p.v_offset = deg2rad(num("v_offset_deg", rad2deg(p.v_offset)));
+  p.h_fov_rad = deg2rad(num("h_fov_deg", rad2deg(p.h_fov_rad)));
+  p.v_fov_rad = deg2rad(num("v_fov_deg", rad2deg(p.v_fov_rad)));
+  p.h_offset_rad = deg2rad(num("h_offset_deg", rad2deg(p.h_offset_rad)));
+  p.v_offset_rad = deg2rad(num("v_offset_deg", rad2deg(p.v_offset_rad)));
   p.standoff_units = num("standoff_units", p.standoff_units);
   p.range_unit_m = num("range_unit_m", p.range_unit_m);
   p.h1_m = num("h1_m", p.h1_m);
@@ -88,8 +88,8 @@ ScannerParams parseModelYaml(const std::string& text, const std::string& where) 
   // l defaults to -h2 (paper footnote 2) when neither the file nor a profile gives it.
   p.l_m = m.has("l_m") ? m.getDouble("l_m") : (has_profile ? p.l_m : -p.h2_m);
   m.accept("l_m");
-  p.facet_slope = deg2rad(num("facet_slope_deg", rad2deg(p.facet_slope)));
-  p.nod_angle = deg2rad(num("nod_angle_deg", rad2deg(p.nod_angle)));
+  p.facet_slope_rad = deg2rad(num("facet_slope_deg", rad2deg(p.facet_slope_rad)));
+  p.nod_angle_rad = deg2rad(num("nod_angle_deg", rad2deg(p.nod_angle_rad)));
   if (!has_profile && !m.has("angle_step")) m.getString("angle_step");  // throws "missing key"
   p.angle_step = angleStepFromString(m.getString("angle_step", toString(p.angle_step)), m.place("angle_step"));
   p.range_bits = integer("range_bits", p.range_bits);
@@ -116,17 +116,17 @@ std::string modelToYaml(const ScannerParams& p) {
   if (!p.profile.empty()) o << "profile: " << p.profile << "\n";
   o << "rows: " << p.rows << "\n"
     << "cols: " << p.cols << "\n"
-    << "h_fov_deg: " << rad2deg(p.h_fov) << "\n"
-    << "v_fov_deg: " << rad2deg(p.v_fov) << "\n"
-    << "h_offset_deg: " << rad2deg(p.h_offset) << "\n"
-    << "v_offset_deg: " << rad2deg(p.v_offset) << "\n"
+    << "h_fov_deg: " << rad2deg(p.h_fov_rad) << "\n"
+    << "v_fov_deg: " << rad2deg(p.v_fov_rad) << "\n"
+    << "h_offset_deg: " << rad2deg(p.h_offset_rad) << "\n"
+    << "v_offset_deg: " << rad2deg(p.v_offset_rad) << "\n"
     << "standoff_units: " << p.standoff_units << "\n"
     << "range_unit_m: " << p.range_unit_m << "\n"
     << "h1_m: " << p.h1_m << "\n"
     << "h2_m: " << p.h2_m << "\n"
     << "l_m: " << p.l_m << "\n"
-    << "facet_slope_deg: " << rad2deg(p.facet_slope) << "\n"
-    << "nod_angle_deg: " << rad2deg(p.nod_angle) << "\n"
+    << "facet_slope_deg: " << rad2deg(p.facet_slope_rad) << "\n"
+    << "nod_angle_deg: " << rad2deg(p.nod_angle_rad) << "\n"
     << "angle_step: " << toString(p.angle_step) << "\n"
     << "range_bits: " << p.range_bits << "\n";
   return o.str();

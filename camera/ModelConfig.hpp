@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "calibration/ScannerModel.hpp"
+#include "camera/ScannerModel.hpp"
 
 namespace rangenav {
 

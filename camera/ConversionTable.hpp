@@ -12,7 +12,7 @@
 /// reads little more memory than a copy of the output.
 #include <vector>
 
-#include "calibration/ScannerModel.hpp"
+#include "camera/ScannerModel.hpp"
 #include "core/Cloud.hpp"
 #include "core/RangeImage.hpp"
 
