@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "camera/Equations.hpp"
 #include "core/Error.hpp"
 #include "core/Geometry.hpp"
 
@@ -58,14 +59,14 @@ TargetAngles targetAngles(const Eigen::Vector3d& p, const ScannerParams& params,
       return t;
     case ModelKind::Orthogonal:
       // d = (sin a, cos a sin b, cos a cos b) from the origin: eq. (7)-(8) with p_n = 0.
-      t.beta_ap = t.beta = std::atan2(y, z);
-      t.alpha_ap = t.alpha = std::atan2(x * std::cos(t.beta), z);
+      eq::exactAngles(p, Eigen::Vector3d::Zero(), t.alpha, t.beta);
+      t.alpha_ap = t.alpha;
+      t.beta_ap = t.beta;
       return t;
     case ModelKind::Mirror: break;
   }
   // 1. Virtual foci.
-  t.beta_ap = std::atan2(y, z);
-  t.alpha_ap = std::atan2(x * std::cos(t.beta_ap), z + params.h2_m);
+  eq::approximateAngles(p, params.h2_m, t.alpha_ap, t.beta_ap);
   double a = t.alpha_ap, b = t.beta_ap;
   const int max_it = options.iterate ? std::max(1, options.max_angle_iterations) : 1;
   for (int it = 1; it <= max_it; ++it) {
@@ -74,8 +75,8 @@ TargetAngles targetAngles(const Eigen::Vector3d& p, const ScannerParams& params,
     double s;
     mirrorExitPoint(params, a, b, pn, s);
     // 3. Exact angles (eq. 7-8).
-    const double nb = std::atan2(y - pn.y(), z - pn.z());
-    const double na = std::atan2((x - pn.x()) * std::cos(nb), z - pn.z());
+    double na, nb;
+    eq::exactAngles(p, pn, na, nb);
     const double change = std::max(std::fabs(na - a), std::fabs(nb - b));
     a = na;
     b = nb;

@@ -14,6 +14,7 @@
 #define RANGENAV_CONVERT_AVX2 0
 #endif
 
+#include "camera/Equations.hpp"
 #include "core/Error.hpp"
 
 namespace rangenav {
@@ -28,27 +29,42 @@ ConversionTable::ConversionTable(const ScannerModel& model)
   const bool mirror = p.model == ModelKind::Mirror;
   const bool ae = p.model == ModelKind::AzimuthElevation;
   for (std::vector<float>* v : {&col_dx_, &col_dy_, &col_dz_, &col_pz_, &col_px_, &col_pxt_}) v->resize(cols_);
+  // Eq. (3)'s factors in double: dz and tan(alpha) per column, tan(theta + beta/2) per row.
+  std::vector<double> dz(static_cast<std::size_t>(cols_), 0.0), tan_a(static_cast<std::size_t>(cols_), 0.0);
+  std::vector<double> nod(static_cast<std::size_t>(rows_), 0.0);
+  // Directions (eq. 6 and the spherical models) split into a column and a row factor:
+  // mirror and orthogonal (sin a, cos a, cos a) (*) (1, sin b, cos b),
+  // azimuth-elevation (sin a, 1, cos a) (*) (cos b, sin b, cos b).
   for (int col = 0; col < cols_; ++col) {
     const double a = model.alpha(col);
-    const double sa = std::sin(a), ca = std::cos(a), ta = std::tan(a);
-    const double dz = mirror ? -p.h1_m * (1.0 - ca) / std::tan(p.facet_slope_rad) : 0.0;
+    const double sa = std::sin(a), ca = std::cos(a);
+    if (mirror) {
+      dz[col] = eq::exitDepth(p.h1_m, p.facet_slope_rad, a);
+      tan_a[col] = std::tan(a);
+    }
+    // Eq. (3) is affine in the row's nod factor t: p_n(t) = p_n(0) + t * (p_n with h2 = 0 at t = 1).
+    const Eigen::Vector3d at0 = eq::exitPoint(p.h2_m, dz[col], 0.0, tan_a[col]);
+    const Eigen::Vector3d slope = eq::exitPoint(0.0, dz[col], 1.0, tan_a[col]);
     col_dx_[col] = float(sa);
     col_dy_[col] = float(ae ? 1.0 : ca);
     col_dz_[col] = float(ca);
-    col_pz_[col] = float(dz);
-    col_px_[col] = float(mirror ? p.h2_m * ta : 0.0);
-    col_pxt_[col] = float(dz * ta);
+    col_pz_[col] = float(at0.z());     // dz: z0 = dz, y0 = dz * t
+    col_px_[col] = float(at0.x());     // h2 tan a
+    col_pxt_[col] = float(slope.x());  // dz tan a
   }
   for (int row = 0; row < rows_; ++row) {
     const double b = model.beta(row);
     const double sb = std::sin(b), cb = std::cos(b);
-    row_[row] = ae ? RowFactors{float(cb), float(sb), float(cb), 0.0f}
-                   : RowFactors{1.0f, float(sb), float(cb), float(mirror ? std::tan(p.nod_angle_rad + b / 2.0) : 0.0)};
+    if (mirror) nod[row] = eq::nodFactor(p.nod_angle_rad, b);
+    row_[row] = ae ? RowFactors{float(cb), float(sb), float(cb), 0.0f} : RowFactors{1.0f, float(sb), float(cb), float(nod[row])};
   }
+  // k = r0*delta - s per pixel, s the internal path of eq. (4) (zero for the spherical models).
   const double r0_delta = p.standoffDistance();
   for (int row = 0; row < rows_; ++row)
-    for (int col = 0; col < cols_; ++col)
-      k_[static_cast<std::size_t>(row) * cols_ + col] = float(r0_delta - model.ray(row, col).internal_path_m);
+    for (int col = 0; col < cols_; ++col) {
+      const double s = mirror ? eq::internalPath(p.l_m, p.h2_m, eq::exitPoint(p.h2_m, dz[col], nod[row], tan_a[col])) : 0.0;
+      k_[static_cast<std::size_t>(row) * cols_ + col] = float(r0_delta - s);
+    }
 }
 
 namespace {

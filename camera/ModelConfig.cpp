@@ -4,6 +4,7 @@
 #include <sstream>
 #include <sys/stat.h>
 
+#include "camera/BuiltinProfiles.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
 #include "core/Geometry.hpp"
@@ -11,7 +12,41 @@
 
 namespace rangenav {
 
-std::vector<std::string> profileNames() { return {"perceptron5000-paper", "segcomp-perceptron"}; }
+namespace {
+
+/// "a, b or c"
+std::string profileList() {
+  const std::vector<std::string> names = profileNames();
+  std::string out;
+  for (std::size_t i = 0; i < names.size(); ++i) out += (i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + names[i];
+  return out;
+}
+
+/// Every built-in profile, parsed and validated once (the first time one is asked for).
+const std::vector<ScannerParams>& builtinProfiles() {
+  static const std::vector<ScannerParams> parsed = [] {
+    std::vector<ScannerParams> out;
+    for (std::size_t i = 0; i < camera_detail::kBuiltinProfileCount; ++i) {
+      const camera_detail::BuiltinProfileText& t = camera_detail::kBuiltinProfiles[i];
+      // A profile gives every key itself (one starting from another would recurse into this list).
+      if (loadYamlString(t.text, t.file)["profile"])
+        throw ConfigError(std::string(t.file) + ": a built-in profile must not name a profile");
+      ScannerParams p = parseModelYaml(t.text, t.file);
+      p.profile = t.name;
+      out.push_back(p);
+    }
+    return out;
+  }();
+  return parsed;
+}
+
+}  // namespace
+
+std::vector<std::string> profileNames() {
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < camera_detail::kBuiltinProfileCount; ++i) out.emplace_back(camera_detail::kBuiltinProfiles[i].name);
+  return out;
+}
 
 bool isProfileName(const std::string& name) {
   for (const auto& n : profileNames())
@@ -20,37 +55,9 @@ bool isProfileName(const std::string& name) {
 }
 
 ScannerParams profile(const std::string& name) {
-  ScannerParams p;
-  p.model = ModelKind::Mirror;
-  p.rows = 512;
-  p.cols = 512;
-  p.h1_m = 0.030;
-  p.h2_m = 0.055;
-  p.l_m = -0.055;
-  p.facet_slope_rad = deg2rad(45.0);
-  p.nod_angle_rad = deg2rad(45.0);
-  p.range_bits = 12;
-  if (name == "perceptron5000-paper") {  // paper §2.3.3
-    p.h_fov_rad = deg2rad(61.03);
-    p.v_fov_rad = deg2rad(37.68);
-    p.h_offset_rad = deg2rad(-3.89);
-    p.v_offset_rad = deg2rad(-1.05);
-    p.standoff_units = 656.0;
-    p.range_unit_m = 0.0020644;
-    p.angle_step = AngleStep::Intervals;
-  } else if (name == "segcomp-perceptron") {  // USF SegComp conversion code
-    p.h_fov_rad = deg2rad(51.65);
-    p.v_fov_rad = deg2rad(36.73);
-    p.h_offset_rad = 0.0;
-    p.v_offset_rad = 0.0;
-    p.standoff_units = 830.3;
-    p.range_unit_m = 0.0020236;
-    p.angle_step = AngleStep::Pixels;
-  } else {
-    throw ConfigError("unknown scanner profile '" + name + "' (expected perceptron5000-paper or segcomp-perceptron)");
-  }
-  p.profile = name;
-  return p;
+  for (const ScannerParams& p : builtinProfiles())
+    if (p.profile == name) return p;
+  throw ConfigError("unknown scanner profile '" + name + "' (expected " + profileList() + ")");
 }
 
 ScannerParams parseModelYaml(const std::string& text, const std::string& where) {
@@ -63,7 +70,7 @@ ScannerParams parseModelYaml(const std::string& text, const std::string& where) 
     const std::string name = m.getString("profile");
     if (!isProfileName(name))
       throw ConfigError(m.place("profile") + ": unknown profile '" + name +
-                        "' (expected perceptron5000-paper or segcomp-perceptron)");
+                        "' (expected " + profileList() + ")");
     p = profile(name);
   }
   auto num = [&](const char* key, double current) {
@@ -104,14 +111,14 @@ ScannerParams loadModel(const std::string& path_or_profile) {
   struct stat st {};
   if (::stat(path_or_profile.c_str(), &st) != 0 && isProfileName(path_or_profile)) return profile(path_or_profile);
   if (::stat(path_or_profile.c_str(), &st) != 0)
-    throw ConfigError(path_or_profile + ": no such model file or built-in profile (profiles: perceptron5000-paper, segcomp-perceptron)");
+    throw ConfigError(path_or_profile + ": no such model file or built-in profile (profiles: " + profileList() + ")");
   return loadModelFile(path_or_profile);
 }
 
 std::string modelToYaml(const ScannerParams& p) {
   std::ostringstream o;
   o.precision(17);
-  o << "# rangenav scanner model (keys: paper-notes.md section 3)\n";
+  o << "# rangenav scanner model (keys: camera/ModelConfig.hpp)\n";
   o << "model: " << toString(p.model) << "\n";
   if (!p.profile.empty()) o << "profile: " << p.profile << "\n";
   o << "rows: " << p.rows << "\n"

@@ -3,6 +3,7 @@
 #include <Eigen/LU>
 #include <cmath>
 
+#include "camera/Equations.hpp"
 #include "core/Error.hpp"
 #include "core/Geometry.hpp"
 
@@ -60,11 +61,8 @@ void validate(const ScannerParams& p, const std::string& where) {
 }
 
 void mirrorExitPoint(const ScannerParams& p, double a, double b, Eigen::Vector3d& pn, double& s) {
-  const double dz = -p.h1_m * (1.0 - std::cos(a)) / std::tan(p.facet_slope_rad);
-  const double y0 = dz * std::tan(p.nod_angle_rad + b / 2.0);
-  const double x0 = (p.h2_m + y0) * std::tan(a);
-  pn = Eigen::Vector3d(x0, y0, dz);
-  s = (p.l_m + dz) + std::sqrt(x0 * x0 + (p.h2_m + y0) * (p.h2_m + y0));
+  pn = eq::exitPoint(p.h2_m, eq::exitDepth(p.h1_m, p.facet_slope_rad, a), eq::nodFactor(p.nod_angle_rad, b), std::tan(a));
+  s = eq::internalPath(p.l_m, p.h2_m, pn);
 }
 
 ScannerModel::ScannerModel(const ScannerParams& params) : p_(params) {
@@ -79,28 +77,28 @@ ScannerModel::ScannerModel(const ScannerParams& params) : p_(params) {
   tan_gamma_ = std::tan(p_.facet_slope_rad);
 }
 
-double ScannerModel::alpha(double col) const { return p_.h_offset_rad + p_.h_fov_rad * ((p_.cols - 1) / 2.0 - col) / dh_; }
-double ScannerModel::beta(double row) const { return p_.v_offset_rad + p_.v_fov_rad * ((p_.rows - 1) / 2.0 - row) / dv_; }
-double ScannerModel::colFromAlpha(double a) const { return (p_.cols - 1) / 2.0 - (a - p_.h_offset_rad) * dh_ / p_.h_fov_rad; }
-double ScannerModel::rowFromBeta(double b) const { return (p_.rows - 1) / 2.0 - (b - p_.v_offset_rad) * dv_ / p_.v_fov_rad; }
+double ScannerModel::alpha(double col) const { return eq::pixelAngle(p_.h_offset_rad, p_.h_fov_rad, p_.cols, dh_, col); }
+double ScannerModel::beta(double row) const { return eq::pixelAngle(p_.v_offset_rad, p_.v_fov_rad, p_.rows, dv_, row); }
+double ScannerModel::colFromAlpha(double a) const { return eq::pixelIndex(p_.h_offset_rad, p_.h_fov_rad, p_.cols, dh_, a); }
+double ScannerModel::rowFromBeta(double b) const { return eq::pixelIndex(p_.v_offset_rad, p_.v_fov_rad, p_.rows, dv_, b); }
+
 
 PixelRay ScannerModel::rayFromAngles(double a, double b) const {
   PixelRay r;
   r.alpha = a;
   r.beta = b;
-  const double sa = std::sin(a), ca = std::cos(a), sb = std::sin(b), cb = std::cos(b);
   switch (p_.model) {
     case ModelKind::Mirror:
-      r.direction = Eigen::Vector3d(sa, ca * sb, ca * cb);
+      r.direction = eq::beamDirection(a, b);
       mirrorExitPoint(p_, a, b, r.origin, r.internal_path_m);
       break;
     case ModelKind::Orthogonal:
-      r.direction = Eigen::Vector3d(sa, ca * sb, ca * cb);
+      r.direction = eq::beamDirection(a, b);
       r.origin.setZero();
       r.internal_path_m = 0.0;
       break;
     case ModelKind::AzimuthElevation:
-      r.direction = Eigen::Vector3d(cb * sa, sb, cb * ca);
+      r.direction = eq::azimuthElevationDirection(a, b);
       r.origin.setZero();
       r.internal_path_m = 0.0;
       break;
@@ -112,7 +110,7 @@ PixelRay ScannerModel::ray(double row, double col) const { return rayFromAngles(
 
 Eigen::Vector3d ScannerModel::toPoint(double row, double col, double range_units) const {
   const PixelRay r = ray(row, col);
-  return r.origin + (pathLength(range_units) - r.internal_path_m) * r.direction;
+  return eq::point(r.origin, eq::outerPath(pathLength(range_units), r.internal_path_m), r.direction);  // eq. (5)-(6)
 }
 
 PixelCoordinate ScannerModel::fromPoint(const Eigen::Vector3d& p) const {
@@ -133,8 +131,9 @@ PixelCoordinate ScannerModel::fromPoint(const Eigen::Vector3d& p) const {
   anglesOf(p, a, b);
   int it = 0;
   if (p_.model == ModelKind::Mirror) {
-    // Solve F(a, b) = angles(p - p_n(a, b)) - (a, b) = 0 by Newton with a finite-difference
-    // Jacobian; p_n moves millimetres per radian, so the problem is close to linear.
+    // Eq. (7)-(8) made self-consistent: solve F(a, b) = angles(p - p_n(a, b)) - (a, b) = 0 by
+    // Newton with a finite-difference Jacobian; p_n moves millimetres per radian, so the problem is
+    // close to linear.
     auto F = [&](double ea, double eb) {
       Eigen::Vector3d pn;
       double s;

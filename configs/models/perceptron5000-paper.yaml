@@ -1,4 +1,4 @@
-# The paper's calibration (section 2.3.3), paper-notes.md section 3.
+# The paper's calibration (its section 2.3.3); the built-in profile perceptron5000-paper.
 model: mirror
 rows: 512
 cols: 512

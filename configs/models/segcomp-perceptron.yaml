@@ -1,4 +1,4 @@
-# The USF SegComp conversion code's values, paper-notes.md section 3.
+# The values of the USF SegComp conversion code; the built-in profile segcomp-perceptron.
 model: mirror
 rows: 512
 cols: 512

@@ -1,7 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <vector>
 
 #include "camera/ModelConfig.hpp"
 #include "core/Error.hpp"
@@ -123,5 +126,21 @@ TEST(ModelConfig, ShippedModelFilesEqualTheBuiltInProfiles) {
     EXPECT_NEAR(f.nod_angle_rad, p.nod_angle_rad, 1e-15);
     EXPECT_EQ(f.angle_step, p.angle_step);
     EXPECT_EQ(f.range_bits, p.range_bits);
+  }
+}
+
+TEST(ModelConfig, EveryShippedModelFileIsABuiltInProfileAndNothingElse) {
+  // The profiles are embedded from configs/models/*.yaml: the names are exactly those stems.
+  std::vector<std::string> stems;
+  for (const auto& e : std::filesystem::directory_iterator(std::string(RANGENAV_SOURCE_DIR) + "/configs/models"))
+    if (e.path().extension() == ".yaml") stems.push_back(e.path().stem().string());
+  std::sort(stems.begin(), stems.end());
+  EXPECT_EQ(profileNames(), stems);
+  for (const auto& name : stems) EXPECT_EQ(profile(name).profile, name);
+  try {
+    profile("no-such-profile");
+    FAIL() << "expected ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("perceptron5000-paper or segcomp-perceptron"), std::string::npos) << e.what();
   }
 }
