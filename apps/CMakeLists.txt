@@ -25,7 +25,7 @@ endif()
 configure_file(Version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/apps/GeneratedVersion.hpp @ONLY)
 
 add_executable(rangenav main.cpp version.cpp Console.cpp CliFiles.cpp cmd_io.cpp cmd_demo.cpp cmd_targets.cpp cmd_navigate.cpp cmd_calibrate.cpp cmd_render.cpp cmd_pipeline.cpp cmd_batch.cpp Signals.cpp)
-target_link_libraries(rangenav PRIVATE rangenav::sim rangenav::io rangenav::filters rangenav::calibration rangenav::pipeline rangenav::planning rangenav::navigation rangenav::viz
+target_link_libraries(rangenav PRIVATE rangenav::sim rangenav::io rangenav::filters rangenav::camera rangenav::calibration rangenav::pipeline rangenav::planning rangenav::navigation rangenav::viz
   CLI11::CLI11 nlohmann_json::nlohmann_json rangenav_warnings)
 target_include_directories(rangenav PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 install(TARGETS rangenav RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -19,10 +19,11 @@
 #include "calibration/CalibrationSteps.hpp"
 #include "calibration/FovCalibration.hpp"
 #include "calibration/Manifest.hpp"
-#include "calibration/ModelConfig.hpp"
 #include "calibration/RangeCalibration.hpp"
 #include "calibration/Refinement.hpp"
 #include "calibration/Report.hpp"
+#include "camera/ConversionTable.hpp"
+#include "camera/ModelConfig.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
 #include "core/Paths.hpp"
@@ -112,7 +113,7 @@ void addRange(CLI::App& parent) {
                   r.images, r.distances, r.targets, a.rounds.size(), a.converged ? "converged" : "NOT converged");
       for (const AlternatingRound& k : a.rounds)
         std::printf("  round %d: centre pixel (%.2f, %.2f)  r0 %.4f  delta %.9f  H0 %.5f deg  V0 %.5f deg\n", k.round,
-                    k.centre_row, k.centre_col, k.standoff_units, k.range_unit_m, rad2deg(k.h_offset), rad2deg(k.v_offset));
+                    k.centre_row, k.centre_col, k.standoff_units, k.range_unit_m, rad2deg(k.h_offset_rad), rad2deg(k.v_offset_rad));
       std::printf("  %d of %zu distances inliers, RMS %.3f range units; FOV RMS %.3f px\n", a.range.fit.inliers,
                   a.range.fit.table.size(), a.range.fit.rms_units, a.fov.rms_px);
     } else {

@@ -12,8 +12,8 @@
 
 #include "apps/Commands.hpp"
 #include "apps/Console.hpp"
-#include "calibration/ConversionTable.hpp"
-#include "calibration/ModelConfig.hpp"
+#include "camera/ConversionTable.hpp"
+#include "camera/ModelConfig.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
 #include "core/Format.hpp"

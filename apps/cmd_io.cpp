@@ -4,8 +4,8 @@
 
 #include "apps/CliFiles.hpp"
 #include "apps/Commands.hpp"
-#include "calibration/ConversionTable.hpp"
-#include "calibration/ModelConfig.hpp"
+#include "camera/ConversionTable.hpp"
+#include "camera/ModelConfig.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
 #include "core/Paths.hpp"

@@ -6,8 +6,8 @@
 
 #include "apps/CliFiles.hpp"
 #include "apps/Commands.hpp"
-#include "calibration/ConversionTable.hpp"
-#include "calibration/ModelConfig.hpp"
+#include "camera/ConversionTable.hpp"
+#include "camera/ModelConfig.hpp"
 #include "core/Error.hpp"
 #include "core/Geometry.hpp"
 #include "io/CloudIO.hpp"
@@ -97,7 +97,7 @@ void addRenderCommand(CLI::App& app) {
     ro.scale_bar = !o->no_scale_bar;
     ScannerParams params = loadModel(o->model);
     if (!o->as.empty()) params.model = modelKindFromString(o->as, "--as");
-    ro.sensor_v_fov_rad = params.v_fov;
+    ro.sensor_v_fov_rad = params.v_fov_rad;
 
     RangeReadOptions read_options{parseInvalidValue(o->invalid)};
     read_options.intensity_beside_pgm = true;

@@ -35,7 +35,7 @@
 
 #include "calibration/FovCalibration.hpp"
 #include "calibration/Manifest.hpp"
-#include "calibration/ModelConfig.hpp"
+#include "camera/ModelConfig.hpp"
 #include "calibration/RangeCalibration.hpp"
 #include "calibration/Refinement.hpp"
 #include "core/Error.hpp"
@@ -61,10 +61,10 @@ Camera paperCamera() {
   c.name = "paper";
   c.start = profile("perceptron5000-paper");
   c.truth = c.start;
-  c.truth.h_fov = deg2rad(60.62);
-  c.truth.v_fov = deg2rad(37.91);
-  c.truth.h_offset = deg2rad(-3.62);
-  c.truth.v_offset = deg2rad(-1.21);
+  c.truth.h_fov_rad = deg2rad(60.62);
+  c.truth.v_fov_rad = deg2rad(37.91);
+  c.truth.h_offset_rad = deg2rad(-3.62);
+  c.truth.v_offset_rad = deg2rad(-1.21);
   c.truth.standoff_units = 651.4;
   c.truth.range_unit_m = 0.0020712;
   c.start_arg = "perceptron5000-paper";
@@ -77,10 +77,10 @@ Camera segcompCamera() {
   c.name = "segcomp";
   c.start = profile("segcomp-perceptron");
   c.truth = c.start;
-  c.truth.h_fov = deg2rad(51.31);
-  c.truth.v_fov = deg2rad(37.02);
-  c.truth.h_offset = deg2rad(0.41);
-  c.truth.v_offset = deg2rad(-0.33);
+  c.truth.h_fov_rad = deg2rad(51.31);
+  c.truth.v_fov_rad = deg2rad(37.02);
+  c.truth.h_offset_rad = deg2rad(0.41);
+  c.truth.v_offset_rad = deg2rad(-0.33);
   c.truth.standoff_units = 824.6;
   c.truth.range_unit_m = 0.0020301;
   c.start_arg = "segcomp-perceptron";
@@ -98,21 +98,21 @@ Camera unlikeCamera() {
   c.truth.profile.clear();
   c.truth.rows = 200;
   c.truth.cols = 240;
-  c.truth.h_fov = deg2rad(55.40);
-  c.truth.v_fov = deg2rad(43.20);
-  c.truth.h_offset = deg2rad(2.15);
-  c.truth.v_offset = deg2rad(-1.62);
+  c.truth.h_fov_rad = deg2rad(55.40);
+  c.truth.v_fov_rad = deg2rad(43.20);
+  c.truth.h_offset_rad = deg2rad(2.15);
+  c.truth.v_offset_rad = deg2rad(-1.62);
   c.truth.standoff_units = 702.5;
   c.truth.range_unit_m = 0.0021150;
   c.truth.h2_m = 0.058;
   c.truth.l_m = -0.058;
-  c.truth.nod_angle = deg2rad(44.0);
+  c.truth.nod_angle_rad = deg2rad(44.0);
   c.start = c.truth;
   const ScannerParams paper = profile("perceptron5000-paper");
-  c.start.h_fov = paper.h_fov;
-  c.start.v_fov = paper.v_fov;
-  c.start.h_offset = paper.h_offset;
-  c.start.v_offset = paper.v_offset;
+  c.start.h_fov_rad = paper.h_fov_rad;
+  c.start.v_fov_rad = paper.v_fov_rad;
+  c.start.h_offset_rad = paper.h_offset_rad;
+  c.start.v_offset_rad = paper.v_offset_rad;
   c.start.standoff_units = paper.standoff_units;
   c.start.range_unit_m = paper.range_unit_m;
   return c;
@@ -194,19 +194,19 @@ void calibrateDataSet(const std::string& set, const Camera& cam, Table& table) {
   ao.range.fit.distance_sigma_m = rm.plane_distance_sigma_m;
   const AlternatingResult a = calibrateAlternating(sets, targets.targets, cam.start, ao);
   const ScannerParams& t = cam.truth;
-  table.add("range", "H", a.params.h_fov - t.h_fov, a.fov.h_fov_sigma);
-  table.add("range", "V", a.params.v_fov - t.v_fov, a.fov.v_fov_sigma);
-  table.add("range", "H0", a.params.h_offset - t.h_offset, a.fov.h_offset_sigma);
-  table.add("range", "V0", a.params.v_offset - t.v_offset, a.fov.v_offset_sigma);
+  table.add("range", "H", a.params.h_fov_rad - t.h_fov_rad, a.fov.h_fov_sigma);
+  table.add("range", "V", a.params.v_fov_rad - t.v_fov_rad, a.fov.v_fov_sigma);
+  table.add("range", "H0", a.params.h_offset_rad - t.h_offset_rad, a.fov.h_offset_sigma);
+  table.add("range", "V0", a.params.v_offset_rad - t.v_offset_rad, a.fov.v_offset_sigma);
   table.add("range", "r0", a.params.standoff_units - t.standoff_units, a.range.fit.standoff_sigma_units);
   table.add("range", "delta", a.params.range_unit_m - t.range_unit_m, a.range.fit.range_unit_sigma_m);
 
   // calibrate fov --model range-model.yaml --targets targets.csv
   const FovResult f = calibrateFov(targets.targets, a.params);
-  table.add("fov", "H", f.h_fov - t.h_fov, f.h_fov_sigma);
-  table.add("fov", "V", f.v_fov - t.v_fov, f.v_fov_sigma);
-  table.add("fov", "H0", f.h_offset - t.h_offset, f.h_offset_sigma);
-  table.add("fov", "V0", f.v_offset - t.v_offset, f.v_offset_sigma);
+  table.add("fov", "H", f.h_fov_rad - t.h_fov_rad, f.h_fov_sigma);
+  table.add("fov", "V", f.v_fov_rad - t.v_fov_rad, f.v_fov_sigma);
+  table.add("fov", "H0", f.h_offset_rad - t.h_offset_rad, f.h_offset_sigma);
+  table.add("fov", "V0", f.v_offset_rad - t.v_offset_rad, f.v_offset_sigma);
 
   // calibrate refine --manifest refine.yaml (model: fov-model.yaml, range_report: range.json).
   const CalibrationManifest fm = loadCalibrationManifest(set + "/refine.yaml");

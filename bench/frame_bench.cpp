@@ -21,9 +21,9 @@
 #include <string>
 #include <vector>
 
-#include "calibration/ConversionTable.hpp"
-#include "calibration/ModelConfig.hpp"
-#include "calibration/ScannerModel.hpp"
+#include "camera/ConversionTable.hpp"
+#include "camera/ModelConfig.hpp"
+#include "camera/ScannerModel.hpp"
 #include "mapping/Projection.hpp"
 #include "mapping/VoxelGrid.hpp"
 #include "planning/CSpace.hpp"

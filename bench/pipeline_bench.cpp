@@ -14,8 +14,8 @@
 #include <string>
 #include <vector>
 
-#include "calibration/ConversionTable.hpp"
-#include "calibration/ModelConfig.hpp"
+#include "camera/ConversionTable.hpp"
+#include "camera/ModelConfig.hpp"
 #include "filters/OrganizedPlanes.hpp"
 #include "filters/RangeFilters.hpp"
 #include "io/CloudIO.hpp"

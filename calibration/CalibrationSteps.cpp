@@ -7,7 +7,7 @@
 #include <cmath>
 #include <limits>
 
-#include "calibration/ModelConfig.hpp"
+#include "camera/ModelConfig.hpp"
 #include "calibration/Report.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"

@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "calibration/ScannerModel.hpp"
+#include "camera/ScannerModel.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Cloud.hpp"
 #include "core/RangeImage.hpp"

@@ -25,7 +25,7 @@
 #include <utility>
 #include <vector>
 
-#include "calibration/ScannerModel.hpp"
+#include "camera/ScannerModel.hpp"
 #include "core/RangeImage.hpp"
 #include "sim/Scene.hpp"
 #include "sim/Simulator.hpp"

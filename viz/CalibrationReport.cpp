@@ -9,9 +9,9 @@
 #include <ctime>
 #include <map>
 
-#include "calibration/ConversionTable.hpp"
+#include "camera/ConversionTable.hpp"
 #include "calibration/Manifest.hpp"
-#include "calibration/ModelConfig.hpp"
+#include "camera/ModelConfig.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
 #include "filters/PlaneExtraction.hpp"

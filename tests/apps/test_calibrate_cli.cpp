@@ -18,7 +18,7 @@
 #include <string>
 
 #include "calibration/Manifest.hpp"
-#include "calibration/ModelConfig.hpp"
+#include "camera/ModelConfig.hpp"
 #include "core/Geometry.hpp"
 
 #include "tests/support/CliTest.hpp"
@@ -66,10 +66,10 @@ void tearDownRun() { std::system(("rm -rf '" + dir_ + "'").c_str()); }
 void expectRecovered(const ScannerParams& p, const ScannerParams& t, const std::string& what) {
     EXPECT_NEAR(p.standoff_units, t.standoff_units, 1.0) << what;
     EXPECT_NEAR(p.range_unit_m / t.range_unit_m - 1.0, 0.0, 5e-4) << what;
-    EXPECT_NEAR(rad2deg(p.h_fov), rad2deg(t.h_fov), 0.05) << what;
-    EXPECT_NEAR(rad2deg(p.v_fov), rad2deg(t.v_fov), 0.05) << what;
-    EXPECT_NEAR(rad2deg(p.h_offset), rad2deg(t.h_offset), 0.02) << what;
-    EXPECT_NEAR(rad2deg(p.v_offset), rad2deg(t.v_offset), 0.02) << what;
+    EXPECT_NEAR(rad2deg(p.h_fov_rad), rad2deg(t.h_fov_rad), 0.05) << what;
+    EXPECT_NEAR(rad2deg(p.v_fov_rad), rad2deg(t.v_fov_rad), 0.05) << what;
+    EXPECT_NEAR(rad2deg(p.h_offset_rad), rad2deg(t.h_offset_rad), 0.02) << what;
+    EXPECT_NEAR(rad2deg(p.v_offset_rad), rad2deg(t.v_offset_rad), 0.02) << what;
 }
 
 }  // namespace
@@ -346,8 +346,8 @@ TEST_F(BadData, TooFewTargetsTargetsOnOneRowAndTargetsBehindTheScanner) {
   EXPECT_EQ(ok.status, 0) << ok.err;
   const ScannerParams p = loadModelFile(d + "/out.yaml"), t = profile("perceptron5000-paper");
   // Exact but for the CSV's rounding (1 um, 1e-4 px).
-  EXPECT_NEAR(rad2deg(p.h_fov), rad2deg(t.h_fov), 1e-4);
-  EXPECT_NEAR(rad2deg(p.v_offset), rad2deg(t.v_offset), 1e-4);
+  EXPECT_NEAR(rad2deg(p.h_fov_rad), rad2deg(t.h_fov_rad), 1e-4);
+  EXPECT_NEAR(rad2deg(p.v_offset_rad), rad2deg(t.v_offset_rad), 1e-4);
 }
 
 TEST_F(BadData, SimulateCalibrationRefusesAnExistingDataSetAndBadOptions) {
@@ -427,19 +427,19 @@ TEST(CalibrationRun, ACameraUnlikeTheProfilesWithDefaultOptionsFromSimulationToR
   // The calibrated camera is the true one.
   const ScannerParams truth = loadModelFile(c + "/truth.yaml");
   const ScannerParams fov = loadModelFile(c + "/fov-model.yaml");
-  EXPECT_NEAR(rad2deg(fov.h_fov), rad2deg(truth.h_fov), 0.05);
-  EXPECT_NEAR(rad2deg(fov.v_fov), rad2deg(truth.v_fov), 0.05);
-  EXPECT_NEAR(rad2deg(fov.h_offset), rad2deg(truth.h_offset), 0.02);
-  EXPECT_NEAR(rad2deg(fov.v_offset), rad2deg(truth.v_offset), 0.02);
+  EXPECT_NEAR(rad2deg(fov.h_fov_rad), rad2deg(truth.h_fov_rad), 0.05);
+  EXPECT_NEAR(rad2deg(fov.v_fov_rad), rad2deg(truth.v_fov_rad), 0.05);
+  EXPECT_NEAR(rad2deg(fov.h_offset_rad), rad2deg(truth.h_offset_rad), 0.02);
+  EXPECT_NEAR(rad2deg(fov.v_offset_rad), rad2deg(truth.v_offset_rad), 0.02);
   const ScannerParams p = loadModelFile(c + "/refined.yaml");
   EXPECT_EQ(p.rows, 200);
   EXPECT_EQ(p.cols, 240);
   EXPECT_NEAR(p.standoff_units, truth.standoff_units, 1.5);
   EXPECT_NEAR(p.range_unit_m / truth.range_unit_m - 1.0, 0.0, 1e-3);
-  EXPECT_NEAR(rad2deg(p.h_fov), rad2deg(truth.h_fov), 0.05);
-  EXPECT_NEAR(rad2deg(p.v_fov), rad2deg(truth.v_fov), 0.05);
-  EXPECT_NEAR(rad2deg(p.h_offset), rad2deg(truth.h_offset), 0.02);
-  EXPECT_NEAR(rad2deg(p.v_offset), rad2deg(truth.v_offset), 0.02);
+  EXPECT_NEAR(rad2deg(p.h_fov_rad), rad2deg(truth.h_fov_rad), 0.05);
+  EXPECT_NEAR(rad2deg(p.v_fov_rad), rad2deg(truth.v_fov_rad), 0.05);
+  EXPECT_NEAR(rad2deg(p.h_offset_rad), rad2deg(truth.h_offset_rad), 0.02);
+  EXPECT_NEAR(rad2deg(p.v_offset_rad), rad2deg(truth.v_offset_rad), 0.02);
 
   // The report: truth with errors in sigma, the left-out targets, provenance, groups, uncertainty.
   const json j = json::parse(slurp(c + "/report/report.json"));
