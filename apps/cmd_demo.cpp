@@ -16,6 +16,7 @@
 #include "calibration/ModelConfig.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
+#include "core/Json.hpp"
 #include "filters/PlaneExtraction.hpp"
 #include "io/CloudIO.hpp"
 #include "io/RangeIO.hpp"
@@ -168,14 +169,14 @@ void addDemoCommand(CLI::App& app) {
     writeRangeImage(outs.stage(o->out + "/room.range"), sim.image);
     writeCloudPcd(outs.stage(o->out + "/room.pcd"), cloud);
     writeTruthPcd(outs.stage(o->out + "/room.truth.pcd"), sim.truth_xyz, sim.truth_label);
-    writeFileAtomically(outs.stage(o->out + "/summary.json"), j.dump(2) + "\n");
+    writeFileAtomically(outs.stage(o->out + "/summary.json"), dumpJson(j) + "\n");
     outs.commit();
     textf("\n  wrote %s/room.range, %s/room.pcd, %s/room.truth.pcd, %s/summary.json (%.2f s)\n", o->out.c_str(),
                 o->out.c_str(), o->out.c_str(), o->out.c_str(), seconds(t_start));
     if (console().json) {
       j["outputs"] = {o->out + "/room.range", o->out + "/room.pcd", o->out + "/room.truth.pcd", o->out + "/summary.json"};
       j["seconds"] = seconds(t_start);
-      std::printf("%s\n", j.dump(2).c_str());
+      std::printf("%s\n", dumpJson(j).c_str());
     }
   });
 }

@@ -15,6 +15,7 @@
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
 #include "core/Geometry.hpp"
+#include "core/Json.hpp"
 #include "mapping/MapIO.hpp"
 #include "navigation/Navigation.hpp"
 #include "navigation/NavigationSuite.hpp"
@@ -109,7 +110,8 @@ void addNavigateCommand(CLI::App& app) {
   c->add_option("--goal", o->goal, "Goal X,Y [m] (default: the world file's goal_m)");
   c->add_option("--start-cell", o->start_cell, "Start as the map's cell COL,ROW (row from the top, as in .scen files)");
   c->add_option("--goal-cell", o->goal_cell, "Goal as the map's cell COL,ROW (row from the top)");
-  c->add_option("--start-yaw-deg", o->start_yaw_deg, "Start heading [deg] (default: the world's, else facing the goal)");
+  CLI::Option* yaw_opt =
+      c->add_option("--start-yaw-deg", o->start_yaw_deg, "Start heading [deg] (default: the world's, else facing the goal)");
   c->add_option("--planner", o->planner, "sensor-aware | optimistic | conservative")->capture_default_str();
   c->add_option("--robot", o->robot, "Robot YAML (default: the built-in HERMIES-like robot, configs/robots/hermies.yaml)");
   c->add_option("--cell-m", o->cell_m, "Grid cell [m] (voxels and 2-D map)")->capture_default_str();
@@ -118,7 +120,9 @@ void addNavigateCommand(CLI::App& app) {
   c->add_option("--seed", o->seed, "Camera noise seed")->capture_default_str();
   c->add_option("--out", o->out, "Output folder: result.json, safe_map.ppm, safe_map.pgm, trajectory.ppm")->required();
   c->add_flag("--png", o->png, "Also render safe_map.png and trajectory.png (rangenav::viz, VTK offscreen; needs Xvfb)");
-  c->callback([o]() {
+  c->callback([o, yaw_opt]() {
+    if (yaw_opt->count() > 0 && !std::isfinite(o->start_yaw_deg))
+      throw InputError("--start-yaw-deg: expected a finite angle [deg], got " + std::to_string(o->start_yaw_deg));
     const PlannerKind planner = plannerFromString(o->planner, "--planner");
     const RobotConfig robot = robotFrom(o->robot);
     WorldOptions wo;
@@ -142,7 +146,7 @@ void addNavigateCommand(CLI::App& app) {
     else if (world.goal_m) goal = *world.goal_m;
     else throw InputError(o->world + ": the world names no goal; give --goal X,Y or --goal-cell COL,ROW");
     double yaw = std::atan2(goal.y() - start.y(), goal.x() - start.x());
-    if (std::isfinite(o->start_yaw_deg)) yaw = deg2rad(o->start_yaw_deg);
+    if (yaw_opt->count() > 0) yaw = deg2rad(o->start_yaw_deg);  // finite (checked above); navigate normalizes it
     else if (start_from_world && world.start_yaw_rad) yaw = *world.start_yaw_rad;
     NavigationConfig nc;
     nc.planner = planner;
@@ -152,7 +156,7 @@ void addNavigateCommand(CLI::App& app) {
     makeDir(o->out);
     StagedOutputs outs;
     const std::string dir = o->out + "/";
-    writeFileAtomically(outs.stage(dir + "result.json"), resultJson(r, o->planner, world).dump(2) + "\n");
+    writeFileAtomically(outs.stage(dir + "result.json"), dumpJson(resultJson(r, o->planner, world)) + "\n");
     writeSafeMap(outs.stage(dir + "safe_map.ppm"), r.cspace);
     writeSafeMap(outs.stage(dir + "safe_map.pgm"), r.cspace);
     writeTrajectoryPpm(outs.stage(dir + "trajectory.ppm"), world, r);
@@ -174,7 +178,7 @@ void addNavigateCommand(CLI::App& app) {
          << r.stop_reason << "), collisions " << r.collisions << ", blind moves " << r.blind_moves << ", path "
          << fixed3(r.path_length_m) << " m (optimal " << fixed3(r.optimal_length_m) << " m), images " << r.images
          << ", temporary goals " << r.temporary_goals << ", " << formatDuration(r.compute_s) << "\n";
-    printResult(text.str(), resultJson(r, o->planner, world).dump(2));
+    printResult(text.str(), dumpJson(resultJson(r, o->planner, world)));
   });
 }
 
@@ -266,9 +270,9 @@ void addNavigateSuiteCommand(CLI::App& app) {
     makeDir(o->out);
     StagedOutputs outs;
     writeFileAtomically(outs.stage(o->out + "/suite.md"), md);
-    writeFileAtomically(outs.stage(o->out + "/suite.json"), j.dump(2) + "\n");
+    writeFileAtomically(outs.stage(o->out + "/suite.json"), dumpJson(j) + "\n");
     outs.commit();
-    printResult(md, j.dump(2));
+    printResult(md, dumpJson(j));
   });
 }
 

@@ -8,6 +8,7 @@
 #include <map>
 
 #include "core/Error.hpp"
+#include "core/Json.hpp"
 
 namespace rangenav {
 
@@ -163,10 +164,10 @@ std::string rangeReportJson(const RangeCalibrationResult& range, const std::vect
     j["alternation"] = {{"rounds", rounds}, {"converged", alternating->converged}};
     j["fov"] = fovObject(alternating->fov);
   }
-  return j.dump(2) + "\n";
+  return dumpJson(j) + "\n";
 }
 
-std::string fovReportJson(const FovResult& fov) { return fovObject(fov).dump(2) + "\n"; }
+std::string fovReportJson(const FovResult& fov) { return dumpJson(fovObject(fov)) + "\n"; }
 
 std::string refineReportJson(const RefineResult& r) {
   std::map<std::string, double> sig;
@@ -210,7 +211,7 @@ std::string refineReportJson(const RefineResult& r) {
             {"converged", r.converged},
             {"status", r.status},
             {"planes", planes}};
-  return j.dump(2) + "\n";
+  return dumpJson(j) + "\n";
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -443,7 +444,7 @@ std::string qualityReportJson(const ReportInputs& in) {
                             {"range_rms_units", in.thresholds.range_rms_units}}},
             {"plots", in.plots},
             {"notes", notes}};
-  return j.dump(2) + "\n";
+  return dumpJson(j) + "\n";
 }
 
 std::string qualityReportHtml(const std::string& report_json) {

@@ -5,6 +5,7 @@
 
 #include "core/Error.hpp"
 #include "core/Geometry.hpp"
+#include "core/Limits.hpp"
 
 namespace rangenav {
 
@@ -41,6 +42,9 @@ void validate(const ScannerParams& p, const std::string& where) {
   if (p.cols < 2) bad("cols", "must be at least 2, got " + std::to_string(p.cols));
   if (p.rows > 65536) bad("rows", "must be at most 65536");
   if (p.cols > 65536) bad("cols", "must be at most 65536");
+  if (static_cast<long long>(p.rows) * p.cols > kMaxImagePixels)
+    bad("cols", "and 'rows' give " + std::to_string(static_cast<long long>(p.rows) * p.cols) +
+                    " pixels, more than the limit of " + std::to_string(kMaxImagePixels) + " (docs/limits.md)");
   const double h = rad2deg(p.h_fov), v = rad2deg(p.v_fov);
   if (!(h > 0 && h < 180)) bad("h_fov_deg", "must be in (0, 180) degrees, got " + std::to_string(h));
   if (!(v > 0 && v < 180)) bad("v_fov_deg", "must be in (0, 180) degrees, got " + std::to_string(v));

@@ -1,15 +1,18 @@
 #include "core/AtomicFile.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include "core/Error.hpp"
+#include "core/Limits.hpp"
 
 namespace rangenav {
 
@@ -50,14 +53,44 @@ void requireRegularFile(const std::string& path) {
   if (!S_ISREG(st.st_mode)) throw InputError(path + ": not a regular file");
 }
 
-std::string readFile(const std::string& path) {
-  requireRegularFile(path);
+namespace {
+
+/// Reads up to `max_bytes` from the start of `path` into a string sized from the file's length,
+/// in chunks (std::ostringstream << rdbuf() stopped near 2^31 bytes: a 32-bit count).
+std::string readUpTo(const std::string& path, std::uint64_t max_bytes) {
+  const std::uint64_t size = fileSize(path);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path + ": cannot open for reading");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  const std::uint64_t want = std::min(size, max_bytes);
+  std::string bytes;
+  bytes.resize(static_cast<std::size_t>(want));
+  std::uint64_t done = 0;
+  constexpr std::uint64_t kChunk = 1ULL << 26;
+  while (done < want) {
+    const std::uint64_t n = std::min(kChunk, want - done);
+    in.read(&bytes[static_cast<std::size_t>(done)], static_cast<std::streamsize>(n));
+    const std::uint64_t got = static_cast<std::uint64_t>(in.gcount());
+    done += got;
+    if (got < n) break;
+  }
+  if (done < want)
+    throw IoError(path + ": read " + std::to_string(done) + " of " + std::to_string(want) + " bytes (" +
+                  (in.bad() ? std::string(std::strerror(errno)) : std::string("the file shrank while being read")) + ")");
+  return bytes;
 }
+
+}  // namespace
+
+std::uint64_t fileSize(const std::string& path) {
+  requireRegularFile(path);
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) throw InputError(path + ": cannot read (" + std::strerror(errno) + ")");
+  return static_cast<std::uint64_t>(st.st_size);
+}
+
+std::string readFile(const std::string& path) { return readUpTo(path, std::numeric_limits<std::uint64_t>::max()); }
+
+std::string readFilePrefix(const std::string& path, std::size_t max_bytes) { return readUpTo(path, max_bytes); }
 
 }  // namespace rangenav
 

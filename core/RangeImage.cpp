@@ -1,6 +1,7 @@
 #include "core/RangeImage.hpp"
 
 #include "core/Error.hpp"
+#include "core/Limits.hpp"
 
 namespace rangenav {
 
@@ -48,7 +49,7 @@ SampleType sampleTypeFromPcd(char letter, int size, const std::string& where) {
 std::string toString(SampleType t) { return std::string(1, pcdTypeLetter(t)) + std::to_string(sampleSize(t)); }
 
 RangeImage::RangeImage(int rows_, int cols_)
-    : rows(rows_), cols(cols_), range(size(), 0.0), valid(size(), 0) {}
+    : rows((checkImagePixels(rows_, cols_, "range image"), rows_)), cols(cols_), range(size(), 0.0), valid(size(), 0) {}
 
 std::size_t RangeImage::validCount() const {
   std::size_t n = 0;

@@ -7,6 +7,7 @@
 
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
+#include "core/Json.hpp"
 #include "io/CloudIO.hpp"
 #include "io/Detail.hpp"
 #include "io/RangeIO.hpp"
@@ -85,7 +86,7 @@ std::string describeFile(const std::string& path, const RangeReadOptions& option
       break;
     }
   }
-  return j.dump(2);
+  return dumpJson(j);
 }
 
 }  // namespace rangenav

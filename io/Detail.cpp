@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "core/Error.hpp"
+#include "core/Limits.hpp"
 
 namespace rangenav {
 
@@ -228,6 +229,7 @@ PcdHeader parseAndCheckPcd(const std::string& bytes, const std::string& path) {
   if (points != width * height)
     throw FormatError(path + ": PCD header says POINTS " + std::to_string(points) + " but WIDTH x HEIGHT = " +
                       std::to_string(width * height));
+  checkImagePixels(height, width, path + ": PCD HEIGHT x WIDTH");
   h.width = static_cast<int>(width);
   h.height = static_cast<int>(height);
   h.points = static_cast<std::size_t>(points);

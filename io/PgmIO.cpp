@@ -6,6 +6,7 @@
 
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
+#include "core/Limits.hpp"
 #include "io/Detail.hpp"
 #include "io/RangeIO.hpp"
 
@@ -65,6 +66,7 @@ RangeImage readPgm(const std::string& path, const RangeReadOptions& options) {
 
   // Check the data size before allocating anything the header claims.
   const std::size_t bytes_per_sample = maxval < 256 ? 1 : 2;
+  checkImagePixels(height, width, path + ": PGM height x width");
   const std::size_t expected = static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * bytes_per_sample;
   const std::size_t found = bytes.size() - pos;
   if (found < expected)

@@ -6,6 +6,7 @@
 
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
+#include "core/Limits.hpp"
 #include "io/Detail.hpp"
 #include "io/RangeIO.hpp"
 
@@ -16,6 +17,7 @@ using io_detail::num;
 using io_detail::pixelName;
 
 constexpr int kHeaderLines = 10;        ///< text lines before the empty line
+constexpr std::size_t kMaxHeaderLine = 1024;  ///< [bytes] longest header line we accept
 constexpr long long kMaxSide = 65536;    ///< [pixels] largest rows or cols we accept
 constexpr std::uint32_t kRangeMask = 4095;
 constexpr int kRangeBits = 12;
@@ -41,17 +43,20 @@ int parseSizeLine(const std::string& line, const std::string& key, const std::st
 }  // namespace
 
 RangeImage readUsf(const std::string& path, const RangeReadOptions& options) {
-  const std::string bytes = readFile(path);
-  if (bytes.empty()) throw FormatError(path + ": empty file, expected a USF header ('rows: N')");
+  // The header first (11 lines of at most kMaxHeaderLine bytes): rows x cols is checked against
+  // the pixel limit and the file's size before the data is read or anything is allocated.
+  const std::uint64_t file_size = fileSize(path);
+  const std::string head = readFilePrefix(path, (kHeaderLines + 1) * (kMaxHeaderLine + 1));
+  if (head.empty()) throw FormatError(path + ": empty file, expected a USF header ('rows: N')");
   // Header: 10 text lines and one empty line, each ended by '\n'.
   std::vector<std::string> lines;
   std::size_t pos = 0;
   for (int i = 0; i <= kHeaderLines; ++i) {
-    const std::size_t eol = bytes.find('\n', pos);
-    if (eol == std::string::npos || eol - pos > 1024)
+    const std::size_t eol = head.find('\n', pos);
+    if (eol == std::string::npos || eol - pos > kMaxHeaderLine)
       throw FormatError(path + ":" + std::to_string(i + 1) + ": USF header line not ended by a newline (expected " +
                         std::to_string(kHeaderLines) + " header lines and an empty line)");
-    std::string line = bytes.substr(pos, eol - pos);
+    std::string line = head.substr(pos, eol - pos);
     if (!line.empty() && line.back() == '\r') line.pop_back();
     lines.push_back(line);
     pos = eol + 1;
@@ -63,9 +68,10 @@ RangeImage readUsf(const std::string& path, const RangeReadOptions& options) {
                       ": expected an empty line after the 10 USF header lines, found '" +
                       lines[kHeaderLines].substr(0, 40) + "'");
 
-  // Check the data size before allocating anything the header claims.
-  const std::size_t expected = static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols) * 4;
-  const std::size_t found = bytes.size() - pos;
+  // Check the size the header claims before reading or allocating it.
+  checkImagePixels(rows, cols, path + ":1-2: USF rows x cols");
+  const std::uint64_t expected = static_cast<std::uint64_t>(rows) * static_cast<std::uint64_t>(cols) * 4;
+  const std::uint64_t found = file_size - pos;
   if (found < expected)
     throw FormatError(path + ": truncated USF data: expected " + std::to_string(expected) + " bytes (" +
                       std::to_string(rows) + "x" + std::to_string(cols) + " 32-bit words) after byte offset " +
@@ -75,6 +81,8 @@ RangeImage readUsf(const std::string& path, const RangeReadOptions& options) {
                       std::to_string(rows) + "x" + std::to_string(cols) + " words (byte offset " +
                       std::to_string(pos + expected) + ")");
 
+  const std::string bytes = readFile(path);
+  if (bytes.size() != file_size) throw FormatError(path + ": the file changed while it was being read");
   RangeImage image(rows, cols);
   image.range_type = SampleType::U16;
   image.intensity_type = SampleType::U32;

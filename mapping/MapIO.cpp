@@ -6,6 +6,7 @@
 
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
+#include "core/Limits.hpp"
 #include "core/Yaml.hpp"
 
 namespace rangenav {
@@ -113,7 +114,7 @@ PgmImage parsePgm(const std::string& bytes, const std::string& where) {
   const long h = cur.readUnsigned("the image height");
   const long maxval = cur.readUnsigned("the maximum grey value");
   if (w <= 0 || h <= 0) throw FormatError(cur.place() + ": image size must be positive, got " + std::to_string(w) + " x " + std::to_string(h));
-  if (w * h > 400000000L) throw FormatError(cur.place() + ": image too large");
+  checkGridCells(static_cast<double>(w), static_cast<double>(h), cur.place() + ": PGM width x height");
   if (maxval < 1 || maxval > 255)
     throw FormatError(cur.place() + ": expected a maximum grey value 1..255 (8-bit PGM), got " + std::to_string(maxval));
   img.width = static_cast<int>(w);
@@ -326,6 +327,7 @@ Grid2D parseMovingAiMap(const std::string& text, const std::string& where, doubl
   }
   const int height = headerInt("height");
   const int width = headerInt("width");
+  checkGridCells(width, height, where + ":" + std::to_string(lineno - 1) + "-" + std::to_string(lineno) + ": MovingAI width x height");
   next("'map'");
   if (line != "map") throw FormatError(where + ":" + std::to_string(lineno) + ": expected 'map', got '" + line + "'");
   Grid2D g(width, height, cell_m, Cell::Occupied);

@@ -9,6 +9,7 @@
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
 #include "core/Geometry.hpp"
+#include "core/Limits.hpp"
 #include "mapping/MapIO.hpp"
 #include "mapping/Projection.hpp"
 #include "mapping/VoxelGrid.hpp"
@@ -35,7 +36,10 @@ PlannerKind plannerFromString(const std::string& s, const std::string& where) {
 
 namespace {
 
+/// a wrapped into [-pi, pi]; `a` must be finite (navigate checks the start yaw). Far-off angles
+/// are reduced in one step first, so the loops run at most a few times for any finite angle.
 double wrapAngle(double a) {
+  if (std::abs(a) > 8 * kPi) a = std::remainder(a, 2 * kPi);
   while (a > kPi) a -= 2 * kPi;
   while (a < -kPi) a += 2 * kPi;
   return a;
@@ -557,6 +561,9 @@ NavigationResult navigate(const World& world, const RobotConfig& robot, const Ei
   validate(robot, "robot");
   if (config.max_cycles <= 0 || config.max_temporary_goals < 0 || !(config.max_travel_factor > 0.0))
     throw ConfigError("navigation: max_cycles, max_temporary_goals and max_travel_factor must be positive");
+  if (!std::isfinite(start_yaw_rad))
+    throw InputError("navigate: start yaw " + std::to_string(start_yaw_rad) + " rad, expected a finite angle");
+  start_yaw_rad = reduceAngle(start_yaw_rad);
   const Grid2D& g = world.truth;
   auto check = [&](const Eigen::Vector2d& p, const char* what) {
     const Eigen::Vector2i c = g.cellOf(p);

@@ -8,6 +8,7 @@
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
 #include "core/Geometry.hpp"
+#include "core/Limits.hpp"
 #include "core/Yaml.hpp"
 #include "mapping/MapIO.hpp"
 #include "planning/CSpace.hpp"
@@ -176,12 +177,12 @@ Grid2D rasterizeScene(const Scene& scene, const Eigen::Vector2d& lo_m, const Eig
   const double res = opts.cell_m;
   const Eigen::Vector2d lo = (lo_m / res).array().floor().matrix() * res;
   const Eigen::Vector2d hi = (hi_m / res).array().ceil().matrix() * res;
-  const int w = static_cast<int>(std::lround((hi.x() - lo.x()) / res));
-  const int h = static_cast<int>(std::lround((hi.y() - lo.y()) / res));
-  if (w <= 0 || h <= 0) throw ConfigError(where + ": the world has an empty footprint");
-  if (static_cast<long long>(w) * h > 16'000'000LL)
-    throw ConfigError(where + ": the world needs " + std::to_string(w) + " x " + std::to_string(h) +
-                      " cells at cell_m " + std::to_string(res) + "; use a larger cell");
+  const double dw = std::round((hi.x() - lo.x()) / res), dh = std::round((hi.y() - lo.y()) / res);
+  if (!(dw > 0.0 && dh > 0.0)) throw ConfigError(where + ": the world has an empty footprint");
+  checkGridCells(dw, dh, where + ": the objects' footprint at cell_m " + std::to_string(res) + " m makes the truth grid",
+                 kMaxWorldCells);
+  const int w = static_cast<int>(dw);
+  const int h = static_cast<int>(dh);
   Grid2D g(w, h, res, Cell::Empty);
   g.origin_m = lo;
   for (const auto& o : scene.objects) {
@@ -226,6 +227,12 @@ World worldFromMap(const Grid2D& map, WorldSource source, const WorldOptions& op
   checkOptions(opts, where);
   if (map.width <= 0 || map.height <= 0) throw FormatError(where + ": empty map");
   const double ratio = map.resolution_m / opts.cell_m;
+  // The truth grid has ratio x ratio cells per map cell: check its size before rounding.
+  checkGridCells(map.width * ratio, map.height * ratio,
+                 where + ": " + std::string(source == WorldSource::RosMap ? "resolution" : "map_cell_m") + " " +
+                     std::to_string(map.resolution_m) + " m over cell_m " + std::to_string(opts.cell_m) +
+                     " m makes the truth grid",
+                 kMaxWorldCells);
   const int k = static_cast<int>(std::lround(ratio));
   if (k < 1 || std::abs(ratio - k) > 1e-6)
     throw ConfigError(where + ": the map's cell size (" + std::to_string(map.resolution_m) +
@@ -313,7 +320,8 @@ World loadWorldAt(const std::string& path, const WorldOptions& opts_in, int dept
       const auto v = m.getVec2("goal_m");
       goal = Eigen::Vector2d(v[0], v[1]);
     }
-    if (m.has("start_yaw_deg")) yaw = deg2rad(m.getDouble("start_yaw_deg"));
+    // Finite (getDouble refuses nan and inf) and normalized here, so a yaw of 1e17 deg is a plain heading.
+    if (m.has("start_yaw_deg")) yaw = reduceAngle(deg2rad(m.getDouble("start_yaw_deg")));
     const std::string name = m.getString("name", stem());
     m.accept("description");
     m.finish();

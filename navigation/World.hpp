@@ -32,6 +32,10 @@
 
 namespace rangenav {
 
+/// Most cells of a world's truth grid (docs/limits.md): the loop keeps several grids of this
+/// size (truth, map, C-space at about 40 bytes per cell).
+constexpr long long kMaxWorldCells = 16'000'000;
+
 struct WorldOptions {
   double cell_m = 0.05;         ///< [m] planning / truth grid cell size
   double map_cell_m = 0.25;     ///< [m] cell size of a MovingAI map

@@ -23,6 +23,7 @@
 
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
+#include "core/Json.hpp"
 #include "pipeline/Registry.hpp"
 
 namespace rangenav {
@@ -452,7 +453,7 @@ BatchResult runBatch(const Pipeline& p, const BatchOptions& o) {
         j["pipeline_fingerprint"] = fingerprint;
         j["input_bytes"] = input_bytes;
         j["input_fnv1a64"] = input_fnv;
-        writeFileAtomically(record_path, j.dump(2) + "\n");
+        writeFileAtomically(record_path, dumpJson(j) + "\n");
       } catch (const std::exception& e) {
         if (r.status == InputStatus::Ok) {
           r.status = InputStatus::Failed;
@@ -498,7 +499,7 @@ BatchResult runBatch(const Pipeline& p, const BatchOptions& o) {
   }
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   result.manifest = (o.out_dir.empty() ? std::string(".") : o.out_dir) + "/" + manifestFileName(o.shard);
-  writeFileAtomically(result.manifest, manifestJson(p, o, result).dump(2) + "\n");
+  writeFileAtomically(result.manifest, dumpJson(manifestJson(p, o, result)) + "\n");
   return result;
 }
 
@@ -581,7 +582,7 @@ MergeResult mergeManifests(const std::vector<std::string>& files, const std::str
                                  {"counts", {{"ok", m.ok}, {"failed", m.failed}, {"skipped", m.skipped}}},
                                  {"seconds", seconds},
                                  {"inputs", inputs}};
-  writeFileAtomically(out, merged.dump(2) + "\n");
+  writeFileAtomically(out, dumpJson(merged) + "\n");
   return m;
 }
 

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "core/Error.hpp"
+#include "core/Json.hpp"
 #include "pipeline/Stages.hpp"
 
 namespace rangenav {
@@ -92,7 +93,7 @@ std::string stagesJson() {
                    {"inputs", {{"min", d.info.min_inputs}, {"max", d.info.max_inputs}}},
                    {"params", std::move(params)}});
   }
-  return all.dump(2);
+  return dumpJson(all);
 }
 
 std::string stagesTable() {
@@ -124,7 +125,7 @@ std::string cell(const std::string& text) {
 }
 std::string defaultText(const nlohmann::json& d) {
   if (d.is_string()) return d.get<std::string>().empty() ? "\"\"" : d.get<std::string>();
-  return d.dump();
+  return dumpJson(d, -1);
 }
 }  // namespace
 

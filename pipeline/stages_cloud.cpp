@@ -65,11 +65,11 @@ public:
             1, 1};
   }
   void declare(ParamSet& ps) override {
-    ps.add("mean_k", mean_k_, 8, "points", "neighbours per point, >= 1");
+    ps.add("mean_k", mean_k_, 8, "points", "neighbours per point, 1..1000");
     ps.add("stddev_mult", stddev_mult_, 1.0, "", "threshold in standard deviations, >= 0");
   }
   void configure(const ParamSet& ps) override {
-    if (mean_k_ < 1) throw ConfigError(ps.error("mean_k", "expected an integer >= 1"));
+    if (mean_k_ < 1 || mean_k_ > 1000) throw ConfigError(ps.error("mean_k", "expected an integer in [1, 1000] (docs/limits.md)"));
     if (!(stddev_mult_ >= 0)) throw ConfigError(ps.error("stddev_mult", "expected a number >= 0"));
   }
   DataPtr process(const std::vector<DataPtr>& in, StageContext&) override {

@@ -14,6 +14,8 @@
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
 #include "core/Geometry.hpp"
+#include "core/Json.hpp"
+#include "core/Limits.hpp"
 #include "mapping/MapIO.hpp"
 #include "mapping/Projection.hpp"
 #include "mapping/VoxelGrid.hpp"
@@ -80,6 +82,14 @@ public:
     } catch (const ConfigError& e) {
       throw ConfigError(ps.error("resolution_m", e.what()));
     }
+    // The 2-D grid the projection makes (validate above bounds each axis): checked here so the
+    // error names the key.
+    const long long nx = static_cast<long long>(std::ceil(vcfg_.size_m.x() / resolution_m_ - 1e-9));
+    const long long ny = static_cast<long long>(std::ceil(vcfg_.size_m.y() / resolution_m_ - 1e-9));
+    if (nx * ny > kMaxGridCells)
+      throw ConfigError(ps.error("resolution_m", "the 2-D grid over min_m..max_m would have " + std::to_string(nx) + " x " +
+                                                     std::to_string(ny) + " cells, more than " +
+                                                     std::to_string(kMaxGridCells) + " (docs/limits.md)"));
     pcfg_ = ProjectionConfig{z_min_m_, z_max_m_, floor_band_m_, require_floor_};
     try {
       validate(pcfg_, "mapping.occupancy");
@@ -292,7 +302,7 @@ public:
                                 {"reachable", !d.path.empty()},
                                 {"cells", std::move(cells)},
                                 {"points_m", std::move(points)}};
-      writeFileAtomically(ctx.stageOutput(ctx.resolveOutput(path_)), j.dump(2) + "\n");
+      writeFileAtomically(ctx.stageOutput(ctx.resolveOutput(path_)), dumpJson(j) + "\n");
     }
     return in.front();
   }

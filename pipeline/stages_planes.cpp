@@ -24,9 +24,9 @@ public:
   void declare(ParamSet& ps) override {
     ps.add("method", method_, "auto", "auto (organized when the cloud is) | organized | ransac");
     ps.add("min_points", min_points_, 1500, "points", "smallest plane reported, >= 3");
-    ps.add("max_planes", max_planes_, 12, "", "report at most this many, >= 1");
+    ps.add("max_planes", max_planes_, 12, "", "report at most this many, 1..1000");
     ps.add("distance_threshold_m", ransac_.distance_threshold_m, 0.012, "m", "ransac: inlier band half-width, > 0");
-    ps.add("max_iterations", ransac_.max_iterations, 500, "", "ransac: iterations per plane, >= 1");
+    ps.add("max_iterations", ransac_.max_iterations, 500, "", "ransac: iterations per plane, 1..100000");
     ps.add("sample_stride", ransac_.sample_stride, 4, "points", "ransac: sample every n-th point, >= 1");
     ps.add("seed", seed_, 1, "", "ransac: sample order seed, >= 0 (same seed, same planes)");
     ps.add("region_distance_m", organized_.distance_threshold_m, 0.01, "m", "organized: plane-offset difference that still joins pixels, > 0");
@@ -38,9 +38,10 @@ public:
     if (method_ != "auto" && method_ != "organized" && method_ != "ransac")
       throw ConfigError(ps.error("method", "expected auto, organized or ransac, got '" + method_ + "'"));
     if (min_points_ < 3) throw ConfigError(ps.error("min_points", "expected an integer >= 3"));
-    if (max_planes_ < 1) throw ConfigError(ps.error("max_planes", "expected an integer >= 1"));
+    if (max_planes_ < 1 || max_planes_ > 1000) throw ConfigError(ps.error("max_planes", "expected an integer in [1, 1000] (docs/limits.md)"));
     if (!(ransac_.distance_threshold_m > 0)) throw ConfigError(ps.error("distance_threshold_m", "expected a number > 0"));
-    if (ransac_.max_iterations < 1) throw ConfigError(ps.error("max_iterations", "expected an integer >= 1"));
+    if (ransac_.max_iterations < 1 || ransac_.max_iterations > 100000)
+      throw ConfigError(ps.error("max_iterations", "expected an integer in [1, 100000] (docs/limits.md)"));
     if (ransac_.sample_stride < 1) throw ConfigError(ps.error("sample_stride", "expected an integer >= 1"));
     if (seed_ < 0) throw ConfigError(ps.error("seed", "expected an integer >= 0"));
     if (!(organized_.distance_threshold_m > 0)) throw ConfigError(ps.error("region_distance_m", "expected a number > 0"));

@@ -4,6 +4,7 @@
 
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
+#include "core/Json.hpp"
 #include "filters/CloudFilters.hpp"
 #include "io/CloudIO.hpp"
 #include "io/PcdEncoding.hpp"
@@ -84,7 +85,7 @@ public:
     if (d.cloud)
       j["cloud"] = {{"rows", d.cloud->rows}, {"cols", d.cloud->cols}, {"points", d.cloud->size()},
                     {"finite_points", d.cloud->validCount()}, {"organized", isOrganized(*d.cloud)}, {"frame", d.frame}};
-    writeFileAtomically(path_, j.dump(2) + "\n");
+    writeFileAtomically(path_, dumpJson(j) + "\n");
   }
   std::string outputPattern() const override { return filename_; }
 

@@ -5,7 +5,7 @@ target_compile_definitions(test_cli PRIVATE RANGENAV_CLI="$<TARGET_FILE:rangenav
 add_dependencies(test_cli rangenav)
 
 rangenav_add_test(test_calibrate_cli
-  SOURCES test_calibrate_cli.cpp
+  SOURCES test_calibrate_cli.cpp test_calibrate_hardening.cpp
   LIBS rangenav::calibration nlohmann_json::nlohmann_json)
 target_compile_definitions(test_calibrate_cli PRIVATE RANGENAV_CLI="$<TARGET_FILE:rangenav>")
 add_dependencies(test_calibrate_cli rangenav)

@@ -1,5 +1,5 @@
 rangenav_add_test(test_pipeline
-  SOURCES test_stages.cpp test_pipeline_files.cpp test_planes.cpp test_examples.cpp
+  SOURCES test_stages.cpp test_pipeline_files.cpp test_planes.cpp test_examples.cpp test_stage_limits.cpp
   LIBS rangenav::pipeline rangenav::io rangenav::sim rangenav::calibration)
 rangenav_add_test(test_readers_pcd
   SOURCES test_readers_pcd.cpp
@@ -12,7 +12,7 @@ rangenav_add_test(test_pipeline_cli
 target_compile_definitions(test_pipeline_cli PRIVATE RANGENAV_CLI="$<TARGET_FILE:rangenav>")
 add_dependencies(test_pipeline_cli rangenav)
 rangenav_add_test(test_batch
-  SOURCES test_batch.cpp test_batch_cli.cpp
+  SOURCES test_batch.cpp test_batch_cli.cpp test_batch_hardening.cpp
   LIBS rangenav::pipeline rangenav::io nlohmann_json::nlohmann_json)
 target_compile_definitions(test_batch PRIVATE RANGENAV_CLI="$<TARGET_FILE:rangenav>")
 add_dependencies(test_batch rangenav)

@@ -1,0 +1,3 @@
+rangenav_add_test(test_core
+  SOURCES test_core_hardening.cpp
+  LIBS rangenav::core nlohmann_json::nlohmann_json)
