@@ -21,6 +21,16 @@ set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
 
 option(RANGENAV_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(RANGENAV_BUILD_BENCH "Build the Google Benchmark binary" ON)
+# libFuzzer targets (fuzz/): clang only, in a build dir of their own (make fuzz). Every library
+# gets coverage instrumentation and ASan + UBSan; apps, tests and benchmarks are not built.
+option(RANGENAV_FUZZ "Build the libFuzzer targets in fuzz/ (clang)" OFF)
+if(RANGENAV_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+    -fno-sanitize-recover=undefined)
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)  # as for RANGENAV_SANITIZE, below
+  add_link_options(-fsanitize=address,undefined)
+  set(RANGENAV_BUILD_BENCH OFF)
+endif()
 if(RANGENAV_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   # Eigen turns off "malloc is already aligned" when __SANITIZE_ADDRESS__ is defined and then
@@ -53,6 +63,10 @@ add_subdirectory(planning)
 add_subdirectory(viz)
 add_subdirectory(navigation)
 add_subdirectory(pipeline)
+if(RANGENAV_FUZZ)
+  add_subdirectory(fuzz)
+  return()
+endif()
 add_subdirectory(apps)
 add_subdirectory(tests)
 

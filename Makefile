@@ -2,13 +2,15 @@
 # Each installs missing Debian packages (scripts/install-deps.sh), configures and builds first.
 BUILD      ?= build
 ASAN_BUILD ?= build-asan
+FUZZ_BUILD ?= build-fuzz
+FUZZ_SECONDS ?= 30
 JOBS       ?= $(shell nproc)
 CMAKE_ARGS ?=
 # ccache: hash paths relative to the checkout, so another clone reuses the cache.
 export CCACHE_BASEDIR ?= $(CURDIR)
 export CCACHE_NOHASHDIR ?= 1
 
-.PHONY: all deps configure build demo test sanitize-test bench package clean
+.PHONY: all deps configure build demo test sanitize-test bench package clean fuzz-deps fuzz-build fuzz fuzz-seeds
 
 all: build
 
@@ -39,6 +41,24 @@ sanitize-test: deps
 	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	  ctest --output-on-failure -j $(JOBS)
 
+# libFuzzer targets (fuzz/, docs/fuzzing.md): clang with -fsanitize=fuzzer,address,undefined in
+# its own build dir (the normal build stays gcc). `make fuzz FUZZ_SECONDS=N` runs every target
+# N seconds, one after the other, from the committed seeds in fuzz/corpus/.
+fuzz-deps:
+	@bash scripts/install-deps.sh --fuzz
+
+fuzz-build: fuzz-deps
+	cmake -S . -B $(FUZZ_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
+	  -DRANGENAV_FUZZ=ON $(CMAKE_ARGS)
+	cmake --build $(FUZZ_BUILD) -j $(JOBS) --target fuzzers
+
+fuzz: fuzz-build
+	bash scripts/run-fuzzers.sh $(FUZZ_BUILD) $(FUZZ_SECONDS)
+
+# Writes the seed corpus again with our own writers (after a file format changes).
+fuzz-seeds: fuzz-build
+	$(FUZZ_BUILD)/fuzz/fuzz_make_seeds $(CURDIR) $(CURDIR)/fuzz/corpus
+
 bench: build
 	$(BUILD)/bench/rangenav_bench
 
@@ -47,4 +67,4 @@ package: build
 	cd $(BUILD) && cpack -G DEB
 
 clean:
-	rm -rf $(BUILD) $(ASAN_BUILD) out
+	rm -rf $(BUILD) $(ASAN_BUILD) $(FUZZ_BUILD) out
