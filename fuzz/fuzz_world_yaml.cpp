@@ -7,9 +7,10 @@
 
 namespace {
 const char* kScene =
+    "name: room\n"
     "objects:\n"
-    "  - {type: box, id: 1, center_m: [2, 1, 0.5], size_m: [0.5, 0.5, 1]}\n"
-    "  - {type: cylinder, id: 7, center_m: [1, 2, 0.5], axis: [0, 0, 1], radius_m: 0.2, length_m: 1}\n";
+    "  - {type: box, id: 1, reflectance: 0.6, center_m: [2, 1, 0.5], size_m: [0.5, 0.5, 1]}\n"
+    "  - {type: cylinder, id: 7, reflectance: 0.5, center_m: [1, 2, 0.5], axis: [0, 0, 1], radius_m: 0.2, length_m: 1}\n";
 }
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

@@ -26,11 +26,12 @@ namespace {
 std::string roomDir(const std::string& name, const std::string& world_extra) {
   const std::string d = freshDir("navhard_" + name);
   std::ofstream(d + "/room.scene.yaml")
-      << "objects:\n"
-         "  - {type: box, id: 1, center_m: [1.5, -0.1, 0.75], size_m: [3.4, 0.2, 1.5]}\n"
-         "  - {type: box, id: 7, center_m: [1.5, 2.1, 0.75], size_m: [3.4, 0.2, 1.5]}\n"
-         "  - {type: box, id: 13, center_m: [-0.1, 1.0, 0.75], size_m: [0.2, 2.0, 1.5]}\n"
-         "  - {type: box, id: 19, center_m: [3.1, 1.0, 0.75], size_m: [0.2, 2.0, 1.5]}\n";
+      << "name: room\n"
+         "objects:\n"
+         "  - {type: box, id: 1, reflectance: 0.6, center_m: [1.5, -0.1, 0.75], size_m: [3.4, 0.2, 1.5]}\n"
+         "  - {type: box, id: 7, reflectance: 0.6, center_m: [1.5, 2.1, 0.75], size_m: [3.4, 0.2, 1.5]}\n"
+         "  - {type: box, id: 13, reflectance: 0.6, center_m: [-0.1, 1.0, 0.75], size_m: [0.2, 2.0, 1.5]}\n"
+         "  - {type: box, id: 19, reflectance: 0.6, center_m: [3.1, 1.0, 0.75], size_m: [0.2, 2.0, 1.5]}\n";
   std::ofstream(d + "/world.yaml") << "world: room.scene.yaml\nstart_m: [0.7, 1.0]\ngoal_m: [2.3, 1.0]\n" << world_extra;
   return d;
 }
