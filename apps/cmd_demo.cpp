@@ -18,6 +18,7 @@
 #include "core/Error.hpp"
 #include "core/Format.hpp"
 #include "core/Paths.hpp"
+#include "core/Json.hpp"
 #include "filters/PlaneExtraction.hpp"
 #include "io/CloudIO.hpp"
 #include "io/RangeIO.hpp"
@@ -169,7 +170,7 @@ void addDemoCommand(CLI::App& app) {
     writeRangeImage(outs.stage(o->out + "/room.range"), sim.image);
     writeCloudPcd(outs.stage(o->out + "/room.pcd"), cloud);
     writeTruthPcd(outs.stage(o->out + "/room.truth.pcd"), sim.truth_xyz, sim.truth_label);
-    writeFileAtomically(outs.stage(o->out + "/summary.json"), j.dump(2) + "\n");
+    writeFileAtomically(outs.stage(o->out + "/summary.json"), dumpJson(j) + "\n");
     outs.commit();
     created.keep();
     textf("\n  wrote %s/room.range, %s/room.pcd, %s/room.truth.pcd, %s/summary.json (%s)\n", o->out.c_str(),
@@ -177,7 +178,7 @@ void addDemoCommand(CLI::App& app) {
     if (console().json) {
       j["outputs"] = {o->out + "/room.range", o->out + "/room.pcd", o->out + "/room.truth.pcd", o->out + "/summary.json"};
       j["seconds"] = seconds(t_start);
-      std::printf("%s\n", j.dump(2).c_str());
+      std::printf("%s\n", dumpJson(j).c_str());
     }
   });
 }

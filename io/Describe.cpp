@@ -7,6 +7,7 @@
 
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
+#include "core/Json.hpp"
 #include "io/CloudIO.hpp"
 #include "io/Detail.hpp"
 #include "io/RangeIO.hpp"
@@ -81,7 +82,7 @@ std::string describeFile(const std::string& path, const RangeReadOptions& option
     j["fields"] = data.fields;
   }
   if (probe.format == "pcd" || probe.format == "ply") j["encoding"] = probe.encoding;
-  return j.dump(2);
+  return dumpJson(j);
 }
 
 }  // namespace rangenav

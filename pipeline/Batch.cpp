@@ -23,6 +23,7 @@
 #include "core/Error.hpp"
 #include "core/Interrupt.hpp"
 #include "core/Paths.hpp"
+#include "core/Json.hpp"
 #include "pipeline/Registry.hpp"
 
 namespace rangenav {
@@ -421,7 +422,7 @@ BatchResult runBatch(const Pipeline& p, const BatchOptions& o) {
         j["pipeline_fingerprint"] = fingerprint;
         j["input_bytes"] = input_bytes;
         j["input_fnv1a64"] = input_fnv;
-        writeFileAtomically(record_path, j.dump(2) + "\n");
+        writeFileAtomically(record_path, dumpJson(j) + "\n");
       } catch (const std::exception& e) {
         if (r.status == InputStatus::Ok) {
           r.status = InputStatus::Failed;
@@ -474,7 +475,7 @@ BatchResult runBatch(const Pipeline& p, const BatchOptions& o) {
   if (result.interrupted > 0) result.stop_signal = stopRequested();
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   result.manifest = (o.out_dir.empty() ? std::string(".") : o.out_dir) + "/" + manifestFileName(o.shard);
-  writeFileAtomically(result.manifest, manifestJson(p, o, result).dump(2) + "\n");
+  writeFileAtomically(result.manifest, dumpJson(manifestJson(p, o, result)) + "\n");
   dirs.keep();
   return result;
 }
@@ -559,7 +560,7 @@ MergeResult mergeManifests(const std::vector<std::string>& files, const std::str
                                  {"counts", {{"ok", m.ok}, {"failed", m.failed}, {"skipped", m.skipped}, {"interrupted", m.interrupted}}},
                                  {"seconds", seconds},
                                  {"inputs", inputs}};
-  writeFileAtomically(out, merged.dump(2) + "\n");
+  writeFileAtomically(out, dumpJson(merged) + "\n");
   return m;
 }
 
