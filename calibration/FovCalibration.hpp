@@ -1,7 +1,7 @@
 #pragma once
 /// \file FovCalibration.hpp
 /// Field-of-view parameters H, V, H0, V0 from surveyed calibration targets (paper §2.3.2,
-/// paper-notes §1 and §4):
+/// docs/camera-model.md §1 and §4):
 ///   1. approximate angles from the virtual foci: beta_ap = atan(y / z),
 ///      alpha_ap = atan(x cos(beta_ap) / (z + h2));
 ///   2. the exit point p_n on the nodding mirror from eq. (3) at those angles;

@@ -1,7 +1,7 @@
 #pragma once
 /// \file RangeCalibration.hpp
 /// Standoff r0 and range unit delta from images of a plane at measured distances (paper §2.3.1,
-/// paper-notes §4), in three layers:
+/// docs/camera-model.md §4), in three layers:
 ///   (a) centreMedian: the median of the valid raw ranges of a window (7x7) around a pixel,
 ///       interpolated within the tied value when the ranges are integers (see centreMedian);
 ///   (b) mostConsistentMedian: one value per distance from that distance's image medians. Our

@@ -1,6 +1,6 @@
 #pragma once
 /// \file ModelConfig.hpp
-/// Built-in parameter profiles (paper-notes §3) and the model YAML file, a public interface:
+/// Built-in parameter profiles (docs/camera-model.md §3) and the model YAML file, a public interface:
 ///   model: mirror | orthogonal | azimuth-elevation   (default mirror)
 ///   profile: perceptron5000-paper | segcomp-perceptron  (optional; fills in missing keys)
 ///   rows, cols, h_fov_deg, v_fov_deg, h_offset_deg, v_offset_deg, standoff_units,

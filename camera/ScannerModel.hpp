@@ -1,6 +1,6 @@
 #pragma once
 /// \file ScannerModel.hpp
-/// Camera models of the Perceptron 5000 scanning laser range camera (paper §2.2, paper-notes §1):
+/// Camera models of the Perceptron 5000 scanning laser range camera (paper §2.2, docs/camera-model.md §1):
 /// the mirror model with the beam's exit point p_n on the nodding mirror and the internal path
 /// s = r1 + r2, and the two simplified spherical models kept for comparison.
 /// Plain C++ and Eigen; SI units inside (m, rad).
@@ -10,7 +10,7 @@
 namespace rangenav {
 
 enum class ModelKind { Mirror, Orthogonal, AzimuthElevation };
-/// How pixel indices map to mirror angles (paper-notes §1).
+/// How pixel indices map to mirror angles (docs/camera-model.md §1).
 enum class AngleStep {
   Intervals,  ///< paper eq. (1)-(2): the FOV spans cols-1 (rows-1) intervals
   Pixels      ///< USF SegComp code: the FOV spans cols (rows) pixels

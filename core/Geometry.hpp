@@ -30,7 +30,7 @@ PlaneFitStats planeResiduals(const Plane& plane, const std::vector<Eigen::Vector
 /// Angle between two plane normals [rad], in [0, pi].
 double angleBetweenNormals(const Eigen::Vector3d& a, const Eigen::Vector3d& b);
 
-/// SegComp angle measure (paper-notes §5): both normals flipped to n_z >= 0, angle folded into
+/// SegComp angle measure (docs/camera-model.md §5): both normals flipped to n_z >= 0, angle folded into
 /// [0, pi/2] [rad].
 double segcompAngle(const Eigen::Vector3d& a, const Eigen::Vector3d& b);
 

@@ -1,5 +1,5 @@
 /// \file UsfIO.cpp
-/// USF SegComp Perceptron range images (paper-notes.md section 5).
+/// USF SegComp Perceptron range images (docs/camera-model.md §5).
 #include <cmath>
 #include <cstdint>
 #include <sstream>

@@ -1,6 +1,6 @@
 #pragma once
 /// \file Navigation.hpp
-/// Closed-loop navigation with a simulated range camera (paper §3.2, paper-notes §6, issue 5
+/// Closed-loop navigation with a simulated range camera (paper §3.2, docs/camera-model.md §6, issue 5
 /// parts 4 and 5). One loop for three planners on the same worlds:
 ///
 /// Each image: simulate the range image at T_world_sensor = T_world_robot * T_robot_sensor ->

@@ -1,6 +1,6 @@
 #pragma once
 /// \file CSpace.hpp
-/// The configuration space of a disc robot with a range camera (paper §3.1, paper-notes §6):
+/// The configuration space of a disc robot with a range camera (paper §3.1, docs/camera-model.md §6):
 /// every cell of a Grid2D is classified as Collision, PhysicalSafe, VisionSafe or Unknown.
 ///
 /// Conventions (all distances between cell centres, cells treated as their centre points):

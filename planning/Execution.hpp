@@ -1,6 +1,6 @@
 #pragma once
 /// \file Execution.hpp
-/// Execution policy helpers of paper §3.2 (paper-notes §6): how far along a planned path the
+/// Execution policy helpers of paper §3.2 (docs/camera-model.md §6): how far along a planned path the
 /// robot may move, and where to go to image the unknown territory that blocks it.
 /// Pure functions over a path and a classified configuration space.
 #include <Eigen/Core>

@@ -1,6 +1,6 @@
 #pragma once
 /// \file Simulator.hpp
-/// The scanner simulator: ray-casts a Scene through any ScannerModel (paper-notes §1-2) and
+/// The scanner simulator: ray-casts a Scene through any ScannerModel (docs/camera-model.md §1-2) and
 /// produces the raw range image the camera would return, with ground truth.
 ///
 /// Per pixel (row, col): the model's ray (origin p_n, unit direction d, internal path s, sensor

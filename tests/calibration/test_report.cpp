@@ -45,7 +45,7 @@ Plane planeThrough(const Eigen::Vector3d& normal, double d) {
   return pl;
 }
 
-/// RMS of the orthogonal-model points of the pixels, written out from paper-notes §1 (p = R d),
+/// RMS of the orthogonal-model points of the pixels, written out from docs/camera-model.md §1 (p = R d),
 /// fitted with an SVD: independent of ScannerModel and Geometry.
 double independentOrthogonalRms(const RangeImage& img, const std::vector<std::size_t>& idx, const ScannerParams& p) {
   Eigen::MatrixXd pts(static_cast<Eigen::Index>(idx.size()), 3);

@@ -42,7 +42,7 @@ TEST(MirrorModel, PaperNotesCheckValues) {
 }
 
 TEST(MirrorModel, ExitPointFollowsEquationThree) {
-  // Independent evaluation of paper-notes §1 at one angle pair.
+  // Independent evaluation of docs/camera-model.md §1 at one angle pair.
   const ScannerParams p = profile("perceptron5000-paper");
   const ScannerModel m(p);
   const double a = deg2rad(20.0), b = deg2rad(-10.0);

@@ -19,7 +19,7 @@ using rangenav::test::squareTouchesSegment;
 
 namespace {
 
-/// Independent classification by brute force over every cell pair (paper-notes §6, CSpace.hpp):
+/// Independent classification by brute force over every cell pair (docs/camera-model.md §6, CSpace.hpp):
 /// distances to every occupied / unknown cell, and the visibility of EVERY unknown cell within
 /// R_blind (not only frontier cells) by the exact square/segment test.
 struct Brute {
