@@ -136,7 +136,10 @@ TEST(Usf, MalformedFilesAreFormatErrorsNamingTheFile) {
   check("zero.range", usfBytes(0, 3, {}), {"rows 0 is out of range"});
   check("huge.range", usfBytes(2, 3, words).replace(6, 1, "99999999999"), {"out of range"});
   // A header claiming a huge image fails on the size check, before anything is allocated.
-  check("claims_huge.range", usfBytes(65536, 65536, words), {"truncated", "expected 17179869184 bytes", "found 24"});
+  // A header past the pixel limit is refused before anything is read (docs/limits.md).
+  check("claims_huge.range", usfBytes(65536, 65536, words), {"rows x cols", "4294967296 pixels", "more than the limit"});
+  // Within the limit but larger than the file: truncated.
+  check("claims_big.range", usfBytes(4096, 4096, words), {"truncated", "expected 67108864 bytes", "found 24"});
   std::string no_empty = good;
   no_empty.insert(no_empty.find("line 10\n") + 8, "x");
   check("noempty.range", no_empty, {":11:", "empty line"});
@@ -252,7 +255,8 @@ TEST(Pgm, MalformedFilesAreFormatErrorsNamingTheFile) {
   check("above16.pgm", std::string("P5\n1 1\n1000\n") + char(0x03) + char(0xE9), {"1001", "maxval 1000"});
   check("truncated.pgm", "P5\n2 2\n65535\n" + data4 + "\x01", {"truncated", "expected 8 bytes", "found 5"});
   check("trailing.pgm", "P5\n2 2\n255\n" + data4 + "zz", {"2 bytes of trailing garbage"});
-  check("claims_huge.pgm", "P5\n1048576 1048576\n65535\n" + data4, {"expected 2199023255552 bytes", "found 4"});
+  check("claims_huge.pgm", "P5\n1048576 1048576\n65535\n" + data4, {"height x width", "more than the limit"});
+  check("claims_big.pgm", "P5\n4096 4096\n65535\n" + data4, {"expected 33554432 bytes", "found 4"});
   check("maxval0.pgm", "P5\n2 2\n0\n" + data4, {"maxval 0"});
   check("maxval70000.pgm", "P5\n2 2\n70000\n" + data4, {"maxval 70000"});
   check("badwidth.pgm", "P5\nx 2\n255\n" + data4, {"the width"});

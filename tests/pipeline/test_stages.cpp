@@ -66,7 +66,7 @@ TEST(Stages, BadParametersAreRejectedWithFileLineStageAndKey) {
       {"filters.voxel", "{leaf_m: 0}", "leaf_m", "> 0"},
       {"filters.voxel", "{leaf_m: [1, 2]}", "leaf_m", "a number"},
       {"filters.voxel", "{min_points: 0}", "min_points", ">= 1"},
-      {"filters.outliers", "{mean_k: 0}", "mean_k", ">= 1"},
+      {"filters.outliers", "{mean_k: 0}", "mean_k", "[1, 1000]"},
       {"filters.outliers", "{stddev_mult: -1}", "stddev_mult", ">= 0"},
       {"filters.crop", "{min_m: [0, 0, 0]}", "max_m", "required"},
       {"filters.crop", "{min_m: [0, 0], max_m: [1, 1, 1]}", "min_m", "3 numbers"},
