@@ -1,8 +1,12 @@
 #include "camera/ConversionTable.hpp"
 
 #include <cmath>
+#include <chrono>
 #include <cstring>
+#include <future>
 #include <limits>
+#include <list>
+#include <mutex>
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #include <xmmintrin.h>
@@ -20,11 +24,13 @@
 namespace rangenav {
 
 ConversionTable::ConversionTable(const ScannerModel& model)
-    : rows_(model.params().rows),
+    : params_(model.params()),
+      rows_(model.params().rows),
       cols_(model.params().cols),
       delta_(static_cast<float>(model.params().range_unit_m)),
       k_(static_cast<std::size_t>(rows_) * cols_),
-      row_(rows_) {
+      row_(rows_),
+      exit_points_(static_cast<std::size_t>(rows_) * cols_, Eigen::Vector3d::Zero()) {
   const ScannerParams& p = model.params();
   const bool mirror = p.model == ModelKind::Mirror;
   const bool ae = p.model == ModelKind::AzimuthElevation;
@@ -60,11 +66,89 @@ ConversionTable::ConversionTable(const ScannerModel& model)
   }
   // k = r0*delta - s per pixel, s the internal path of eq. (4) (zero for the spherical models).
   const double r0_delta = p.standoffDistance();
+  // The exit points p_n are those of ScannerModel::ray (eq. 3 with the same arguments, in double).
   for (int row = 0; row < rows_; ++row)
     for (int col = 0; col < cols_; ++col) {
-      const double s = mirror ? eq::internalPath(p.l_m, p.h2_m, eq::exitPoint(p.h2_m, dz[col], nod[row], tan_a[col])) : 0.0;
-      k_[static_cast<std::size_t>(row) * cols_ + col] = float(r0_delta - s);
+      const std::size_t i = static_cast<std::size_t>(row) * cols_ + col;
+      double s = 0.0;
+      if (mirror) {
+        exit_points_[i] = eq::exitPoint(p.h2_m, dz[col], nod[row], tan_a[col]);
+        s = eq::internalPath(p.l_m, p.h2_m, exit_points_[i]);
+      }
+      k_[i] = float(r0_delta - s);
     }
+}
+
+bool sameGeometry(const ScannerParams& a, const ScannerParams& b) {
+  return a.model == b.model && a.rows == b.rows && a.cols == b.cols && a.h_fov_rad == b.h_fov_rad &&
+         a.v_fov_rad == b.v_fov_rad && a.h_offset_rad == b.h_offset_rad && a.v_offset_rad == b.v_offset_rad &&
+         a.standoff_units == b.standoff_units && a.range_unit_m == b.range_unit_m && a.h1_m == b.h1_m &&
+         a.h2_m == b.h2_m && a.l_m == b.l_m && a.facet_slope_rad == b.facet_slope_rad &&
+         a.nod_angle_rad == b.nod_angle_rad && a.angle_step == b.angle_step && a.range_bits == b.range_bits;
+}
+
+namespace {
+/// One cache entry: the table is built outside the lock (a 512 x 512 table takes about a
+/// millisecond); callers asking for the same model meanwhile wait on the shared future.
+struct TableEntry {
+  ScannerParams params;
+  std::shared_future<std::shared_ptr<const ConversionTable>> table;
+};
+bool isReady(const std::shared_future<std::shared_ptr<const ConversionTable>>& f) {
+  return f.wait_for(std::chrono::seconds(0)) == std::future_status::ready;
+}
+struct TableCache {
+  std::mutex mutex;
+  std::list<TableEntry> entries;  ///< most recently used first
+  TableCacheStats stats;
+};
+TableCache& tableCache() {
+  static TableCache cache;
+  return cache;
+}
+}  // namespace
+
+std::shared_ptr<const ConversionTable> sharedConversionTable(const ScannerParams& params) {
+  TableCache& c = tableCache();
+  std::promise<std::shared_ptr<const ConversionTable>> promise;
+  std::shared_future<std::shared_ptr<const ConversionTable>> future;
+  bool build = false;
+  {
+    std::lock_guard<std::mutex> lock(c.mutex);
+    for (auto it = c.entries.begin(); it != c.entries.end(); ++it)
+      if (sameGeometry(it->params, params)) {
+        c.entries.splice(c.entries.begin(), c.entries, it);
+        future = c.entries.front().table;
+        ++c.stats.hits;
+        break;
+      }
+    if (!future.valid()) {
+      future = promise.get_future().share();
+      c.entries.push_front(TableEntry{params, future});
+      if (c.entries.size() > kTableCacheSize) c.entries.pop_back();
+      ++c.stats.builds;
+      build = true;
+    }
+  }
+  if (build) {
+    try {
+      promise.set_value(std::make_shared<const ConversionTable>(ScannerModel(params)));
+    } catch (...) {
+      // A model that does not build is not kept: remove the entry, hand the error to any waiter.
+      {
+        std::lock_guard<std::mutex> lock(c.mutex);
+        c.entries.remove_if([&](const TableEntry& e) { return sameGeometry(e.params, params) && !isReady(e.table); });
+      }
+      promise.set_exception(std::current_exception());
+    }
+  }
+  return future.get();
+}
+
+TableCacheStats tableCacheStats() {
+  TableCache& c = tableCache();
+  std::lock_guard<std::mutex> lock(c.mutex);
+  return c.stats;
 }
 
 namespace {

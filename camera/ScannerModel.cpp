@@ -32,8 +32,7 @@ AngleStep angleStepFromString(const std::string& s, const std::string& where) {
   throw ConfigError(where + ": unknown angle_step '" + s + "' (expected intervals or pixels)");
 }
 
-double ScannerParams::ambiguityInterval() const { return range_unit_m * std::ldexp(1.0, range_bits); }
-double ScannerParams::maxRangeUnits() const { return std::ldexp(1.0, range_bits) - 1.0; }
+double ScannerParams::ambiguityUnits() const { return std::ldexp(1.0, range_bits); }
 
 void validate(const ScannerParams& p, const std::string& where) {
   auto bad = [&](const char* key, const std::string& what) {
@@ -78,7 +77,6 @@ ScannerModel::ScannerModel(const ScannerParams& params) : p_(params) {
     dh_ = p_.cols;
     dv_ = p_.rows;
   }
-  tan_gamma_ = std::tan(p_.facet_slope_rad);
 }
 
 double ScannerModel::alpha(double col) const { return eq::pixelAngle(p_.h_offset_rad, p_.h_fov_rad, p_.cols, dh_, col); }

@@ -43,8 +43,9 @@ struct ScannerParams {
   std::string profile;            ///< built-in profile these values started from ("" if none)
 
   double standoffDistance() const { return standoff_units * range_unit_m; }     ///< r0*delta [m]
-  double ambiguityInterval() const;                                             ///< delta*2^bits [m]
-  double maxRangeUnits() const;                                                 ///< 2^bits - 1
+  double ambiguityUnits() const;                                                ///< 2^bits [range units]: raw ranges wrap modulo this
+  double ambiguityInterval() const { return ambiguityUnits() * range_unit_m; }  ///< delta*2^bits [m]
+  double maxRangeUnits() const { return ambiguityUnits() - 1.0; }               ///< 2^bits - 1
   double maxPathLength() const { return (standoff_units + maxRangeUnits()) * range_unit_m; }  ///< [m]
 };
 
@@ -103,7 +104,6 @@ public:
 private:
   ScannerParams p_;
   double dh_ = 1.0, dv_ = 1.0;  // angle-step denominators
-  double tan_gamma_ = 1.0;
 };
 
 /// Computes the exit point p_n and internal path s of the mirror model at (alpha, beta).

@@ -77,13 +77,6 @@ int YamlMap::getInt(const std::string& key) const {
 int YamlMap::getInt(const std::string& key, int fallback) const {
   return has(key) ? getInt(key) : (used_.insert(key), fallback);
 }
-bool YamlMap::getBool(const std::string& key, bool fallback) const {
-  if (!has(key)) {
-    used_.insert(key);
-    return fallback;
-  }
-  return scalarAs<bool>(at(key), place(key), "true or false");
-}
 std::string YamlMap::getString(const std::string& key) const {
   return scalarAs<std::string>(at(key), place(key), "a string");
 }

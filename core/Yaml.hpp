@@ -32,7 +32,6 @@ public:
   double getDouble(const std::string& key, double fallback) const;
   int getInt(const std::string& key) const;
   int getInt(const std::string& key, int fallback) const;
-  bool getBool(const std::string& key, bool fallback) const;
   std::string getString(const std::string& key) const;
   std::string getString(const std::string& key, const std::string& fallback) const;
   std::array<double, 3> getVec3(const std::string& key) const;

@@ -70,14 +70,10 @@ public:
         res_(res),
         camera_(robotCameraParams(robot)),
         sim_(camera_),
-        table_(camera_),
+        table_(sharedConversionTable(camera_.params())),
         T_robot_sensor_(robotSensorMount(robot)),
         footprint_(sensorFootprint(camera_, T_robot_sensor_)),
         voxels_(voxelConfig(world.truth, robot)) {
-    const ScannerParams& p = camera_.params();
-    origins_.resize(static_cast<std::size_t>(p.rows) * p.cols);
-    for (int r = 0; r < p.rows; ++r)
-      for (int c = 0; c < p.cols; ++c) origins_[static_cast<std::size_t>(r) * p.cols + c] = camera_.ray(r, c).origin;
     const double res_m = world.truth.resolution_m;
     projection_.z_min_m = std::max(res_m, std::ceil(robot.band_z_min_m / res_m - 1e-9) * res_m);
     projection_.z_max_m = robot.height_m;
@@ -155,10 +151,10 @@ private:
     so.noise_m = robot_.noise_m;
     so.seed = cfg_.seed + static_cast<std::uint64_t>(res_.images) * 7919u;
     sim_.run(world_.scene, T_world_sensor, so, sim_out_);
-    table_.convert(sim_out_.image, cloud_);
+    table_->convert(sim_out_.image, cloud_);
     ScanInsertOptions io;
     io.max_range_m = robot_.fuse_range_m;
-    voxels_.insertScan(cloud_, origins_, T_world_sensor, io);
+    voxels_.insertScan(cloud_, table_->exitPoints(), T_world_sensor, io);
     ++res_.images;
     imaged_.insert(imageKey(cell_, yaw_));
     if (cfg_.record_events) {
@@ -534,7 +530,7 @@ private:
   NavigationResult& res_;
   ScannerModel camera_;
   Simulator sim_;
-  ConversionTable table_;
+  std::shared_ptr<const ConversionTable> table_;  ///< shared per camera model (sharedConversionTable): conversion and exit points p_n
   Eigen::Isometry3d T_robot_sensor_;
   SensorFootprint footprint_;
   VoxelGrid voxels_;
@@ -542,7 +538,6 @@ private:
   CSpaceConfig csc_;
   CSpace truth_cs_, cs_;
   Grid2D prior_, map_;
-  std::vector<Eigen::Vector3d> origins_;
   std::vector<Eigen::Vector2i> robot_disc_, blind_disc_, blocked_, visited_goals_;
   std::unordered_set<long long> imaged_;
   SimResult sim_out_;

@@ -60,7 +60,6 @@ public:
   bool given(const std::string& name) const { return given_.count(name) > 0; }
   /// A ConfigError for a bad value of `key`, with its place: use it in Stage::configure.
   [[nodiscard]] std::string error(const std::string& key, const std::string& what) const;
-  const std::string& stageName() const { return stage_; }
 
 private:
   struct Binding {

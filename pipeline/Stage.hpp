@@ -13,10 +13,12 @@
 #include <string>
 #include <vector>
 
+#include "camera/ConversionTable.hpp"
 #include "camera/ScannerModel.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Cloud.hpp"
 #include "core/RangeImage.hpp"
+#include "core/Shared.hpp"
 #include "filters/PlaneExtraction.hpp"
 #include "mapping/Grid2D.hpp"
 #include "pipeline/Params.hpp"
@@ -27,14 +29,18 @@ struct CSpace;  // planning/CSpace.hpp
 
 /// What one stage hands to the next. Clouds from range images stay organized (rows x cols, NaN
 /// holes) through every stage that can keep that; voxel output is unorganized (rows = 1).
+/// The image, cloud, grid and planes are shared, immutable buffers (core/Shared.hpp): a stage
+/// copies the PipelineData it passes on (copyOf: a few pointers and the results table) and
+/// replaces only what it changes, so nothing it leaves alone is copied.
 struct PipelineData {
   std::string source;                      ///< the file the data was read from
-  std::optional<RangeImage> image;         ///< raw range image [range units]
+  Shared<RangeImage> image;                ///< raw range image [range units]
   std::optional<ScannerParams> model;      ///< the scanner model the image belongs to, if known
-  std::optional<OrganizedCloud> cloud;     ///< [m], in `frame`
+  std::shared_ptr<const ConversionTable> table;  ///< `model`'s lookup table (filters.project), shared per process
+  Shared<OrganizedCloud> cloud;            ///< [m], in `frame`
   std::string frame = "sensor";            ///< "sensor", or "world" after filters.transform
-  std::vector<ExtractedPlane> planes;      ///< planes of `cloud` (filters.planes), largest first
-  std::optional<Grid2D> grid;              ///< 2-D occupancy grid, world frame (mapping.occupancy)
+  SharedList<ExtractedPlane> planes;       ///< planes of `cloud` (filters.planes), largest first
+  Shared<Grid2D> grid;                     ///< 2-D occupancy grid, world frame (mapping.occupancy)
   std::shared_ptr<const CSpace> cspace;    ///< classified configuration space of `grid` (planning.plan)
   std::vector<Eigen::Vector2i> path;       ///< planned path, cells (col, row) of `grid`, start to goal (planning.plan)
   nlohmann::json results = nlohmann::json::object();  ///< named results by stage tag (for writers.summary)

@@ -5,6 +5,7 @@
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -16,7 +17,8 @@ namespace rangenav::stages {
 /// The first input (the framework guarantees the declared input count).
 inline const PipelineData& firstInput(const std::vector<DataPtr>& inputs) { return *inputs.front(); }
 
-/// A mutable copy of the input to build the output from.
+/// The output to build from the input: a copy of its PipelineData that shares the input's image,
+/// cloud, grid and planes (core/Shared.hpp); the stage replaces what it changes.
 inline std::shared_ptr<PipelineData> copyOf(const PipelineData& in) { return std::make_shared<PipelineData>(in); }
 
 /// The input's range image; InputError when it has none.
@@ -24,12 +26,14 @@ const RangeImage& requireImage(const PipelineData& in);
 /// The input's cloud; InputError when it has none (e.g. no filters.project after readers.range).
 const OrganizedCloud& requireCloud(const PipelineData& in);
 
-/// The scanner model: `model` (a file or built-in profile) when given, else the one the data
-/// carries; `as` overrides the kind. InputError when neither names a model.
-ScannerParams resolveModel(const std::string& model, const std::string& as, const PipelineData& in);
+/// The model a stage's `model` parameter names (a file or built-in profile), parsed and validated
+/// once, at configure; `as` (if not "") overrides its kind. nullopt when `model` is "" (the stage
+/// then takes the model the data carries). ConfigError naming the key for a bad model or kind.
+std::optional<ScannerParams> configureModel(const ParamSet& ps, const std::string& model, const std::string& as);
 
-/// ConfigError text unless `model` is "" or loads; `as` is "" or a model kind.
-void checkModelParams(const ParamSet& ps, const std::string& model, const std::string& as);
+/// The scanner model for one input: `configured` (from configureModel) when set, else the one the
+/// data carries with `as` applied; InputError when there is neither.
+ScannerParams resolveModel(const std::optional<ScannerParams>& configured, const std::string& as, const PipelineData& in);
 
 /// T_world_sensor from position_m [m] + rpy_deg [deg] (R = Rz(yaw) Ry(pitch) Rx(roll), as in
 /// scene files), or from a row-major 4x4 matrix when `matrix` is not empty (a rigid transform:

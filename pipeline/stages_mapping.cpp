@@ -110,20 +110,19 @@ public:
     if (d.frame != "sensor")
       throw InputError(d.source + ": mapping.occupancy needs the cloud in the sensor frame (got '" + d.frame +
                        "'): give the pose as position_m/rpy_deg here instead of filters.transform");
-    std::vector<Eigen::Vector3d> origins(cloud.size(), Eigen::Vector3d::Zero());
-    bool exit_points = false;
-    if (use_exit_points_ && d.model && d.model->rows == cloud.rows && d.model->cols == cloud.cols) {
-      const ScannerModel model(*d.model);
-      for (int r = 0; r < cloud.rows; ++r)
-        for (int c = 0; c < cloud.cols; ++c)
-          origins[static_cast<std::size_t>(r) * cloud.cols + c] = model.ray(r, c).origin;
-      exit_points = true;
-    }
+    // Beam origins: every pixel's exit point p_n, read from the model's shared conversion table
+    // (filters.project's, or the process's table of that model), else the sensor origin.
+    std::shared_ptr<const ConversionTable> table;
+    if (use_exit_points_ && d.model && d.model->rows == cloud.rows && d.model->cols == cloud.cols)
+      table = d.table && sameGeometry(d.table->params(), *d.model) ? d.table : sharedConversionTable(*d.model);
+    const bool exit_points = table != nullptr;
     VoxelGrid voxels(vcfg_);
     ScanInsertOptions opts;
     opts.max_range_m = max_range_m_;
     opts.mode = mode_;
-    const ScanInsertResult ins = voxels.insertScan(cloud, origins, T_world_sensor_, opts);
+    const ScanInsertResult ins = exit_points ? voxels.insertScan(cloud, table->exitPoints(), T_world_sensor_, opts)
+                                             : voxels.insertScan(cloud, std::vector<Eigen::Vector3d>(cloud.size(), Eigen::Vector3d::Zero()),
+                                                                 T_world_sensor_, opts);
     ProjectionResult proj = projectToGrid2D(voxels, pcfg_);
     auto out = copyOf(d);
     out->results[tag()] = {{"beam_origins", exit_points ? "exit_points" : "sensor_origin"},

@@ -53,7 +53,7 @@ public:
     ps.add("wrap_fraction", wrap_fraction_, 0.5, "", "jump from the local median, as a fraction of the ambiguity interval, that marks a suspect");
   }
   void configure(const ParamSet& ps) override {
-    checkModelParams(ps, model_, "");
+    model_params_ = configureModel(ps, model_, "");
     if (min_m_ < 0) throw ConfigError(ps.error("min_range_m", "expected >= 0"));
     if (max_m_ < 0) throw ConfigError(ps.error("max_range_m", "expected >= 0"));
     if (max_m_ > 0 && min_m_ > max_m_) throw ConfigError(ps.error("max_range_m", "expected >= min_range_m"));
@@ -63,13 +63,13 @@ public:
   }
   DataPtr process(const std::vector<DataPtr>& in, StageContext&) override {
     const PipelineData& d = firstInput(in);
-    const ScannerParams p = resolveModel(model_, "", d);
+    const ScannerParams p = resolveModel(model_params_, "", d);
     const ScannerModel m(p);
     RangeGateOptions o;
     o.min_units = min_m_ > 0 ? m.rangeUnits(min_m_) : 0.0;
     o.max_units = max_m_ > 0 ? m.rangeUnits(max_m_) : p.maxRangeUnits();
     o.wrap_window = wrap_window_;
-    o.wrap_jump_units = wrap_fraction_ * std::ldexp(1.0, p.range_bits);
+    o.wrap_jump_units = wrap_fraction_ * p.ambiguityUnits();
     RangeGateResult g = rangeGate(requireImage(d), o);
     auto out = copyOf(d);
     out->image = std::move(g.image);
@@ -83,6 +83,7 @@ public:
 
 private:
   std::string model_;
+  std::optional<ScannerParams> model_params_;  ///< parsed once, at configure
   double min_m_ = 0, max_m_ = 0, wrap_fraction_ = 0.5;
   int wrap_window_ = 7;
 };
@@ -98,18 +99,18 @@ public:
     ps.add("model", model_, "", "scanner model (model YAML file or built-in profile); '' = the one readers.range attached");
     ps.add("as", as_, "", "override the model kind: mirror | orthogonal | azimuth-elevation");
   }
-  void configure(const ParamSet& ps) override { checkModelParams(ps, model_, as_); }
+  void configure(const ParamSet& ps) override { model_params_ = configureModel(ps, model_, as_); }
   DataPtr process(const std::vector<DataPtr>& in, StageContext&) override {
     const PipelineData& d = firstInput(in);
     const RangeImage& img = requireImage(d);
-    const ScannerParams p = resolveModel(model_, as_, d);
-    if (img.rows != p.rows || img.cols != p.cols)
-      throw InputError("image is " + std::to_string(img.rows) + "x" + std::to_string(img.cols) +
-                       " (rows x cols) but the model expects " + std::to_string(p.rows) + "x" + std::to_string(p.cols));
-    const ConversionTable lut{ScannerModel(p)};
+    const ScannerParams p = resolveModel(model_params_, as_, d);
+    // One table per distinct model per process (built on first use, then shared by every image,
+    // pipeline instance and batch worker); convert() checks the image size against the model.
+    std::shared_ptr<const ConversionTable> table = sharedConversionTable(p);
     auto out = copyOf(d);
     out->model = p;
-    out->cloud = lut.convert(img);
+    out->cloud = table->convert(img);
+    out->table = std::move(table);
     out->frame = "sensor";
     out->planes.clear();
     out->results[tag()] = {{"model", toString(p.model)}, {"profile", p.profile}, {"valid_points", out->cloud->validCount()}};
@@ -118,6 +119,7 @@ public:
 
 private:
   std::string model_, as_;
+  std::optional<ScannerParams> model_params_;  ///< parsed once, at configure
 };
 
 }  // namespace

@@ -29,30 +29,32 @@ const OrganizedCloud& requireCloud(const PipelineData& in) {
   return *in.cloud;
 }
 
-ScannerParams resolveModel(const std::string& model, const std::string& as, const PipelineData& in) {
-  ScannerParams p;
-  if (!model.empty()) p = loadModel(model);
-  else if (in.model) p = *in.model;
-  else throw InputError("needs a scanner model: set its 'model' parameter or readers.range's 'model'");
-  if (!as.empty()) p.model = modelKindFromString(as, "as");
-  return p;
-}
-
-void checkModelParams(const ParamSet& ps, const std::string& model, const std::string& as) {
-  if (!model.empty()) {
-    try {
-      (void)loadModel(model);
-    } catch (const InputError& e) {
-      throw ConfigError(ps.error("model", std::string("expected a model file or profile (") + e.what() + ")"));
-    }
-  }
+std::optional<ScannerParams> configureModel(const ParamSet& ps, const std::string& model, const std::string& as) {
+  std::optional<ModelKind> kind;
   if (!as.empty()) {
     try {
-      (void)modelKindFromString(as, "as");
+      kind = modelKindFromString(as, "as");
     } catch (const InputError&) {
       throw ConfigError(ps.error("as", "expected mirror, orthogonal or azimuth-elevation, got '" + as + "'"));
     }
   }
+  if (model.empty()) return std::nullopt;
+  ScannerParams p;
+  try {
+    p = loadModel(model);
+  } catch (const InputError& e) {
+    throw ConfigError(ps.error("model", std::string("expected a model file or profile (") + e.what() + ")"));
+  }
+  if (kind) p.model = *kind;
+  return p;
+}
+
+ScannerParams resolveModel(const std::optional<ScannerParams>& configured, const std::string& as, const PipelineData& in) {
+  if (configured) return *configured;
+  if (!in.model) throw InputError("needs a scanner model: set its 'model' parameter or readers.range's 'model'");
+  ScannerParams p = *in.model;
+  if (!as.empty()) p.model = modelKindFromString(as, "as");
+  return p;
 }
 
 namespace {
@@ -80,18 +82,14 @@ public:
         throw ConfigError(ps.error("invalid_value", "expected a number or 'none', got '" + invalid_ + "'"));
       options_.invalid_value = v;
     }
-    checkModelParams(ps, model_, as_);
+    model_params_ = configureModel(ps, model_, as_);
     if (!as_.empty() && model_.empty()) throw ConfigError(ps.error("as", "needs 'model'"));
   }
   DataPtr process(const std::vector<DataPtr>&, StageContext&) override {
     auto out = std::make_shared<PipelineData>();
     out->source = filename_;
     out->image = readRangeImage(filename_, options_);
-    if (!model_.empty()) {
-      ScannerParams p = loadModel(model_);
-      if (!as_.empty()) p.model = modelKindFromString(as_, "as");
-      out->model = p;
-    }
+    out->model = model_params_;
     out->results[tag()] = {{"file", filename_}, {"rows", out->image->rows}, {"cols", out->image->cols},
                            {"valid_pixels", out->image->validCount()}};
     return out;
@@ -100,6 +98,7 @@ public:
 
 private:
   std::string filename_, invalid_, model_, as_;
+  std::optional<ScannerParams> model_params_;  ///< parsed once, at configure
   RangeReadOptions options_;
 };
 

@@ -232,7 +232,7 @@ void Simulator::run(const Scene& scene, const Eigen::Isometry3d& T_world_sensor,
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
   const double delta = P.range_unit_m, r0 = P.standoff_units;
   const double standoff_m = P.standoffDistance(), max_units = P.maxRangeUnits();
-  const double modulus = std::ldexp(1.0, P.range_bits);
+  const double modulus = P.ambiguityUnits();
   for (std::size_t i = 0; i < n; ++i) {
     // Drawn for every pixel (when enabled), so the stream does not depend on the scene.
     const double z = opts.noise_m > 0.0 ? gauss(rng) : 0.0;

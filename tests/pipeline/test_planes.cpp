@@ -89,8 +89,8 @@ TEST(Planes, OrganizedCloudsUseMultiPlaneSegmentationAndMatchTruth) {
 
 TEST(Planes, UnorganizedCloudsUseSeededRansacDeterministically) {
   PipelineData flat = room().data;
-  flat.cloud->rows = 1;
-  flat.cloud->cols = static_cast<int>(flat.cloud->points.size());
+  flat.cloud.mutate().rows = 1;
+  flat.cloud.mutate().cols = static_cast<int>(flat.cloud->points.size());
   auto s = test::configuredStage("filters.planes", "{seed: 3}");
   const DataPtr a = test::runStage(*s, flat);
   EXPECT_EQ(a->results["filters.planes"]["method"], "ransac");
