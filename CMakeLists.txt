@@ -45,6 +45,7 @@ endif()
 add_library(rangenav_warnings INTERFACE)
 target_compile_options(rangenav_warnings INTERFACE -Wall -Wextra)
 
+find_package(Threads REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json REQUIRED)

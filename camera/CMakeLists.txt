@@ -25,6 +25,6 @@ configure_file(BuiltinProfiles.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/BuiltinProfile
 add_library(rangenav_camera
   ScannerModel.cpp ModelConfig.cpp ConversionTable.cpp ${CMAKE_CURRENT_BINARY_DIR}/BuiltinProfiles.cpp)
 add_library(rangenav::camera ALIAS rangenav_camera)
-target_link_libraries(rangenav_camera PUBLIC rangenav::core PRIVATE rangenav_warnings)
+target_link_libraries(rangenav_camera PUBLIC rangenav::core Threads::Threads PRIVATE rangenav_warnings)
 # The whole-image conversion loop is the hot path: let the compiler vectorize it.
 set_source_files_properties(ConversionTable.cpp PROPERTIES COMPILE_OPTIONS "-O3")

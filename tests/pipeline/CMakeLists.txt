@@ -1,5 +1,5 @@
 rangenav_add_test(test_pipeline
-  SOURCES test_stages.cpp test_pipeline_files.cpp test_planes.cpp test_examples.cpp test_stage_limits.cpp
+  SOURCES test_stages.cpp test_pipeline_files.cpp test_planes.cpp test_examples.cpp test_stage_limits.cpp test_data_flow.cpp
   LIBS rangenav::pipeline rangenav::io rangenav::sim rangenav::camera)
 rangenav_add_test(test_readers_pcd
   SOURCES test_readers_pcd.cpp
