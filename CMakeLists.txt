@@ -6,6 +6,7 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 include(GNUInstallDirs)
+include(${PROJECT_SOURCE_DIR}/cmake/EmbedYaml.cmake)
 # ccache (scripts/install-deps.sh installs it) makes rebuilds cheap, also from a fresh clone (the
 # Makefile sets CCACHE_BASEDIR so that paths inside the cache are relative to the checkout).
 find_program(RANGENAV_CCACHE ccache)

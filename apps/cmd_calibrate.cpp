@@ -44,27 +44,8 @@ RangeImage readImageFor(const std::string& file, const std::string& place, const
   } catch (const InputError& e) {
     throw InputError(place + ": " + e.what());
   }
-  if (img.rows != model.rows || img.cols != model.cols)
-    throw InputError(place + ": " + file + ": image is " + std::to_string(img.rows) + "x" + std::to_string(img.cols) +
-                     " (rows x cols) but the model expects " + std::to_string(model.rows) + "x" +
-                     std::to_string(model.cols));
+  checkImageSize(img.rows, img.cols, model, place + ": " + file + ": image");
   return img;
-}
-
-/// Runs f(); a DegenerateError gets `where` in front, so the user knows which data set it was.
-template <typename F>
-auto degenerateIn(const std::string& where, F f) -> decltype(f()) {
-  try {
-    return f();
-  } catch (const DegenerateError& e) {
-    throw DegenerateError(where + ": degenerate data: " + e.what());
-  }
-}
-
-TargetsCsv loadTargetsFor(const std::string& path, const ScannerParams& model) {
-  TargetsCsv t = loadTargetsCsv(path);
-  checkTargetsInImage(t, model);
-  return t;
 }
 
 void printParameters(const ScannerParams& p, const std::map<std::string, double>& sigma) {
@@ -141,12 +122,11 @@ void addFov(CLI::App& parent) {
   addStepOutputOptions(*c, o->out, o->report, "sigmas, residuals worst first");
   c->add_flag("--once", o->once, "Compute the exact angles once, as the paper does (default: iterate to convergence)");
   c->callback([o]() {
-    const ScannerParams start = loadModel(o->model);
-    const TargetsCsv t = loadTargetsFor(o->targets, start);
     FovOptions fo;
     fo.iterate = !o->once;
-    const FovResult f = degenerateIn(o->targets, [&] { return calibrateFov(t.targets, start, fo); });
-    std::printf("calibrate fov: %zu targets, RMS %.3f px (alpha %.4f deg, beta %.4f deg)\n", t.targets.size(), f.rms_px,
+    const FovStepResult st = runFovStep(o->targets, loadModel(o->model), fo);
+    const FovResult& f = st.fov;
+    std::printf("calibrate fov: %zu targets, RMS %.3f px (alpha %.4f deg, beta %.4f deg)\n", st.targets, f.rms_px,
                 f.rms_alpha_deg, f.rms_beta_deg);
     printParameters(f.params, {{"H", rad2deg(f.h_fov_sigma)}, {"V", rad2deg(f.v_fov_sigma)},
                                {"H0", rad2deg(f.h_offset_sigma)}, {"V0", rad2deg(f.v_offset_sigma)}});

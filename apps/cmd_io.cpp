@@ -124,12 +124,12 @@ void addConvertCommand(CLI::App& app) {
     ro.intensity_beside_pgm = true;
     const InputFile in(o->in);
     const RangeImage img = in.read([&](const std::string& path) { return readRangeImage(path, ro); });
-    if (img.rows != model.params().rows || img.cols != model.params().cols)
-      throw InputError(in.name() + ": image is " + std::to_string(img.rows) + "x" + std::to_string(img.cols) +
-                       " (rows x cols) but the model expects " + std::to_string(model.params().rows) + "x" +
-                       std::to_string(model.params().cols));
-    const ConversionTable lut(model);
-    const OrganizedCloud cloud = lut.convert(img);
+    OrganizedCloud cloud;
+    try {
+      cloud = sharedConversionTable(model.params())->convert(img);  // checks the image size
+    } catch (const InputError& e) {
+      throw InputError(in.name() + ": " + e.what());
+    }
     OutputFile out(o->out);
     const CloudWriteResult w = writeCloud(out.path(), cloud, wo);
     out.commit();

@@ -106,11 +106,11 @@ void addRenderCommand(CLI::App& app) {
     in.read([&](const std::string& path) {
       if (probeFile(path).kind == FileProbe::Kind::RangeImage) {  // the header tells the kind
         const RangeImage img = readRangeImage(path, read_options);
-        if (img.rows != params.rows || img.cols != params.cols)
-          throw InputError(path + ": image is " + std::to_string(img.rows) + "x" + std::to_string(img.cols) +
-                           " (rows x cols) but the model expects " + std::to_string(params.rows) + "x" +
-                           std::to_string(params.cols));
-        file.cloud = ConversionTable(ScannerModel(params)).convert(img);
+        try {
+          file.cloud = sharedConversionTable(params)->convert(img);  // checks the image size
+        } catch (const InputError& e) {
+          throw InputError(path + ": " + e.what());
+        }
         file.has_intensity = img.hasIntensity();
       } else {
         file = readCloudFile(path, CloudReadOptions{true});

@@ -9,17 +9,13 @@
 
 #include "camera/ModelConfig.hpp"
 #include "calibration/Report.hpp"
+#include "core/Paths.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
 
 namespace rangenav {
 
 namespace {
-
-std::string baseName(const std::string& path) {
-  const auto s = path.find_last_of('/');
-  return s == std::string::npos ? path : path.substr(s + 1);
-}
 
 ScannerParams loadModelAt(const std::string& model, const std::string& place) {
   try {
@@ -166,6 +162,14 @@ RefineStepResult runRefineStep(const CalibrationManifest& m, const ManifestImage
   std::stable_sort(r.parameters.begin(), r.parameters.end(),
                    [](const RefinedParameter& a, const RefinedParameter& b) { return a.which < b.which; });
   out.report_json = refineReportJson(r);
+  return out;
+}
+
+FovStepResult runFovStep(const std::string& targets_csv, const ScannerParams& start, const FovOptions& options) {
+  const TargetsCsv t = loadTargetsFor(targets_csv, start);
+  FovStepResult out;
+  out.targets = t.targets.size();
+  out.fov = degenerateIn(targets_csv, [&] { return calibrateFov(t.targets, start, options); });
   return out;
 }
 

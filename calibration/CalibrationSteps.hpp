@@ -1,6 +1,6 @@
 #pragma once
 /// \file CalibrationSteps.hpp
-/// The manifest-driven steps of `calibrate range` and `calibrate refine`: from a parsed
+/// The steps of `calibrate range`, `calibrate refine` (manifest-driven) and `calibrate fov`: from a parsed
 /// calibration manifest to the step's result and its JSON report. Images are read through a
 /// reader the caller supplies (the CLI passes io/'s), so this library stays free of file formats.
 ///   - range: the images grouped into plane positions by equal z_m, the range fit (paper 2.3.1),
@@ -51,5 +51,14 @@ struct RefineStepResult {
 
 /// `calibrate refine` of manifest `m`.
 RefineStepResult runRefineStep(const CalibrationManifest& m, const ManifestImageReader& read);
+
+struct FovStepResult {
+  FovResult fov;
+  std::size_t targets = 0;                    ///< targets the fit used
+};
+
+/// `calibrate fov`: the targets CSV `targets_csv` (checked against the model's image), the FOV fit
+/// (paper 2.3.2) started from `start`. DegenerateError prefixed "TARGETS: degenerate data: ".
+FovStepResult runFovStep(const std::string& targets_csv, const ScannerParams& start, const FovOptions& options);
 
 }  // namespace rangenav

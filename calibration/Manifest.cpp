@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "camera/ModelConfig.hpp"
+#include "core/Paths.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
 #include "core/Yaml.hpp"
@@ -158,12 +159,7 @@ YAML::Emitter& number(YAML::Emitter& e, double v) { return e << YAML::Value << e
 
 }  // namespace
 
-std::string resolveRelativeTo(const std::string& manifest, const std::string& file) {
-  if (file.empty() || file[0] == '/') return file;
-  const auto slash = manifest.find_last_of('/');
-  if (slash == std::string::npos) return file;
-  return manifest.substr(0, slash + 1) + file;
-}
+std::string resolveRelativeTo(const std::string& manifest, const std::string& file) { return resolveBeside(manifest, file); }
 
 // ---------------------------------------------------------------------------------------------
 

@@ -194,10 +194,7 @@ RangeCalibrationResult calibrateRange(const std::vector<RangeImageSet>& sets, co
       const std::string where = i < set.names.size() && !set.names[i].empty()
                                     ? set.names[i]
                                     : "range image " + std::to_string(i) + " at " + num(set.distance_m) + " m";
-      if (set.images[i].rows != current.rows || set.images[i].cols != current.cols)
-        throw InputError(where + ": image is " + std::to_string(set.images[i].rows) + " x " +
-                         std::to_string(set.images[i].cols) + ", the model expects " + std::to_string(current.rows) +
-                         " x " + std::to_string(current.cols));
+      checkImageSize(set.images[i].rows, set.images[i].cols, current, where + ": image");
       RangeSample sample;
       sample.distance_m = set.distance_m;
       sample.range_units = centreMedian(set.images[i], res.centre_row, res.centre_col, options.window,

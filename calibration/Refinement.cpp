@@ -402,9 +402,7 @@ RefineResult refineCalibration(const std::vector<FovTarget>& targets, const std:
     const PlaneObservation& po = planes[k];
     const std::string where = po.name.empty() ? "plane image #" + std::to_string(k) : po.name;
     po.image.checkConsistent(where);
-    if (po.image.rows != start.rows || po.image.cols != start.cols)
-      throw InputError(where + ": image is " + std::to_string(po.image.rows) + " x " + std::to_string(po.image.cols) +
-                       ", the model expects " + std::to_string(start.rows) + " x " + std::to_string(start.cols));
+    checkImageSize(po.image.rows, po.image.cols, start, where + ": image");
     // Valid pixels in row-major order; take samples_per_plane of them evenly spaced in that list.
     std::vector<std::size_t> valid;
     for (std::size_t i = 0; i < po.image.size(); ++i)

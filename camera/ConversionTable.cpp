@@ -152,11 +152,8 @@ TableCacheStats tableCacheStats() {
 }
 
 namespace {
-void checkSize(const RangeImage& image, int rows, int cols) {
-  if (image.rows != rows || image.cols != cols)
-    throw InputError("range image is " + std::to_string(image.rows) + "x" + std::to_string(image.cols) +
-                     " but the scanner model expects " + std::to_string(rows) + "x" + std::to_string(cols) +
-                     " (rows x cols)");
+void checkSize(const RangeImage& image, const ScannerParams& p) {
+  checkImageSize(image.rows, image.cols, p, "range image");
   image.checkConsistent("range image");
 }
 }  // namespace
@@ -306,7 +303,7 @@ bool convertKernelSupported(ConvertKernel k) {
 }
 
 void ConversionTable::convert(const RangeImage& image, OrganizedCloud& cloud, ConvertKernel kernel) const {
-  checkSize(image, rows_, cols_);
+  checkSize(image, params_);
   const ConvertKernel use = resolve(kernel);
   cloud.rows = rows_;
   cloud.cols = cols_;
@@ -353,7 +350,7 @@ OrganizedCloud ConversionTable::convert(const RangeImage& image, ConvertKernel k
 }
 
 void convertDirect(const ScannerModel& model, const RangeImage& image, OrganizedCloud& cloud) {
-  checkSize(image, model.params().rows, model.params().cols);
+  checkSize(image, model.params());
   cloud.rows = image.rows;
   cloud.cols = image.cols;
   cloud.points.resize(image.size());

@@ -34,6 +34,12 @@ AngleStep angleStepFromString(const std::string& s, const std::string& where) {
 
 double ScannerParams::ambiguityUnits() const { return std::ldexp(1.0, range_bits); }
 
+void checkImageSize(int rows, int cols, const ScannerParams& p, const std::string& what) {
+  if (rows != p.rows || cols != p.cols)
+    throw InputError(what + " is " + std::to_string(rows) + "x" + std::to_string(cols) + " (rows x cols) but the model expects " +
+                     std::to_string(p.rows) + "x" + std::to_string(p.cols));
+}
+
 void validate(const ScannerParams& p, const std::string& where) {
   auto bad = [&](const char* key, const std::string& what) {
     throw ConfigError(where + ": key '" + key + "' " + what);

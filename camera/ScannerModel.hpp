@@ -52,6 +52,10 @@ struct ScannerParams {
 /// Throws ConfigError naming `where` and the key when a value is out of range.
 void validate(const ScannerParams& p, const std::string& where);
 
+/// The one image-size check: InputError "<what> is RxC (rows x cols) but the model expects RxC"
+/// unless an image of rows x cols pixels fits the model `p`.
+void checkImageSize(int rows, int cols, const ScannerParams& p, const std::string& what);
+
 /// One pixel's ray: the point where the beam leaves the scanner, its unit direction and the
 /// internal path length from the laser diode to that point.
 struct PixelRay {

@@ -1,5 +1,7 @@
 #include "core/AtomicFile.hpp"
 
+#include "core/Paths.hpp"
+
 #include <dirent.h>
 #include <fcntl.h>
 #include <signal.h>
@@ -67,11 +69,6 @@ bool splitTmpSuffix(const std::string& s, std::string& name, long& pid) {
   name = s.substr(0, dot_pid - 4);
   pid = std::stol(s.substr(dot_pid + 1, dot_n - dot_pid - 1));
   return true;
-}
-
-std::string extensionOf(const std::string& name) {
-  const auto dot = name.find_last_of('.');
-  return (dot == std::string::npos || dot == 0) ? "" : name.substr(dot);
 }
 
 }  // namespace

@@ -13,8 +13,7 @@
 namespace rangenav {
 
 std::string stemOf(const std::string& path) {
-  const auto slash = path.find_last_of('/');
-  std::string name = slash == std::string::npos ? path : path.substr(slash + 1);
+  const std::string name = baseName(path);
   const auto dot = name.find_last_of('.');
   return dot == std::string::npos || dot == 0 ? name : name.substr(0, dot);
 }
@@ -25,6 +24,23 @@ std::string withoutExtension(const std::string& path) {
   const auto dot = path.find_last_of('.');
   if (dot == std::string::npos || dot <= name_start) return path;
   return path.substr(0, dot);
+}
+
+std::string baseName(const std::string& path) {
+  const auto slash = path.find_last_of('/');
+  return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
+std::string extensionOf(const std::string& path) {
+  const std::string name = baseName(path);
+  const auto dot = name.find_last_of('.');
+  return dot == std::string::npos || dot == 0 ? std::string() : name.substr(dot);
+}
+
+std::string resolveBeside(const std::string& anchor_file, const std::string& path) {
+  if (path.empty() || path[0] == '/') return path;
+  const auto slash = anchor_file.find_last_of('/');
+  return slash == std::string::npos ? path : anchor_file.substr(0, slash + 1) + path;
 }
 
 std::string directoryOf(const std::string& path) {

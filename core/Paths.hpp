@@ -19,6 +19,18 @@ std::string withoutExtension(const std::string& path);
 /// The directory part of a path: "dir/sub/a.pcd" -> "dir/sub", "a.pcd" -> ".", "/a" -> "/".
 std::string directoryOf(const std::string& path);
 
+/// The file name without its directory: "dir/sub/a.pcd" -> "a.pcd".
+std::string baseName(const std::string& path);
+
+/// The file name's last extension with its dot, as written: "dir/a.b.PCD" -> ".PCD"; "" when it
+/// has none ("dir.d/scan", ".hidden").
+std::string extensionOf(const std::string& path);
+
+/// `path` taken relative to the directory of `anchor_file` (a manifest, a map YAML naming its
+/// image): "maps/office.yaml" + "office.pgm" -> "maps/office.pgm". Absolute and empty paths, and
+/// anchors without a directory, leave `path` as it is.
+std::string resolveBeside(const std::string& anchor_file, const std::string& path);
+
 /// Output directories a command creates. make(dir) creates `dir` and any missing parents (IoError
 /// naming the directory and the cause, e.g. "Permission denied", "Not a directory"); the ones it
 /// created are removed again by the destructor, innermost first, unless keep() was called, and

@@ -13,6 +13,7 @@
 #include <limits>
 #include <system_error>
 
+#include "core/Paths.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
 #include "io/CloudIO.hpp"
@@ -40,14 +41,12 @@ CloudFormat cloudFormatFromString(const std::string& name, const std::string& wh
 }
 
 std::optional<CloudFormat> cloudFormatFromExtension(const std::string& path) {
-  const std::size_t slash = path.find_last_of('/');
-  const std::size_t dot = path.find_last_of('.');
-  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return std::nullopt;
-  const std::string ext = io_detail::lower(path.substr(dot));
+  const std::string ext = io_detail::lower(extensionOf(path));
+  if (ext.empty()) return std::nullopt;
   if (ext == ".pcd") return CloudFormat::Pcd;
   if (ext == ".ply") return CloudFormat::Ply;
   if (ext == ".xyz" || ext == ".asc" || ext == ".txt") return CloudFormat::Xyz;
-  throw InputError(path + ": cannot write a cloud with the extension '" + path.substr(dot) +
+  throw InputError(path + ": cannot write a cloud with the extension '" + extensionOf(path) +
                    "' (expected .pcd, .ply, .xyz or .asc)");
 }
 

@@ -5,6 +5,7 @@
 #include <string>
 #include <sys/stat.h>
 
+#include "core/Paths.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
 #include "core/Limits.hpp"
@@ -108,10 +109,7 @@ RangeImage readPgm(const std::string& path, const RangeReadOptions& options) {
 }
 
 std::string intensityPgmBeside(const std::string& pgm_path) {
-  const std::size_t slash = pgm_path.find_last_of('/');
-  const std::size_t dot = pgm_path.find_last_of('.');
-  const bool has_ext = dot != std::string::npos && (slash == std::string::npos || dot > slash);
-  return (has_ext ? pgm_path.substr(0, dot) : pgm_path) + ".intensity.pgm";
+  return withoutExtension(pgm_path) + ".intensity.pgm";
 }
 
 void writePgm(const std::string& path, const RangeImage& image, const RangeWriteOptions& options) {

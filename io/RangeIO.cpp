@@ -5,6 +5,7 @@
 #include <cctype>
 #include <fstream>
 
+#include "core/Paths.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
 #include "io/Detail.hpp"
@@ -36,10 +37,7 @@ RangeFormat detectRangeFormat(const std::string& path) {
 }
 
 RangeFormat rangeFormatFromExtension(const std::string& path) {
-  const std::size_t slash = path.find_last_of('/');
-  const std::size_t dot = path.find_last_of('.');
-  const std::string ext =
-      (dot == std::string::npos || (slash != std::string::npos && dot < slash)) ? "" : io_detail::lower(path.substr(dot));
+  const std::string ext = io_detail::lower(extensionOf(path));
   if (ext == ".range" || ext == ".usf") return RangeFormat::Usf;
   if (ext == ".pcd") return RangeFormat::Pcd;
   if (ext == ".pgm") return RangeFormat::Pgm;

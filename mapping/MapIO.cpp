@@ -85,11 +85,6 @@ std::string trimRight(std::string s) {
   return s;
 }
 
-std::string folderOf(const std::string& path) {
-  const auto slash = path.find_last_of('/');
-  return slash == std::string::npos ? std::string() : path.substr(0, slash + 1);
-}
-
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -262,7 +257,7 @@ RosMap readRosMap(const std::string& yaml_path) {
   else throw ConfigError(map.place("mode") + ": expected trinary, scale or raw, got '" + mode + "'");
   map.finish();
 
-  const std::string image_path = meta.image.front() == '/' ? meta.image : folderOf(yaml_path) + meta.image;
+  const std::string image_path = resolveBeside(yaml_path, meta.image);
   const PgmImage img = parsePgm(readDataFile(image_path, map.place("image") + ": image "), image_path);
   out.grid = gridFromPgm(img, meta);
   return out;
@@ -274,7 +269,7 @@ void writeRosMap(const std::string& yaml_path, const Grid2D& grid, double origin
     throw InputError(yaml_path + ": cannot write an empty or inconsistent grid");
   const std::string name = image_name.empty() ? stemOf(yaml_path) + ".pgm" : image_name;
   const std::string image_path =
-      !image_path_override.empty() ? image_path_override : name.front() == '/' ? name : folderOf(yaml_path) + name;
+      !image_path_override.empty() ? image_path_override : resolveBeside(yaml_path, name);
   writeFileAtomically(image_path, encodePgm(pgmFromGrid(grid), ascii_pgm));
   std::ostringstream y;  // shortest text that reads back exactly: resolution: 0.1
   y << "image: " << name << "\n"

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "camera/ModelConfig.hpp"
+#include "core/Paths.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
 #include "core/Geometry.hpp"
@@ -63,8 +64,7 @@ RobotConfig parseRobotYaml(const std::string& text, const std::string& where, co
 
 RobotConfig loadRobotFile(const std::string& path) {
   const std::string text = readFile(path);
-  const auto slash = path.find_last_of('/');
-  return parseRobotYaml(text, path, slash == std::string::npos ? "." : path.substr(0, slash));
+  return parseRobotYaml(text, path, directoryOf(path));
 }
 
 ScannerParams robotCameraParams(const RobotConfig& r) {

@@ -5,6 +5,7 @@
 #include <limits>
 #include <random>
 
+#include "core/Paths.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
 #include "core/Geometry.hpp"
@@ -281,10 +282,9 @@ namespace {
 World loadWorldAt(const std::string& path, const WorldOptions& opts_in, int depth) {
   if (depth > 8) throw ConfigError(path + ": world files nest more than 8 deep (a cycle of 'world' keys?)");
   const std::string text = readFile(path);
-  const auto slash = path.find_last_of('/');
-  const std::string dir = slash == std::string::npos ? "." : path.substr(0, slash);
+  const std::string dir = directoryOf(path);
   auto stem = [&] {
-    std::string s = slash == std::string::npos ? path : path.substr(slash + 1);
+    std::string s = baseName(path);  // up to the first dot: "maze.map.yaml" -> "maze"
     const auto dot = s.find('.');
     return dot == std::string::npos ? s : s.substr(0, dot);
   };

@@ -1,9 +1,8 @@
 # rangenav_pipeline: stages (declared parameters, configure/process/finish), the registry, pipeline
 # files and runPipeline. PCL-free: the PCL work is in rangenav_filters.
-add_library(rangenav_pipeline
-  Params.cpp Pipeline.cpp Registry.cpp
-  stages_readers.cpp stages_range.cpp stages_cloud.cpp stages_planes.cpp stages_writers.cpp stages_mapping.cpp stages_snapshot.cpp
-  Batch.cpp)
+# Every stages_*.cpp holds built-in stages (listed once in Registry.cpp): a new file is picked up.
+file(GLOB RANGENAV_STAGE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/stages_*.cpp)
+add_library(rangenav_pipeline Params.cpp Pipeline.cpp Registry.cpp Batch.cpp ${RANGENAV_STAGE_SOURCES})
 add_library(rangenav::pipeline ALIAS rangenav_pipeline)
 target_link_libraries(rangenav_pipeline
   PUBLIC rangenav::core rangenav::camera rangenav::filters rangenav::mapping nlohmann_json::nlohmann_json

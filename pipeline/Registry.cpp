@@ -6,30 +6,40 @@
 
 #include "core/Error.hpp"
 #include "core/Json.hpp"
-#include "pipeline/Stages.hpp"
 
 namespace rangenav {
 
+// The built-in stages, one line each: the type name and the factory its stages_*.cpp file defines
+// (`std::unique_ptr<Stage> rangenav::stages::FACTORY()`). A new stage is one source file
+// pipeline/stages_NAME.cpp (CMake picks it up) plus one line here.
+#define RANGENAV_BUILTIN_STAGES(X)                 \
+  X("readers.range", makeRangeReader)              \
+  X("readers.pcd", makePcdReader)                  \
+  X("filters.median", makeMedian)                  \
+  X("filters.range_gate", makeRangeGate)           \
+  X("filters.project", makeProject)                \
+  X("filters.voxel", makeVoxel)                    \
+  X("filters.outliers", makeOutliers)              \
+  X("filters.crop", makeCrop)                      \
+  X("filters.transform", makeTransform)            \
+  X("filters.planes", makePlanes)                  \
+  X("writers.pcd", makePcdWriter)                  \
+  X("writers.summary", makeSummaryWriter)          \
+  X("writers.snapshot", makeSnapshotWriter)        \
+  X("mapping.occupancy", makeOccupancy)            \
+  X("planning.plan", makePlan)                     \
+  X("writers.grid", makeGridWriter)
+
+namespace stages {
+#define RANGENAV_DECLARE_STAGE(type, factory) std::unique_ptr<Stage> factory();
+RANGENAV_BUILTIN_STAGES(RANGENAV_DECLARE_STAGE)
+#undef RANGENAV_DECLARE_STAGE
+}  // namespace stages
+
 const std::vector<StageEntry>& stageRegistry() {
-  // One line per stage.
-  static const std::vector<StageEntry> registry = {
-      {"readers.range", &stages::makeRangeReader},
-      {"readers.pcd", &stages::makePcdReader},
-      {"filters.median", &stages::makeMedian},
-      {"filters.range_gate", &stages::makeRangeGate},
-      {"filters.project", &stages::makeProject},
-      {"filters.voxel", &stages::makeVoxel},
-      {"filters.outliers", &stages::makeOutliers},
-      {"filters.crop", &stages::makeCrop},
-      {"filters.transform", &stages::makeTransform},
-      {"filters.planes", &stages::makePlanes},
-      {"writers.pcd", &stages::makePcdWriter},
-      {"writers.summary", &stages::makeSummaryWriter},
-      {"writers.snapshot", &stages::makeSnapshotWriter},
-      {"mapping.occupancy", &stages::makeOccupancy},
-      {"planning.plan", &stages::makePlan},
-      {"writers.grid", &stages::makeGridWriter},
-  };
+#define RANGENAV_STAGE_ENTRY(type, factory) {type, &stages::factory},
+  static const std::vector<StageEntry> registry = {RANGENAV_BUILTIN_STAGES(RANGENAV_STAGE_ENTRY)};
+#undef RANGENAV_STAGE_ENTRY
   return registry;
 }
 

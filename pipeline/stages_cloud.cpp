@@ -10,7 +10,6 @@
 #include "core/Yaml.hpp"
 #include "filters/CloudFilters.hpp"
 #include "pipeline/StageUtil.hpp"
-#include "pipeline/Stages.hpp"
 #include "sim/Scene.hpp"
 
 namespace rangenav::stages {

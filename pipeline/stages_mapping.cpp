@@ -20,7 +20,6 @@
 #include "mapping/Projection.hpp"
 #include "mapping/VoxelGrid.hpp"
 #include "pipeline/StageUtil.hpp"
-#include "pipeline/Stages.hpp"
 #include "planning/CSpace.hpp"
 #include "planning/Wavefront.hpp"
 

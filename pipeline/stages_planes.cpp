@@ -7,7 +7,6 @@
 #include "filters/OrganizedPlanes.hpp"
 #include "filters/PlaneExtraction.hpp"
 #include "pipeline/StageUtil.hpp"
-#include "pipeline/Stages.hpp"
 
 namespace rangenav::stages {
 namespace {

@@ -6,7 +6,6 @@
 #include "core/Error.hpp"
 #include "filters/RangeFilters.hpp"
 #include "pipeline/StageUtil.hpp"
-#include "pipeline/Stages.hpp"
 
 namespace rangenav::stages {
 namespace {

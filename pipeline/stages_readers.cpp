@@ -11,7 +11,6 @@
 #include "io/CloudIO.hpp"
 #include "io/RangeIO.hpp"
 #include "pipeline/StageUtil.hpp"
-#include "pipeline/Stages.hpp"
 
 namespace rangenav::stages {
 

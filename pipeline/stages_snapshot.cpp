@@ -7,7 +7,6 @@
 
 #include "core/Error.hpp"
 #include "pipeline/StageUtil.hpp"
-#include "pipeline/Stages.hpp"
 #include "viz/Render.hpp"
 
 namespace rangenav::stages {

@@ -9,7 +9,6 @@
 #include "io/CloudIO.hpp"
 #include "io/PcdEncoding.hpp"
 #include "pipeline/StageUtil.hpp"
-#include "pipeline/Stages.hpp"
 
 namespace rangenav::stages {
 namespace {

@@ -3,18 +3,11 @@
 
 # Embed the built-in scenes: configs/scenes/<name>.yaml is the one source of truth.
 set(RANGENAV_BUILTIN_SCENES calibration-room flat-target target-board validation-boxes)
-set(RANGENAV_SCENE_ENTRIES "")
+set(RANGENAV_SCENE_FILES "")
 foreach(scene ${RANGENAV_BUILTIN_SCENES})
-  set(scene_file ${PROJECT_SOURCE_DIR}/configs/scenes/${scene}.yaml)
-  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${scene_file})
-  file(READ ${scene_file} scene_text)
-  string(FIND "${scene_text}" ")rangenav_scene\"" bad_delimiter)
-  if(NOT bad_delimiter EQUAL -1)
-    message(FATAL_ERROR "${scene_file} contains the raw-string delimiter )rangenav_scene\"")
-  endif()
-  string(APPEND RANGENAV_SCENE_ENTRIES
-    "    {\"${scene}\", \"configs/scenes/${scene}.yaml\", R\"rangenav_scene(${scene_text})rangenav_scene\"},\n")
+  list(APPEND RANGENAV_SCENE_FILES ${PROJECT_SOURCE_DIR}/configs/scenes/${scene}.yaml)
 endforeach()
+rangenav_embed_yaml(RANGENAV_SCENE_ENTRIES rangenav_scene ${RANGENAV_SCENE_FILES})
 configure_file(BuiltinScenes.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/BuiltinScenes.cpp @ONLY)
 
 add_library(rangenav_sim

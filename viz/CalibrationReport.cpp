@@ -12,6 +12,7 @@
 #include "camera/ConversionTable.hpp"
 #include "calibration/Manifest.hpp"
 #include "camera/ModelConfig.hpp"
+#include "core/Paths.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
 #include "filters/PlaneExtraction.hpp"
@@ -20,11 +21,6 @@
 namespace rangenav::viz {
 
 namespace {
-
-std::string baseName(const std::string& path) {
-  const auto s = path.find_last_of('/');
-  return s == std::string::npos ? path : path.substr(s + 1);
-}
 
 std::string utcNow() {
   const std::time_t t = std::time(nullptr);

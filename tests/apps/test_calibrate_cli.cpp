@@ -198,7 +198,9 @@ static void checkReportHasTheFiguresAndTheOrthogonalModelWarpsPlanes() {
   ASSERT_GE(t.size(), 30u);
   for (std::size_t i = 1; i < t.size(); ++i) EXPECT_GE(t[i - 1]["residual_px"].get<double>(), t[i]["residual_px"].get<double>());
   for (const json& v : j["verdicts"]) {
-    if (!v["informative"].get<bool>()) EXPECT_TRUE(v["pass"].get<bool>()) << v;
+    if (!v["informative"].get<bool>()) {
+      EXPECT_TRUE(v["pass"].get<bool>()) << v;
+    }
   }
   const std::string html = slurp(dir_ + "/report/report.html");
   EXPECT_NE(html.find("<table"), std::string::npos);
@@ -467,7 +469,9 @@ TEST(CalibrationRun, ACameraUnlikeTheProfilesWithDefaultOptionsFromSimulationToR
   EXPECT_EQ(j["uncertainty"]["source"], "refine");
   EXPECT_GT(j["uncertainty"]["median_mm"].get<double>(), 0.0);
   for (const json& v : j["verdicts"]) {
-    if (!v["informative"].get<bool>()) EXPECT_TRUE(v["pass"].get<bool>()) << v;
+    if (!v["informative"].get<bool>()) {
+      EXPECT_TRUE(v["pass"].get<bool>()) << v;
+    }
   }
   const std::string html = slurp(c + "/report/report.html");
   for (const char* section : {"Provenance", "Targets left out", "Uncertainty map", "&chi;&sup2; / dof", "error [sigma]",

@@ -15,7 +15,6 @@
 #include "filters/CloudFilters.hpp"
 #include "io/CloudIO.hpp"
 #include "io/RangeIO.hpp"
-#include "pipeline/Stages.hpp"
 #include "sim/Scene.hpp"
 #include "tests/pipeline/PipelineTestUtil.hpp"
 
