@@ -9,8 +9,10 @@
 #include "apps/Commands.hpp"
 #include "apps/Console.hpp"
 #include "core/Error.hpp"
+#include "core/Memory.hpp"
 
 int main(int argc, char** argv) {
+  rangenav::reuseLargeAllocations();  // one image after another: keep the big buffers (core/Memory.hpp)
   CLI::App app{"rangenav: calibrated point clouds from scanning laser range cameras (Perceptron 5000 mirror model)"};
   app.set_version_flag("--version", rangenav::cli::versionText(), "Print the version (and git commit) and exit");
   app.require_subcommand(1);

@@ -7,6 +7,7 @@
 
 #include "camera/ConversionTable.hpp"
 #include "camera/ModelConfig.hpp"
+#include "core/Memory.hpp"
 
 using namespace rangenav;
 
@@ -92,4 +93,13 @@ static void BM_CopyOutput(benchmark::State& state) {
 }
 BENCHMARK(BM_CopyOutput)->Unit(benchmark::kMicrosecond);
 
-BENCHMARK_MAIN();
+// BENCHMARK_MAIN with the program's allocator policy, so that in-process pipelines and frames
+// allocate as `rangenav` does.
+int main(int argc, char** argv) {
+  rangenav::reuseLargeAllocations();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
