@@ -28,7 +28,7 @@
 #include "core/Error.hpp"
 #include "core/Paths.hpp"
 #include "io/RangeIO.hpp"
-#include "sim/CalibrationDataSet.hpp"
+#include "calibration/CalibrationDataSet.hpp"
 #include "viz/CalibrationReport.hpp"
 
 namespace rangenav::cli {

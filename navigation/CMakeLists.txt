@@ -3,5 +3,5 @@
 add_library(rangenav_navigation Robot.cpp World.cpp Navigation.cpp NavigationSuite.cpp)
 add_library(rangenav::navigation ALIAS rangenav_navigation)
 target_link_libraries(rangenav_navigation
-  PUBLIC rangenav::planning rangenav::sim rangenav::calibration rangenav::mapping Eigen3::Eigen
+  PUBLIC rangenav::planning rangenav::sim rangenav::mapping Eigen3::Eigen
   PRIVATE rangenav_warnings)

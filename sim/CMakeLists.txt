@@ -11,6 +11,6 @@ rangenav_embed_yaml(RANGENAV_SCENE_ENTRIES rangenav_scene ${RANGENAV_SCENE_FILES
 configure_file(BuiltinScenes.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/BuiltinScenes.cpp @ONLY)
 
 add_library(rangenav_sim
-  Scene.cpp Simulator.cpp CalibrationDataSet.cpp ${CMAKE_CURRENT_BINARY_DIR}/BuiltinScenes.cpp)
+  Scene.cpp Simulator.cpp ${CMAKE_CURRENT_BINARY_DIR}/BuiltinScenes.cpp)
 add_library(rangenav::sim ALIAS rangenav_sim)
-target_link_libraries(rangenav_sim PUBLIC rangenav::camera rangenav::calibration PRIVATE rangenav_warnings)
+target_link_libraries(rangenav_sim PUBLIC rangenav::camera PRIVATE rangenav_warnings)

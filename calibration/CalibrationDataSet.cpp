@@ -1,6 +1,6 @@
 // The synthetic calibration data set of `simulate-calibration`: plane images, target board,
 // survey, validation scenes and the manifests of every step.
-#include "sim/CalibrationDataSet.hpp"
+#include "calibration/CalibrationDataSet.hpp"
 
 #include <cmath>
 #include <cstdio>
