@@ -33,6 +33,7 @@
 #include <thread>
 #include <vector>
 
+#include "calibration/CalibrationSteps.hpp"
 #include "calibration/FovCalibration.hpp"
 #include "calibration/Manifest.hpp"
 #include "camera/ModelConfig.hpp"
@@ -162,38 +163,30 @@ std::string simulate(const std::string& cli, const Camera& cam, std::uint64_t se
   return out;
 }
 
-/// The plane images of a manifest, grouped by measured distance as `calibrate range` does.
-std::vector<RangeImageSet> rangeSets(const CalibrationManifest& m, std::vector<std::string>& names) {
-  std::vector<RangeImageSet> sets;
-  std::map<double, std::size_t> set_of;
-  for (const ManifestImage& im : m.images) {
-    auto it = set_of.find(im.z_m);
-    if (it == set_of.end()) {
-      it = set_of.emplace(im.z_m, sets.size()).first;
-      sets.push_back({});
-      sets.back().distance_m = im.z_m;
-    }
-    sets[it->second].images.push_back(readRangeImage(im.file));
-    sets[it->second].names.push_back(im.file);
+/// Reads a manifest's image as `rangenav calibrate` does.
+RangeImage readManifestImage(const std::string& file, const std::string& place, const ScannerParams& model) {
+  RangeImage img;
+  try {
+    img = readRangeImage(file);
+  } catch (const InputError& e) {
+    throw InputError(place + ": " + e.what());
   }
-  names.clear();
-  for (const RangeImageSet& s : sets)
-    for (const std::string& n : s.names) names.push_back(n);
-  return sets;
+  checkImageSize(img.rows, img.cols, model, place + ": " + file + ": image");
+  return img;
 }
 
-/// Runs the README chain on one data set and adds every estimate to the table.
+/// Runs the README chain on one data set, with the library steps the CLI verbs call (and the
+/// files they write in between), and adds every estimate to the table.
 void calibrateDataSet(const std::string& set, const Camera& cam, Table& table) {
-  // calibrate range (alternating with the FOV step: range.yaml names the targets).
-  const CalibrationManifest rm = loadCalibrationManifest(set + "/range.yaml");
-  std::vector<std::string> names;
-  const std::vector<RangeImageSet> sets = rangeSets(rm, names);
-  const TargetsCsv targets = loadTargetsCsv(rm.targets);
-  AlternatingOptions ao;
-  ao.range.window = rm.window_px;
-  ao.range.fit.distance_sigma_m = rm.plane_distance_sigma_m;
-  const AlternatingResult a = calibrateAlternating(sets, targets.targets, cam.start, ao);
   const ScannerParams& t = cam.truth;
+  // calibrate range --manifest range.yaml -o range-model.yaml --report range.json (alternating
+  // with the FOV step: range.yaml names the targets).
+  const CalibrationManifest rm = loadCalibrationManifest(set + "/range.yaml");
+  const RangeStepResult rs = runRangeStep(rm, readManifestImage);
+  if (!rs.alternation) throw InputError(set + "/range.yaml: names no targets; the study expects the alternating step");
+  const AlternatingResult& a = *rs.alternation;
+  saveModelFile(rs.params, set + "/range-model.yaml");
+  std::ofstream(set + "/range.json") << rs.report_json;
   table.add("range", "H", a.params.h_fov_rad - t.h_fov_rad, a.fov.h_fov_sigma);
   table.add("range", "V", a.params.v_fov_rad - t.v_fov_rad, a.fov.v_fov_sigma);
   table.add("range", "H0", a.params.h_offset_rad - t.h_offset_rad, a.fov.h_offset_sigma);
@@ -201,46 +194,16 @@ void calibrateDataSet(const std::string& set, const Camera& cam, Table& table) {
   table.add("range", "r0", a.params.standoff_units - t.standoff_units, a.range.fit.standoff_sigma_units);
   table.add("range", "delta", a.params.range_unit_m - t.range_unit_m, a.range.fit.range_unit_sigma_m);
 
-  // calibrate fov --model range-model.yaml --targets targets.csv
-  const FovResult f = calibrateFov(targets.targets, a.params);
+  // calibrate fov --model range-model.yaml --targets targets/targets.csv -o fov-model.yaml
+  const FovResult f = runFovStep(rm.targets, rs.params, FovOptions{}).fov;
+  saveModelFile(f.params, set + "/fov-model.yaml");
   table.add("fov", "H", f.h_fov_rad - t.h_fov_rad, f.h_fov_sigma);
   table.add("fov", "V", f.v_fov_rad - t.v_fov_rad, f.v_fov_sigma);
   table.add("fov", "H0", f.h_offset_rad - t.h_offset_rad, f.h_offset_sigma);
   table.add("fov", "V0", f.v_offset_rad - t.v_offset_rad, f.v_offset_sigma);
 
   // calibrate refine --manifest refine.yaml (model: fov-model.yaml, range_report: range.json).
-  const CalibrationManifest fm = loadCalibrationManifest(set + "/refine.yaml");
-  // The measured distances the range step trusted, by the rule `calibrate refine` applies to
-  // range.json: an inlier distance, and an image whose centre median is within 2 units of that
-  // distance's most consistent median.
-  std::map<double, std::pair<bool, double>> row_of;
-  for (const RangeTableRow& r : a.range.fit.table) row_of[r.distance_m] = {r.inlier, r.range_units};
-  std::map<std::string, double> median_of;
-  for (std::size_t i = 0; i < names.size() && i < a.range.samples.size(); ++i)
-    median_of[fs::path(names[i]).filename().string()] = a.range.samples[i].range_units;
-  std::vector<PlaneObservation> planes;
-  for (const ManifestImage& im : fm.images) {
-    PlaneObservation po;
-    po.name = im.file;
-    po.image = readRangeImage(im.file);
-    po.distance_m = im.z_m;
-    const auto row = row_of.find(im.z_m);
-    const auto med = median_of.find(fs::path(im.file).filename().string());
-    const bool trusted = row != row_of.end() && row->second.first && med != median_of.end() &&
-                         std::fabs(med->second - row->second.second) <= 2.0;
-    if (!trusted) po.distance_m = std::numeric_limits<double>::quiet_NaN();
-    planes.push_back(std::move(po));
-  }
-  RefineOptions ro;
-  ro.pixel_sigma_px = fm.pixel_sigma_px;
-  ro.survey_sigma_m = fm.survey_sigma_m;
-  ro.range_sigma_m = fm.range_sigma_m;
-  ro.plane_distance_sigma_m = fm.plane_distance_sigma_m;
-  ro.samples_per_plane = fm.samples_per_plane;
-  ro.candidates.clear();
-  for (RefineParam p : allRefineParams())
-    if (std::find(fm.hold.begin(), fm.hold.end(), p) == fm.hold.end()) ro.candidates.push_back(p);
-  const RefineResult r = refineCalibration(targets.targets, planes, f.params, ro);
+  const RefineResult r = runRefineStep(loadCalibrationManifest(set + "/refine.yaml"), readManifestImage).refine;
   if (!r.converged) throw DegenerateError("refinement did not converge: " + r.status);
   for (const RefinedParameter& p : r.parameters)
     if (p.estimated) table.add("refine", p.name == "delta" ? "delta" : p.name, p.value - getParam(t, p.which), p.sigma);

@@ -140,6 +140,14 @@ void walkChunkScalar(Scratch& sc, const Eigen::Vector3i& dims, std::uint8_t* mar
   }
 }
 
+/// The segments [from, n) that do not fill a whole group of SIMD lanes, prepared one by one.
+void prepareTail(Scratch& sc, std::size_t from, const Eigen::Vector3i& dims, ChunkStats& st) {
+  for (std::size_t b = from; b < sc.segs.n; ++b) {
+    detail::GridWalk w;
+    if (prepare(sc.segs, b, dims, w, st)) sc.soa.push(w);
+  }
+}
+
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define RANGENAV_VOXEL_AVX512 1
 // GCC 12 reports its own _mm512_undefined_* placeholders inside the intrinsics as uninitialized
@@ -376,10 +384,7 @@ __attribute__((target("avx512f"))) void walkChunkAvx512(Scratch& sc, const Eigen
   sc.soa.reset(sc.segs.n);
   const std::size_t n8 = sc.segs.n / 8 * 8;
   for (std::size_t b = 0; b < n8; b += 8) prepareLanes(sc.segs, b, dims, sc.soa, st);
-  for (std::size_t b = n8; b < sc.segs.n; ++b) {
-    detail::GridWalk w;
-    if (prepare(sc.segs, b, dims, w, st)) sc.soa.push(w);
-  }
+  prepareTail(sc, n8, dims, st);
   st.visits += walkLanes(sc.soa, marks, sentinel);
 }
 #pragma GCC diagnostic pop
@@ -632,10 +637,7 @@ __attribute__((target("avx2"))) void walkChunkAvx2(Scratch& sc, const Eigen::Vec
   sc.soa.reset(sc.segs.n);
   const std::size_t n4 = sc.segs.n / 4 * 4;
   for (std::size_t b = 0; b < n4; b += 4) prepareLanesAvx2(sc.segs, b, dims, sc.soa, st);
-  for (std::size_t b = n4; b < sc.segs.n; ++b) {
-    detail::GridWalk w;
-    if (prepare(sc.segs, b, dims, w, st)) sc.soa.push(w);
-  }
+  prepareTail(sc, n4, dims, st);
   st.visits += walkLanesAvx2(sc.soa, marks, sentinel);
 }
 #endif
