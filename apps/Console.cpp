@@ -1,10 +1,13 @@
 #include "apps/Console.hpp"
 
+#include "core/Json.hpp"
+
 #include <unistd.h>
 
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
+#include <limits>
 #include <memory>
 #include <mutex>
 
@@ -89,6 +92,39 @@ void printResult(const std::string& text, const std::string& json_text) {
   else std::fputs(text.c_str(), stdout);
   std::fflush(stdout);
 }
+
+void printResult(const ResultJson& j, const ResultText& text) {
+  std::fputs(resultString(j, text).c_str(), stdout);
+  std::fflush(stdout);
+}
+
+void printResultToStderr(const ResultJson& j, const ResultText& text) {
+  std::fputs(resultString(j, text).c_str(), stderr);
+  std::fflush(stderr);
+}
+
+std::string resultString(const ResultJson& j, const ResultText& text) {
+  return console().json ? dumpJson(j) + "\n" : text(j);
+}
+
+std::string strf(const char* format, ...) {
+  va_list args;
+  va_start(args, format);
+  va_list copy;
+  va_copy(copy, args);
+  const int n = std::vsnprintf(nullptr, 0, format, copy);
+  va_end(copy);
+  std::string out(n > 0 ? static_cast<std::size_t>(n) : 0, '\0');
+  if (n > 0) std::vsnprintf(out.data(), out.size() + 1, format, args);
+  va_end(args);
+  return out;
+}
+
+double num(const ResultJson& v) {
+  return v.is_number() ? v.get<double>() : std::numeric_limits<double>::quiet_NaN();
+}
+
+ResultJson numOrNull(double v) { return std::isfinite(v) ? ResultJson(v) : ResultJson(nullptr); }
 
 void verboseTiming(const std::string& verb, const std::string& label, double seconds) {
   if (console().verbosity != Verbosity::Verbose) return;

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "apps/Commands.hpp"
+#include "apps/Console.hpp"
 #include "core/Error.hpp"
 #include "core/Format.hpp"
 #include "core/Interrupt.hpp"
@@ -114,13 +115,18 @@ void runBatchCommand(const BatchCliOptions& b, const std::string& pipeline_file,
     ro.input = o.inputs.front();
     ro.out_dir = out;
     validatePipeline(p, ro);
-    std::cout << pipeline_file << ": valid (" << p.stages.size() << " stages, " << o.inputs.size() << " inputs)\n";
+    ResultJson j = {{"pipeline", pipeline_file}, {"valid", true}, {"stages", p.stages.size()}, {"inputs", o.inputs.size()}};
+    printResult(j, [](const ResultJson& j) {
+      return j["pipeline"].get<std::string>() + ": valid (" + j["stages"].dump() + " stages, " + j["inputs"].dump() +
+             " inputs)\n";
+    });
     return;
   }
   ProgressDisplay display(::isatty(STDERR_FILENO) == 1);
   const int test_signal = testSignalAfterFirstInput();
-  o.progress = [&display, test_signal](const BatchProgress& pr) {
-    display(pr);
+  const bool quiet = console().verbosity == Verbosity::Quiet;
+  o.progress = [&display, test_signal, quiet](const BatchProgress& pr) {
+    if (!quiet) display(pr);
     if (test_signal != 0 && pr.done == 1) ::raise(test_signal);
   };
   stopCooperatively();  // SIGINT/SIGTERM: no new inputs, running ones stop between stages
@@ -136,12 +142,31 @@ void runBatchCommand(const BatchCliOptions& b, const std::string& pipeline_file,
   }
 
   const std::size_t processed = r.ok + r.failed;
-  std::cout << "batch " << pipeline_file << ": " << r.records.size() << " inputs";
-  if (o.shard.count > 1) std::cout << " (shard " << o.shard.index << "/" << o.shard.count << " of " << o.inputs.size() << ")";
-  std::cout << ": " << r.ok << " ok, " << r.failed << " failed, " << r.skipped << " skipped in "
-            << formatDuration(r.seconds) << " (" << std::setprecision(3)
-            << (r.seconds > 0 ? static_cast<double>(processed) / r.seconds : 0.0) << " files/s, -j "
-            << o.threads << "); manifest " << r.manifest << "\n";
+  ResultJson j;
+  j["pipeline"] = pipeline_file;
+  j["inputs"] = r.records.size();
+  j["shard"] = o.shard.count > 1 ? ResultJson{{"index", o.shard.index}, {"count", o.shard.count}, {"of_inputs", o.inputs.size()}}
+                                 : ResultJson(nullptr);
+  j["ok"] = r.ok;
+  j["failed"] = r.failed;
+  j["skipped"] = r.skipped;
+  j["seconds"] = r.seconds;
+  j["files_per_second"] = r.seconds > 0 ? static_cast<double>(processed) / r.seconds : 0.0;
+  j["jobs"] = o.threads;
+  j["manifest"] = r.manifest;
+  j["failed_inputs"] = ResultJson::array();
+  for (const InputRecord& rec : r.records)
+    if (rec.status == InputStatus::Failed) j["failed_inputs"].push_back({{"input", rec.input}, {"error", rec.error}});
+  printResult(j, [](const ResultJson& j) {
+    std::ostringstream t;
+    t << "batch " << j["pipeline"].get<std::string>() << ": " << j["inputs"] << " inputs";
+    if (!j["shard"].is_null())
+      t << " (shard " << j["shard"]["index"] << "/" << j["shard"]["count"] << " of " << j["shard"]["of_inputs"] << ")";
+    t << ": " << j["ok"] << " ok, " << j["failed"] << " failed, " << j["skipped"] << " skipped in "
+      << formatDuration(num(j["seconds"])) << " (" << std::setprecision(3) << num(j["files_per_second"]) << " files/s, -j "
+      << j["jobs"] << "); manifest " << j["manifest"].get<std::string>() << "\n";
+    return t.str();
+  });
   if (r.failed > 0) {
     std::cout.flush();
     std::cerr.flush();
@@ -181,11 +206,25 @@ void addMergeManifestsCommand(CLI::App& app) {
   c->add_option("-o,--out,--output", o->out, "Merged manifest to write")->required();
   c->callback([o]() {
     const MergeResult m = mergeManifests(o->files, o->out);
-    std::cout << "merged " << m.manifests << " manifests (" << m.inputs << " inputs: " << m.ok << " ok, " << m.failed << " failed, "
-              << m.skipped << " skipped" << (m.interrupted ? ", " + std::to_string(m.interrupted) + " interrupted" : std::string())
-              << ") into " << o->out;
-    if (!m.ignored.empty()) std::cout << "; ignored " << m.ignored.size() << " other JSON files";
-    std::cout << "\n";
+    ResultJson j;
+    j["manifests"] = m.manifests;
+    j["inputs"] = m.inputs;
+    j["ok"] = m.ok;
+    j["failed"] = m.failed;
+    j["skipped"] = m.skipped;
+    j["interrupted"] = m.interrupted;
+    j["output"] = o->out;
+    j["ignored"] = m.ignored;
+    j["missing_shards"] = m.missing_shards;
+    printResult(j, [](const ResultJson& j) {
+      const std::size_t interrupted = j["interrupted"].get<std::size_t>();
+      std::string t = "merged " + j["manifests"].dump() + " manifests (" + j["inputs"].dump() + " inputs: " +
+                      j["ok"].dump() + " ok, " + j["failed"].dump() + " failed, " + j["skipped"].dump() + " skipped" +
+                      (interrupted ? ", " + std::to_string(interrupted) + " interrupted" : std::string()) + ") into " +
+                      j["output"].get<std::string>();
+      if (!j["ignored"].empty()) t += "; ignored " + std::to_string(j["ignored"].size()) + " other JSON files";
+      return t + "\n";
+    });
     if (!m.missing_shards.empty()) {
       std::cerr << "rangenav: merge-manifests: no manifest for shard";
       for (const int s : m.missing_shards) std::cerr << " " << s;

@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "apps/Commands.hpp"
+#include "apps/Console.hpp"
 #include "apps/GeneratedVersion.hpp"
 #include "calibration/CalibrationSteps.hpp"
 #include "calibration/FovCalibration.hpp"
@@ -67,12 +68,36 @@ TargetsCsv loadTargetsFor(const std::string& path, const ScannerParams& model) {
   return t;
 }
 
-void printParameters(const ScannerParams& p, const std::map<std::string, double>& sigma) {
+/// The parameters of `p` that have a sigma, in display units: [{name, value, sigma, unit}].
+ResultJson parametersJson(const ScannerParams& p, const std::map<std::string, double>& sigma) {
+  ResultJson a = ResultJson::array();
   for (const ReportParameter& d : displayParameters(p)) {
     const auto it = sigma.find(d.name);
     if (it == sigma.end()) continue;
-    std::printf("  %-6s %14.8g +- %-12.4g %s\n", d.name.c_str(), d.value, it->second, d.unit.c_str());
+    a.push_back({{"name", d.name}, {"value", numOrNull(d.value)}, {"sigma", numOrNull(it->second)}, {"unit", d.unit}});
   }
+  return a;
+}
+
+std::string parametersText(const ResultJson& a) {
+  std::string t;
+  for (const ResultJson& d : a)
+    t += strf("  %-6s %14.8g +- %-12.4g %s\n", d["name"].get<std::string>().c_str(), num(d["value"]), num(d["sigma"]),
+              d["unit"].get<std::string>().c_str());
+  return t;
+}
+
+/// "  -> A, B" for the outputs of a step.
+std::string outputsText(const ResultJson& outputs) {
+  std::string t = "  ->";
+  for (std::size_t i = 0; i < outputs.size(); ++i) t += (i ? ", " : " ") + outputs[i].get<std::string>();
+  return t + "\n";
+}
+
+ResultJson stepOutputsJson(const std::string& out, const std::string& report) {
+  ResultJson a = {out};
+  if (!report.empty()) a.push_back(report);
+  return a;
 }
 
 /// -o/--output (the model YAML) and --report (the step's JSON report), shared by every step.
@@ -88,7 +113,6 @@ void writeStepOutputs(const ScannerParams& p, const std::string& out, const std:
   saveModelFile(p, outs.stage(out));
   if (!report.empty()) writeFileAtomically(outs.stage(report), json());
   outs.commit();
-  std::printf("  -> %s%s\n", out.c_str(), report.empty() ? "" : (", " + report).c_str());
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -106,23 +130,58 @@ void addRange(CLI::App& parent) {
   addStepOutputOptions(*c, o->out, o->report, "table, residuals, rounds");
   c->callback([o]() {
     const RangeStepResult r = runRangeStep(loadCalibrationManifest(o->manifest), readImageFor);
+    writeStepOutputs(r.params, o->out, o->report, [&] { return r.report_json; });
+    ResultJson j;
+    j["images"] = r.images;
+    j["distances"] = r.distances;
+    j["targets"] = r.targets;
+    const RangeCalibrationResult& fit = r.alternation ? r.alternation->range : r.range;
+    j["range_fit"] = {{"centre_row", fit.centre_row},     {"centre_col", fit.centre_col},
+                      {"inliers", fit.fit.inliers},        {"distances", fit.fit.table.size()},
+                      {"rms_units", numOrNull(fit.fit.rms_units)}};
     if (r.alternation) {
       const AlternatingResult& a = *r.alternation;
-      std::printf("calibrate range: %zu images at %zu distances and %zu targets; range and FOV steps alternated for %zu "
-                  "rounds (%s)\n",
-                  r.images, r.distances, r.targets, a.rounds.size(), a.converged ? "converged" : "NOT converged");
+      ResultJson alt;
+      alt["converged"] = a.converged;
+      alt["rounds"] = ResultJson::array();
       for (const AlternatingRound& k : a.rounds)
-        std::printf("  round %d: centre pixel (%.2f, %.2f)  r0 %.4f  delta %.9f  H0 %.5f deg  V0 %.5f deg\n", k.round,
-                    k.centre_row, k.centre_col, k.standoff_units, k.range_unit_m, rad2deg(k.h_offset_rad), rad2deg(k.v_offset_rad));
-      std::printf("  %d of %zu distances inliers, RMS %.3f range units; FOV RMS %.3f px\n", a.range.fit.inliers,
-                  a.range.fit.table.size(), a.range.fit.rms_units, a.fov.rms_px);
+        alt["rounds"].push_back({{"round", k.round},
+                                 {"centre_row", k.centre_row},
+                                 {"centre_col", k.centre_col},
+                                 {"standoff_units", k.standoff_units},
+                                 {"range_unit_m", k.range_unit_m},
+                                 {"h_offset_deg", rad2deg(k.h_offset_rad)},
+                                 {"v_offset_deg", rad2deg(k.v_offset_rad)}});
+      alt["fov_rms_px"] = numOrNull(a.fov.rms_px);
+      j["alternation"] = alt;
     } else {
-      std::printf("calibrate range: %zu images at %zu distances, centre-FOV pixel (%.2f, %.2f); %d inlier distances, RMS "
-                  "%.3f range units\n",
-                  r.images, r.distances, r.range.centre_row, r.range.centre_col, r.range.fit.inliers, r.range.fit.rms_units);
+      j["alternation"] = nullptr;
     }
-    printParameters(r.params, r.sigmas);
-    writeStepOutputs(r.params, o->out, o->report, [&] { return r.report_json; });
+    j["parameters"] = parametersJson(r.params, r.sigmas);
+    j["outputs"] = stepOutputsJson(o->out, o->report);
+    printResult(j, [](const ResultJson& j) {
+      std::string t;
+      const ResultJson& f = j["range_fit"];
+      if (!j["alternation"].is_null()) {
+        const ResultJson& a = j["alternation"];
+        t += strf("calibrate range: %zu images at %zu distances and %zu targets; range and FOV steps alternated for %zu "
+                  "rounds (%s)\n",
+                  j["images"].get<std::size_t>(), j["distances"].get<std::size_t>(), j["targets"].get<std::size_t>(),
+                  a["rounds"].size(), a["converged"].get<bool>() ? "converged" : "NOT converged");
+        for (const ResultJson& k : a["rounds"])
+          t += strf("  round %d: centre pixel (%.2f, %.2f)  r0 %.4f  delta %.9f  H0 %.5f deg  V0 %.5f deg\n",
+                    k["round"].get<int>(), num(k["centre_row"]), num(k["centre_col"]), num(k["standoff_units"]),
+                    num(k["range_unit_m"]), num(k["h_offset_deg"]), num(k["v_offset_deg"]));
+        t += strf("  %d of %zu distances inliers, RMS %.3f range units; FOV RMS %.3f px\n", f["inliers"].get<int>(),
+                  f["distances"].get<std::size_t>(), num(f["rms_units"]), num(a["fov_rms_px"]));
+      } else {
+        t += strf("calibrate range: %zu images at %zu distances, centre-FOV pixel (%.2f, %.2f); %d inlier distances, RMS "
+                  "%.3f range units\n",
+                  j["images"].get<std::size_t>(), j["distances"].get<std::size_t>(), num(f["centre_row"]),
+                  num(f["centre_col"]), f["inliers"].get<int>(), num(f["rms_units"]));
+      }
+      return t + parametersText(j["parameters"]) + outputsText(j["outputs"]);
+    });
   });
 }
 
@@ -146,15 +205,29 @@ void addFov(CLI::App& parent) {
     FovOptions fo;
     fo.iterate = !o->once;
     const FovResult f = degenerateIn(o->targets, [&] { return calibrateFov(t.targets, start, fo); });
-    std::printf("calibrate fov: %zu targets, RMS %.3f px (alpha %.4f deg, beta %.4f deg)\n", t.targets.size(), f.rms_px,
-                f.rms_alpha_deg, f.rms_beta_deg);
-    printParameters(f.params, {{"H", rad2deg(f.h_fov_sigma)}, {"V", rad2deg(f.v_fov_sigma)},
-                               {"H0", rad2deg(f.h_offset_sigma)}, {"V0", rad2deg(f.v_offset_sigma)}});
-    std::printf("  worst targets:");
-    for (std::size_t i = 0; i < std::min<std::size_t>(3, f.residuals.size()); ++i)
-      std::printf(" %s %.3f px (%.4f deg)", f.residuals[i].id.c_str(), f.residuals[i].residual_px, f.residuals[i].residual_deg);
-    std::printf("\n");
     writeStepOutputs(f.params, o->out, o->report, [&] { return fovReportJson(f); });
+    ResultJson j;
+    j["targets"] = t.targets.size();
+    j["rms_px"] = numOrNull(f.rms_px);
+    j["rms_alpha_deg"] = numOrNull(f.rms_alpha_deg);
+    j["rms_beta_deg"] = numOrNull(f.rms_beta_deg);
+    j["parameters"] = parametersJson(f.params, {{"H", rad2deg(f.h_fov_sigma)}, {"V", rad2deg(f.v_fov_sigma)},
+                                                {"H0", rad2deg(f.h_offset_sigma)}, {"V0", rad2deg(f.v_offset_sigma)}});
+    j["worst_targets"] = ResultJson::array();
+    for (std::size_t i = 0; i < std::min<std::size_t>(3, f.residuals.size()); ++i)
+      j["worst_targets"].push_back({{"id", f.residuals[i].id},
+                                    {"residual_px", numOrNull(f.residuals[i].residual_px)},
+                                    {"residual_deg", numOrNull(f.residuals[i].residual_deg)}});
+    j["outputs"] = stepOutputsJson(o->out, o->report);
+    printResult(j, [](const ResultJson& j) {
+      std::string t = strf("calibrate fov: %zu targets, RMS %.3f px (alpha %.4f deg, beta %.4f deg)\n",
+                           j["targets"].get<std::size_t>(), num(j["rms_px"]), num(j["rms_alpha_deg"]),
+                           num(j["rms_beta_deg"]));
+      t += parametersText(j["parameters"]) + "  worst targets:";
+      for (const ResultJson& w : j["worst_targets"])
+        t += strf(" %s %.3f px (%.4f deg)", w["id"].get<std::string>().c_str(), num(w["residual_px"]), num(w["residual_deg"]));
+      return t + "\n" + outputsText(j["outputs"]);
+    });
   });
 }
 
@@ -172,35 +245,85 @@ void addRefine(CLI::App& parent) {
   c->add_option("--manifest", o->manifest, "Calibration manifest YAML (model: the closed-form result, images, targets)")->required();
   addStepOutputOptions(*c, o->out, o->report, "sigmas, correlation matrix, held parameters");
   c->callback([o]() {
-    const RefineStepResult st = runRefineStep(loadCalibrationManifest(o->manifest), readImageFor);
+    const RefineStepResult st =
+        runRefineStep(loadCalibrationManifest(o->manifest), readImageFor, progressPrinter("calibrate refine"));
     const RefineResult& r = st.refine;
-    std::printf("calibrate refine: %zu targets, %zu plane images; %zu residuals, %zu unknowns; %s after %d solve(s): %s\n",
-                st.targets, st.planes, r.residuals, r.unknowns, r.converged ? "converged" : "NOT converged",
-                r.solves, r.status.c_str());
-    std::printf("  measured plane distances used: %zu of %zu%s\n", st.distances_used, st.distances_given,
-                st.range_report ? " (the others were rejected by the range step)" : "");
-    std::printf("  s = %.3f; RMS target %.3f px, target range %.2f mm, plane %.2f mm\n", r.sigma0, r.rms_pixel_px,
-                r.rms_target_range_m * 1e3, r.rms_plane_m * 1e3);
-    for (const RefinedParameter& p : r.parameters) {
-      const bool deg = p.unit == "rad";
-      const double k = deg ? 180.0 / kPi : 1.0;
-      if (p.estimated)
-        std::printf("  %-6s %14.8g +- %-12.4g %s\n", p.name.c_str(), p.value * k, p.sigma * k, deg ? "deg" : p.unit.c_str());
-      else
-        std::printf("  %-6s %14.8g  held fixed: %s\n", p.name.c_str(), p.value * k, p.held_reason.c_str());
-    }
-    std::printf("  correlation:\n        ");
-    for (RefineParam e : r.estimated) std::printf(" %7s", toString(e).c_str());
-    std::printf("\n");
-    for (Eigen::Index i = 0; i < r.correlation.rows(); ++i) {
-      std::printf("  %-6s", toString(r.estimated[static_cast<std::size_t>(i)]).c_str());
-      for (Eigen::Index k = 0; k < r.correlation.cols(); ++k) std::printf(" %7.3f", r.correlation(i, k));
-      std::printf("\n");
-    }
-    for (const ObservationGroup& g : r.groups)
-      std::printf("  %-16s %6zu residuals  chi2/dof %.3f\n", g.name.c_str(), g.residuals,
-                  g.redundancy > 0 ? g.chi2 / g.redundancy : std::numeric_limits<double>::quiet_NaN());
     writeStepOutputs(r.params, o->out, o->report, [&] { return st.report_json; });
+    ResultJson j;
+    j["targets"] = st.targets;
+    j["plane_images"] = st.planes;
+    j["residuals"] = r.residuals;
+    j["unknowns"] = r.unknowns;
+    j["converged"] = r.converged;
+    j["solves"] = r.solves;
+    j["status"] = r.status;
+    j["distances_used"] = st.distances_used;
+    j["distances_given"] = st.distances_given;
+    j["range_report"] = st.range_report;
+    j["sigma0"] = numOrNull(r.sigma0);
+    j["rms_target_px"] = numOrNull(r.rms_pixel_px);
+    j["rms_target_range_m"] = numOrNull(r.rms_target_range_m);
+    j["rms_plane_m"] = numOrNull(r.rms_plane_m);
+    j["parameters"] = ResultJson::array();
+    for (const RefinedParameter& p : r.parameters) {
+      const bool deg = p.unit == "rad";  // shown in degrees
+      const double k = deg ? 180.0 / kPi : 1.0;
+      ResultJson pj = {{"name", p.name}, {"value", numOrNull(p.value * k)}, {"unit", deg ? "deg" : p.unit},
+                       {"estimated", p.estimated}};
+      if (p.estimated) pj["sigma"] = numOrNull(p.sigma * k);
+      else pj["held_reason"] = p.held_reason;
+      j["parameters"].push_back(pj);
+    }
+    ResultJson names = ResultJson::array(), matrix = ResultJson::array();
+    for (RefineParam e : r.estimated) names.push_back(toString(e));
+    for (Eigen::Index i = 0; i < r.correlation.rows(); ++i) {
+      ResultJson row = ResultJson::array();
+      for (Eigen::Index k = 0; k < r.correlation.cols(); ++k) row.push_back(numOrNull(r.correlation(i, k)));
+      matrix.push_back(row);
+    }
+    j["correlation"] = {{"names", names}, {"matrix", matrix}};
+    j["groups"] = ResultJson::array();
+    for (const ObservationGroup& g : r.groups)
+      j["groups"].push_back({{"name", g.name},
+                             {"residuals", g.residuals},
+                             {"chi2_per_dof", numOrNull(g.redundancy > 0 ? g.chi2 / g.redundancy
+                                                                        : std::numeric_limits<double>::quiet_NaN())}});
+    j["outputs"] = stepOutputsJson(o->out, o->report);
+    printResult(j, [](const ResultJson& j) {
+      std::string t = strf("calibrate refine: %zu targets, %zu plane images; %zu residuals, %zu unknowns; %s after %d "
+                           "solve(s): %s\n",
+                           j["targets"].get<std::size_t>(), j["plane_images"].get<std::size_t>(),
+                           j["residuals"].get<std::size_t>(), j["unknowns"].get<std::size_t>(),
+                           j["converged"].get<bool>() ? "converged" : "NOT converged", j["solves"].get<int>(),
+                           j["status"].get<std::string>().c_str());
+      t += strf("  measured plane distances used: %zu of %zu%s\n", j["distances_used"].get<std::size_t>(),
+                j["distances_given"].get<std::size_t>(),
+                j["range_report"].get<bool>() ? " (the others were rejected by the range step)" : "");
+      t += strf("  s = %.3f; RMS target %.3f px, target range %.2f mm, plane %.2f mm\n", num(j["sigma0"]),
+                num(j["rms_target_px"]), num(j["rms_target_range_m"]) * 1e3, num(j["rms_plane_m"]) * 1e3);
+      for (const ResultJson& p : j["parameters"]) {
+        const std::string name = p["name"].get<std::string>();
+        if (p["estimated"].get<bool>())
+          t += strf("  %-6s %14.8g +- %-12.4g %s\n", name.c_str(), num(p["value"]), num(p["sigma"]),
+                    p["unit"].get<std::string>().c_str());
+        else
+          t += strf("  %-6s %14.8g  held fixed: %s\n", name.c_str(), num(p["value"]),
+                    p["held_reason"].get<std::string>().c_str());
+      }
+      t += "  correlation:\n        ";
+      const ResultJson& c = j["correlation"];
+      for (const ResultJson& n : c["names"]) t += strf(" %7s", n.get<std::string>().c_str());
+      t += "\n";
+      for (std::size_t i = 0; i < c["matrix"].size(); ++i) {
+        t += strf("  %-6s", c["names"][i].get<std::string>().c_str());
+        for (const ResultJson& v : c["matrix"][i]) t += strf(" %7.3f", num(v));
+        t += "\n";
+      }
+      for (const ResultJson& g : j["groups"])
+        t += strf("  %-16s %6zu residuals  chi2/dof %.3f\n", g["name"].get<std::string>().c_str(),
+                  g["residuals"].get<std::size_t>(), num(g["chi2_per_dof"]));
+      return t + outputsText(j["outputs"]);
+    });
   });
 }
 
@@ -245,7 +368,7 @@ void addSimulateCalibration(CLI::App& app) {
     try {
       ds = simulateCalibrationDataSet(truth, opts, [&](const std::string& path, const RangeImage& image) {
         writeRangeImage(outs.stage(dir + "/" + path), image);
-      });
+      }, progressPrinter("simulate-calibration"));
     } catch (const DegenerateError& e) {
       throw DegenerateError(o->truth + ": " + e.what());
     } catch (const InputError& e) {
@@ -256,14 +379,33 @@ void addSimulateCalibration(CLI::App& app) {
     if (start_is_file) saveModelFile(start_params, outs.stage(dir + "/start.yaml"));
     outs.commit();
     created.keep();
-    std::printf("simulate-calibration: %d plane distances %.2f-%.2f m x 4 images, %zu targets, %zu validation scenes -> %s\n",
-                ds.distances, ds.z_first_m, ds.z_last_m, ds.targets, ds.validation_scenes, dir.c_str());
+    ResultJson j;
+    j["distances"] = ds.distances;
+    j["images_per_distance"] = 4;
+    j["z_first_m"] = ds.z_first_m;
+    j["z_last_m"] = ds.z_last_m;
+    j["images"] = ds.images.size();
+    j["targets"] = ds.targets;
+    j["validation_scenes"] = ds.validation_scenes;
+    j["output"] = dir;
+    j["target_window_px"] = opts.target_window_px;
+    j["border_targets"] = ResultJson::array();
     for (const BorderTarget& t : ds.border_targets)
-      std::printf("  near the border: %s (row %.1f, col %.1f): its %d px window does not fit; marked in "
+      j["border_targets"].push_back({{"id", t.id}, {"row", t.row}, {"col", t.col}});
+    j["next"] = "rangenav calibrate range --manifest " + dir + "/range.yaml -o " + dir + "/range-model.yaml --report " +
+                dir + "/range.json";
+    printResult(j, [](const ResultJson& j) {
+      std::string t = strf("simulate-calibration: %d plane distances %.2f-%.2f m x %d images, %zu targets, %zu validation "
+                           "scenes -> %s\n",
+                           j["distances"].get<int>(), num(j["z_first_m"]), num(j["z_last_m"]),
+                           j["images_per_distance"].get<int>(), j["targets"].get<std::size_t>(),
+                           j["validation_scenes"].get<std::size_t>(), j["output"].get<std::string>().c_str());
+      for (const ResultJson& b : j["border_targets"])
+        t += strf("  near the border: %s (row %.1f, col %.1f): its %d px window does not fit; marked in "
                   "targets/approx.csv, `calibrate targets` leaves it out\n",
-                  t.id.c_str(), t.row, t.col, opts.target_window_px);
-    std::printf("  next: rangenav calibrate range --manifest %s/range.yaml -o %s/range-model.yaml --report %s/range.json\n",
-                dir.c_str(), dir.c_str(), dir.c_str());
+                  b["id"].get<std::string>().c_str(), num(b["row"]), num(b["col"]), j["target_window_px"].get<int>());
+      return t + "  next: " + j["next"].get<std::string>() + "\n";
+    });
   });
 }
 
@@ -294,7 +436,8 @@ void addReport(CLI::App& app) {
     created.make(o->out);
     StagedOutputs outs;
     const viz::CalibrationReport rep =
-        viz::makeCalibrationReport(ro, readImageFor, [&](const std::string& name) { return outs.stage(o->out + "/" + name); });
+        viz::makeCalibrationReport(ro, readImageFor, [&](const std::string& name) { return outs.stage(o->out + "/" + name); },
+                                   progressPrinter("report"));
     writeFileAtomically(outs.stage(o->out + "/report.json"), rep.json);
     writeFileAtomically(outs.stage(o->out + "/report.html"), rep.html);
     outs.commit();
@@ -302,22 +445,54 @@ void addReport(CLI::App& app) {
     const ReportInputs& in = rep.inputs;
     double sm = 0, so = 0;
     for (const PlaneCheck& p : in.planes) sm += p.rms_mirror_m, so += p.rms_orthogonal_m;
-    const std::size_t n = std::max<std::size_t>(1, in.planes.size());
-    std::printf("report: %zu planes (mean RMS %.2f mm mirror, %.2f mm orthogonal), %zu angles, %zu targets\n",
-                in.planes.size(), sm / n * 1e3, so / n * 1e3, in.angles.size(), in.targets.size());
+    const double n = static_cast<double>(std::max<std::size_t>(1, in.planes.size()));
+    ResultJson j;
+    j["planes"] = in.planes.size();
+    j["mean_rms_m"] = {{"mirror", numOrNull(sm / n)}, {"orthogonal", numOrNull(so / n)}};
+    j["angles"] = in.angles.size();
+    j["targets"] = in.targets.size();
     if (in.uncertainty)
-      std::printf("  uncertainty at %.2f m (%s covariance): median %.2f mm, max %.2f mm\n", in.uncertainty->range_m,
-                  in.uncertainty->source.c_str(), in.uncertainty->median_m * 1e3, in.uncertainty->max_m * 1e3);
-    for (const Verdict& vd : rep.verdicts) {
-      const char* mark = vd.informative ? "info" : vd.pass ? "ok" : "FAIL";
-      if (vd.count)
-        std::printf("  %-4s %s: %lld %s %lld %s\n", mark, vd.check.c_str(), std::llround(vd.value), vd.rule.c_str(),
-                    std::llround(vd.threshold), vd.unit.c_str());
-      else
-        std::printf("  %-4s %s: %.5g %s %.5g %s\n", mark, vd.check.c_str(), vd.value, vd.rule.c_str(), vd.threshold,
-                    vd.unit.c_str());
-    }
-    std::printf("  -> %s/report.html, %s/report.json\n", o->out.c_str(), o->out.c_str());
+      j["uncertainty"] = {{"range_m", numOrNull(in.uncertainty->range_m)},
+                          {"source", in.uncertainty->source},
+                          {"median_m", numOrNull(in.uncertainty->median_m)},
+                          {"max_m", numOrNull(in.uncertainty->max_m)}};
+    else
+      j["uncertainty"] = nullptr;
+    j["verdicts"] = ResultJson::array();
+    for (const Verdict& vd : rep.verdicts)
+      j["verdicts"].push_back({{"check", vd.check},
+                               {"result", vd.informative ? "info" : vd.pass ? "ok" : "FAIL"},
+                               {"value", numOrNull(vd.value)},
+                               {"rule", vd.rule},
+                               {"threshold", numOrNull(vd.threshold)},
+                               {"unit", vd.unit},
+                               {"count", vd.count},
+                               {"pass", vd.pass},
+                               {"informative", vd.informative}});
+    j["outputs"] = {o->out + "/report.html", o->out + "/report.json"};
+    printResult(j, [](const ResultJson& j) {
+      std::string t = strf("report: %zu planes (mean RMS %.2f mm mirror, %.2f mm orthogonal), %zu angles, %zu targets\n",
+                           j["planes"].get<std::size_t>(), num(j["mean_rms_m"]["mirror"]) * 1e3,
+                           num(j["mean_rms_m"]["orthogonal"]) * 1e3, j["angles"].get<std::size_t>(),
+                           j["targets"].get<std::size_t>());
+      if (!j["uncertainty"].is_null()) {
+        const ResultJson& u = j["uncertainty"];
+        t += strf("  uncertainty at %.2f m (%s covariance): median %.2f mm, max %.2f mm\n", num(u["range_m"]),
+                  u["source"].get<std::string>().c_str(), num(u["median_m"]) * 1e3, num(u["max_m"]) * 1e3);
+      }
+      for (const ResultJson& v : j["verdicts"]) {
+        const char* mark = v["result"].get_ref<const std::string&>().c_str();
+        const std::string check = v["check"].get<std::string>(), rule = v["rule"].get<std::string>(),
+                          unit = v["unit"].get<std::string>();
+        if (v["count"].get<bool>())
+          t += strf("  %-4s %s: %lld %s %lld %s\n", mark, check.c_str(), std::llround(num(v["value"])), rule.c_str(),
+                    std::llround(num(v["threshold"])), unit.c_str());
+        else
+          t += strf("  %-4s %s: %.5g %s %.5g %s\n", mark, check.c_str(), num(v["value"]), rule.c_str(),
+                    num(v["threshold"]), unit.c_str());
+      }
+      return t + strf("  -> %s, %s\n", j["outputs"][0].get<std::string>().c_str(), j["outputs"][1].get<std::string>().c_str());
+    });
   });
 }
 

@@ -4,6 +4,7 @@
 
 #include "apps/CliFiles.hpp"
 #include "apps/Commands.hpp"
+#include "apps/Console.hpp"
 #include "camera/ConversionTable.hpp"
 #include "camera/ModelConfig.hpp"
 #include "core/AtomicFile.hpp"
@@ -82,9 +83,24 @@ void addSimulateCommand(CLI::App& app) {
     }
     if (!o->truth.empty()) writeCloud(outs.stage(o->truth), r.truth_xyz, truth_options, &r.truth_label);
     outs.commit();
-    std::cout << "simulated " << scene.name << ": " << r.image.rows << "x" << r.image.cols << ", " << r.valid_pixels
-              << " valid pixels (" << r.no_hit_pixels << " no hit, " << r.standoff_pixels << " inside standoff, "
-              << r.wrapped_pixels << " wrapped, " << r.dropout_pixels << " dropped) -> " << o->out << "\n";
+    ResultJson j;
+    j["scene"] = scene.name;
+    j["rows"] = r.image.rows;
+    j["cols"] = r.image.cols;
+    j["valid_pixels"] = r.valid_pixels;
+    j["no_hit_pixels"] = r.no_hit_pixels;
+    j["standoff_pixels"] = r.standoff_pixels;
+    j["wrapped_pixels"] = r.wrapped_pixels;
+    j["dropout_pixels"] = r.dropout_pixels;
+    j["outputs"] = {o->out};
+    if (fmt == RangeFormat::Pgm) j["outputs"].push_back(intensityPgmBeside(o->out));
+    if (!o->truth.empty()) j["outputs"].push_back(o->truth);
+    printResult(j, [](const ResultJson& j) {
+      return "simulated " + j["scene"].get<std::string>() + ": " + j["rows"].dump() + "x" + j["cols"].dump() + ", " +
+             j["valid_pixels"].dump() + " valid pixels (" + j["no_hit_pixels"].dump() + " no hit, " +
+             j["standoff_pixels"].dump() + " inside standoff, " + j["wrapped_pixels"].dump() + " wrapped, " +
+             j["dropout_pixels"].dump() + " dropped) -> " + j["outputs"][0].get<std::string>() + "\n";
+    });
   });
 }
 
@@ -133,13 +149,28 @@ void addConvertCommand(CLI::App& app) {
     OutputFile out(o->out);
     const CloudWriteResult w = writeCloud(out.path(), cloud, wo);
     out.commit();
-    std::ostream& msg = out.toStdout() ? std::cerr : std::cout;  // standard output holds the cloud
-    msg << "converted " << in.name() << " with the " << toString(model.kind()) << " model: " << cloud.validCount()
-        << " of " << cloud.size() << " points valid -> " << (out.toStdout() ? "<stdout>" : o->out) << " ("
-        << toString(w.format);
-    if (w.invalid_dropped > 0) msg << ", " << w.invalid_dropped << " invalid points dropped";
-    else if (w.organized) msg << ", organized " << cloud.rows << "x" << cloud.cols << ", invalid points NaN";
-    msg << ")\n";
+    ResultJson j;
+    j["input"] = in.name();
+    j["model"] = toString(model.kind());
+    j["valid_points"] = cloud.validCount();
+    j["points"] = cloud.size();
+    j["output"] = out.toStdout() ? "-" : o->out;
+    j["format"] = toString(w.format);
+    j["organized"] = w.organized;
+    j["rows"] = cloud.rows;
+    j["cols"] = cloud.cols;
+    j["invalid_dropped"] = w.invalid_dropped;
+    const ResultText text = [](const ResultJson& j) {
+      const std::string output = j["output"].get<std::string>();
+      std::string t = "converted " + j["input"].get<std::string>() + " with the " + j["model"].get<std::string>() +
+                      " model: " + j["valid_points"].dump() + " of " + j["points"].dump() + " points valid -> " +
+                      (output == "-" ? "<stdout>" : output) + " (" + j["format"].get<std::string>();
+      if (j["invalid_dropped"].get<std::size_t>() > 0) t += ", " + j["invalid_dropped"].dump() + " invalid points dropped";
+      else if (j["organized"].get<bool>()) t += ", organized " + j["rows"].dump() + "x" + j["cols"].dump() + ", invalid points NaN";
+      return t + ")\n";
+    };
+    if (out.toStdout()) printResultToStderr(j, text);  // standard output holds the cloud
+    else printResult(j, text);
   });
 }
 
@@ -147,6 +178,7 @@ void addInfoCommand(CLI::App& app) {
   struct Opts {
     std::vector<std::string> files;
     std::string invalid;
+    bool stats = false;
   };
   auto o = std::make_shared<Opts>();
   CLI::App* c = app.add_subcommand("info", "Print a JSON description of range images or clouds");
@@ -155,13 +187,16 @@ void addInfoCommand(CLI::App& app) {
                 "several: a JSON array with one object per file, in the order given")
       ->required();
   c->add_option("--invalid-value", o->invalid, "Raw value meaning 'no return' in USF/PGM/integer PCD (default 0; 'none')");
+  c->add_flag("--stats", o->stats,
+              "Add per-field statistics: count, invalid (NaN, or pixels without a return), min, max, mean; range "
+              "images: range [raw units], intensity; clouds: x, y, z [m], intensity");
   c->callback([o]() {
     RangeReadOptions ro{parseInvalidValue(o->invalid)};
     ro.intensity_beside_pgm = true;
     std::string text;
     for (std::size_t k = 0; k < o->files.size(); ++k) {
       const InputFile in(o->files[k]);
-      const std::string one = in.read([&](const std::string& path) { return describeFile(path, ro, in.name()); });
+      const std::string one = in.read([&](const std::string& path) { return describeFile(path, ro, in.name(), o->stats); });
       if (o->files.size() == 1) {
         text = one;
         break;

@@ -6,6 +6,7 @@
 
 #include "apps/CliFiles.hpp"
 #include "apps/Commands.hpp"
+#include "apps/Console.hpp"
 #include "camera/ConversionTable.hpp"
 #include "camera/ModelConfig.hpp"
 #include "core/Error.hpp"
@@ -130,8 +131,19 @@ void addRenderCommand(CLI::App& app) {
     if (ro.color == viz::ColorBy::Residual) residual = planeResidual(file.cloud, o->in);
     viz::renderCloud(file.cloud, ro, o->out, file.label ? &*file.label : nullptr,
                      residual.empty() ? nullptr : &residual, file.rgb ? &rgb : nullptr);
-    std::cout << "rendered " << file.cloud.validCount() << " points of " << in.name() << " (" << o->color << ", "
-              << o->view << " view) -> " << o->out << " (" << ro.width << "x" << ro.height << ")\n";
+    ResultJson j;
+    j["points"] = file.cloud.validCount();
+    j["input"] = in.name();
+    j["color"] = o->color;
+    j["view"] = o->view;
+    j["output"] = o->out;
+    j["width"] = ro.width;
+    j["height"] = ro.height;
+    printResult(j, [](const ResultJson& j) {
+      return "rendered " + j["points"].dump() + " points of " + j["input"].get<std::string>() + " (" +
+             j["color"].get<std::string>() + ", " + j["view"].get<std::string>() + " view) -> " +
+             j["output"].get<std::string>() + " (" + j["width"].dump() + "x" + j["height"].dump() + ")\n";
+    });
   });
 }
 

@@ -4,6 +4,7 @@
 #include <memory>
 
 #include "apps/Commands.hpp"
+#include "apps/Console.hpp"
 #include "calibration/Manifest.hpp"
 #include "calibration/TargetRefinement.hpp"
 #include "core/AtomicFile.hpp"
@@ -120,11 +121,29 @@ void addCalibrateTargetsCommand(CLI::App& calibrate) {
       }
       shift = std::max(shift, t.shift_px);
     }
-    std::printf("calibrate targets: %zu of %zu targets located (%s, %d px window), largest sigma %.4f px (%s), largest "
-                "shift from the approximate position %.2f px -> %s%s\n",
-                refined.size(), approx.size(), toString(opts.method).c_str(), opts.window_px, worst, worst_id.c_str(),
-                shift, o->out.c_str(), o->report.empty() ? "" : (", " + o->report).c_str());
-    for (const SkippedTarget& t : result.skipped) std::printf("  left out: %s\n", t.reason.c_str());
+    ResultJson j;
+    j["located"] = refined.size();
+    j["approximate"] = approx.size();
+    j["method"] = toString(opts.method);
+    j["window_px"] = opts.window_px;
+    j["largest_sigma_px"] = numOrNull(worst);
+    j["largest_sigma_id"] = worst_id;
+    j["largest_shift_px"] = numOrNull(shift);
+    j["outputs"] = {o->out};
+    if (!o->report.empty()) j["outputs"].push_back(o->report);
+    j["left_out"] = ResultJson::array();
+    for (const SkippedTarget& t : result.skipped) j["left_out"].push_back(t.reason);
+    printResult(j, [](const ResultJson& j) {
+      std::string outputs;
+      for (const ResultJson& f : j["outputs"]) outputs += (outputs.empty() ? "" : ", ") + f.get<std::string>();
+      std::string t = strf("calibrate targets: %zu of %zu targets located (%s, %d px window), largest sigma %.4f px (%s), "
+                           "largest shift from the approximate position %.2f px -> %s\n",
+                           j["located"].get<std::size_t>(), j["approximate"].get<std::size_t>(),
+                           j["method"].get<std::string>().c_str(), j["window_px"].get<int>(), num(j["largest_sigma_px"]),
+                           j["largest_sigma_id"].get<std::string>().c_str(), num(j["largest_shift_px"]), outputs.c_str());
+      for (const ResultJson& r : j["left_out"]) t += "  left out: " + r.get<std::string>() + "\n";
+      return t;
+    });
   });
 }
 

@@ -19,6 +19,7 @@
 #include "calibration/Manifest.hpp"
 #include "calibration/RangeCalibration.hpp"
 #include "calibration/Refinement.hpp"
+#include "core/Progress.hpp"
 #include "core/RangeImage.hpp"
 
 namespace rangenav {
@@ -49,7 +50,9 @@ struct RefineStepResult {
   std::string report_json;                    ///< refineReportJson
 };
 
-/// `calibrate refine` of manifest `m`.
-RefineStepResult runRefineStep(const CalibrationManifest& m, const ManifestImageReader& read);
+/// `calibrate refine` of manifest `m`. `progress` is called after each plane image is read and
+/// once more when the solve is done (total: images + 1).
+RefineStepResult runRefineStep(const CalibrationManifest& m, const ManifestImageReader& read,
+                               const ProgressCallback& progress = {});
 
 }  // namespace rangenav

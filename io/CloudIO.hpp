@@ -123,7 +123,12 @@ FileProbe probeFile(const std::string& path);
 /// pixel], range_type, has_intensity (and intensity_file when the intensity came from a
 /// `<stem>.intensity.pgm` beside a PGM); clouds add bounding_box {min:[x,y,z], max:[x,y,z]}
 /// [m] of the finite points (null if none) and fields; PCD and PLY files add encoding.
-/// `name` is what the "file" key says (the path when empty).
-std::string describeFile(const std::string& path, const RangeReadOptions& options = {}, const std::string& name = "");
+/// `name` is what the "file" key says (the path when empty). With `stats`, a last key "stats"
+/// holds per field {count, invalid, min, max, mean} (min/max/mean null when count is 0): range
+/// images `range` [raw units] over the pixels with a return (invalid: pixels without one) and
+/// `intensity` when present; clouds `x`, `y`, `z` [m] and `intensity` when the file has it
+/// (invalid: NaN or infinite values).
+std::string describeFile(const std::string& path, const RangeReadOptions& options = {}, const std::string& name = "",
+                         bool stats = false);
 
 }  // namespace rangenav

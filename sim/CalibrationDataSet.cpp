@@ -81,7 +81,7 @@ std::vector<std::pair<std::uint32_t, std::pair<int, int>>> seedPixels(const SimR
 }
 
 CalibrationDataSet simulateCalibrationDataSet(const ScannerParams& truth, const CalibrationDataSetOptions& o,
-                                              const DataSetImageSink& sink) {
+                                              const DataSetImageSink& sink, const ProgressCallback& progress) {
   validate(o);
   CalibrationDataSet out;
   const ScannerModel model(truth);
@@ -97,9 +97,14 @@ CalibrationDataSet simulateCalibrationDataSet(const ScannerParams& truth, const 
     so.threads = o.threads;
     return so;
   };
+  // The validation scenes of step 3 (file stem, built-in scene).
+  const std::vector<std::pair<std::string, std::string>> scenes = {{"room", "calibration-room"},
+                                                                   {"boxes", "validation-boxes"}};
+  const std::size_t total_images = 4 * static_cast<std::size_t>(o.distances) + 1 + scenes.size();
   auto emit = [&](const std::string& path, const RangeImage& image) {
     sink(path, image);
     out.images.push_back(path);
+    report(progress, {"images", out.images.size(), total_images, path});
   };
 
   // 1. Plane images: the board perpendicular to the centre ray (the z axis) at each distance,
@@ -211,8 +216,6 @@ CalibrationDataSet simulateCalibrationDataSet(const ScannerParams& truth, const 
   val.refine_report = "refine.json";
   val.targets_report = "targets/targets.json";
   val.targets = "targets/targets.csv";
-  const std::vector<std::pair<std::string, std::string>> scenes = {{"room", "calibration-room"},
-                                                                   {"boxes", "validation-boxes"}};
   out.files.push_back({"validation/boxes.scene.yaml", builtinSceneYaml("validation-boxes")});
   for (const auto& sc : scenes) {
     const Scene scene = loadScene(sc.second);

@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "camera/ScannerModel.hpp"
+#include "core/Progress.hpp"
 #include "core/RangeImage.hpp"
 #include "sim/Scene.hpp"
 #include "sim/Simulator.hpp"
@@ -76,8 +77,10 @@ using DataSetImageSink = std::function<void(const std::string& path, const Range
 /// Simulates the data set of the camera `truth`. Throws InputError for bad options or a camera
 /// whose standoff and ambiguity interval leave no room for plane distances, DegenerateError when
 /// fewer than 6 targets of the board are in view.
+/// `progress` is called after each image is given to the sink (total: 4 per distance, the target
+/// board and the validation scenes).
 CalibrationDataSet simulateCalibrationDataSet(const ScannerParams& truth, const CalibrationDataSetOptions& options,
-                                              const DataSetImageSink& sink);
+                                              const DataSetImageSink& sink, const ProgressCallback& progress = {});
 
 /// Seed pixels of the planar surfaces `labels` of a simulated image: for every surface with at
 /// least `min_pixels` valid pixels, the pixel nearest its pixel centroid whose (2 half + 1)^2

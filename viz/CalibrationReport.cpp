@@ -47,13 +47,15 @@ std::pair<double, double> commonRange(const std::vector<double>& a, const std::v
 
 }  // namespace
 
-std::vector<ReportPlot> reportPlots(const ReportInputs& in, const std::string& refine_json, const StageFile& stage) {
+std::vector<ReportPlot> reportPlots(const ReportInputs& in, const std::string& refine_json, const StageFile& stage,
+                                    const ProgressCallback& progress) {
   std::vector<ReportPlot> plots;
   // Renders through `draw` into the staged file and keeps its bytes for the HTML page.
   auto add = [&](const std::string& name, const std::string& caption, const std::function<void(const std::string&)>& draw) {
     const std::string path = stage(name);
     draw(path);
     plots.push_back({name, caption, readFile(path)});
+    report(progress, {"plots", plots.size(), 0, name});
   };
   const int rows = in.model.rows, cols = in.model.cols;
 
@@ -245,7 +247,7 @@ std::vector<ReportPlot> reportPlots(const ReportInputs& in, const std::string& r
 }
 
 CalibrationReport makeCalibrationReport(const CalibrationReportOptions& o, const ManifestImageReader& read,
-                                        const StageFile& stage) {
+                                        const StageFile& stage, const ProgressCallback& progress) {
   CalibrationReport rep;
   ReportInputs& in = rep.inputs;
   in.model_name = o.model;
@@ -297,6 +299,7 @@ CalibrationReport makeCalibrationReport(const CalibrationReportOptions& o, const
   ScannerParams mp = in.model;
   mp.model = ModelKind::Mirror;
   const ConversionTable lut{ScannerModel(mp)};
+  std::size_t images_done = 0;
   for (const ValidationImage& vi : v.images) {
     input("validation image", vi.file);
     const RangeImage img = read(vi.file, vi.place, in.model);
@@ -334,6 +337,7 @@ CalibrationReport makeCalibrationReport(const CalibrationReportOptions& o, const
       if (ia == check_of.end() || ib == check_of.end()) continue;
       in.angles.push_back(checkAngle(in.planes[ia->second], in.planes[ib->second], a.known_deg));
     }
+    report(progress, {"planes", ++images_done, v.images.size(), name});
   }
 
   // Uncertainty map from the latest step covariance.
@@ -345,8 +349,9 @@ CalibrationReport makeCalibrationReport(const CalibrationReportOptions& o, const
     in.uncertainty = uncertaintyMap(in.model, cov, r);
   }
 
-  rep.plots = reportPlots(in, in.refine_json, stage);
+  rep.plots = reportPlots(in, in.refine_json, stage, progress);
   for (const ReportPlot& p : rep.plots) in.plots.push_back(p.name);
+  report(progress, {"plots", rep.plots.size(), rep.plots.size(), ""});
   rep.verdicts = verdicts(in);
   rep.json = qualityReportJson(in);
   rep.html = qualityReportHtml(rep.json, rep.plots);

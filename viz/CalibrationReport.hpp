@@ -46,10 +46,15 @@ using StageFile = std::function<std::string(const std::string& name)>;
 /// Builds the report; validation images are read through `read`, every PNG is written through
 /// `stage` (and inlined into the HTML). Throws the rangenav errors of the inputs (file:line for
 /// manifests).
+/// `progress` is called after each validation image is checked (task "planes", total: the images),
+/// after each plot (task "plots", total 0: not known ahead) and once when all plots are drawn
+/// (task "plots", done = total = the number of plots).
 CalibrationReport makeCalibrationReport(const CalibrationReportOptions& options, const ManifestImageReader& read,
-                                        const StageFile& stage);
+                                        const StageFile& stage, const ProgressCallback& progress = {});
 
 /// The plots of `in`, written through `stage` (name, caption and bytes of each).
-std::vector<ReportPlot> reportPlots(const ReportInputs& in, const std::string& refine_json, const StageFile& stage);
+/// `progress` is called after each plot (task "plots", total 0).
+std::vector<ReportPlot> reportPlots(const ReportInputs& in, const std::string& refine_json, const StageFile& stage,
+                                    const ProgressCallback& progress = {});
 
 }  // namespace rangenav::viz
