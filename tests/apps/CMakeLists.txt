@@ -20,3 +20,10 @@ add_dependencies(test_cli_formats rangenav)
 add_test(NAME Install.RunsFromAnotherFolder
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(Install.RunsFromAnotherFolder PROPERTIES TIMEOUT 600)
+
+# --json on every verb (the same numbers as the text), info --stats, progress and --quiet.
+rangenav_add_test(test_cli_json
+  SOURCES test_cli_json.cpp
+  LIBS rangenav::io nlohmann_json::nlohmann_json)
+target_compile_definitions(test_cli_json PRIVATE RANGENAV_CLI="$<TARGET_FILE:rangenav>")
+add_dependencies(test_cli_json rangenav)

@@ -22,6 +22,7 @@
 #include "core/Geometry.hpp"
 
 #include "tests/support/CliTest.hpp"
+#include "tests/support/JsonText.hpp"
 
 using namespace rangenav;
 using nlohmann::json;
@@ -42,6 +43,30 @@ void expectOneLineError(const CliRun& r, std::initializer_list<const char*> part
 }
 
 std::string sourceDir() { return RANGENAV_SOURCE_DIR; }
+
+/// `args` again with --json -q: nothing on stderr, one JSON document on stdout that carries the
+/// numbers `text` (the same command without --json) printed.
+json jsonRunOf(const std::string& args, const CliRun& text, const std::string& what) {
+  const CliRun r = run("--json -q " + args);
+  EXPECT_EQ(r.status, 0) << what << ": " << r.err;
+  EXPECT_EQ(r.err, "") << what;
+  json j;
+  try {
+    j = json::parse(r.out);
+  } catch (const json::exception& e) {
+    ADD_FAILURE() << what << ": not one JSON document: " << e.what() << "\n" << r.out;
+  }
+  testsupport::expectTextNumbersInJson(text.out, j, what);
+  return j;
+}
+
+/// Plain progress lines (stderr is a file in the tests): "rangenav VERB: TASK DONE/TOTAL ...",
+/// the last at 100 %, no carriage returns.
+void expectPlainProgress(const CliRun& r, const std::string& prefix) {
+  EXPECT_NE(r.err.find(prefix), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("(100 %)"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find('\r'), std::string::npos) << r.err;
+}
 
 /// One simulated data set and the whole calibration run on it, shared by the checks below (one
 /// test, so that CTest runs the pipeline once).
@@ -83,6 +108,12 @@ static void checkEveryStepSucceeds() {
   EXPECT_NE(range_.out.find("rounds"), std::string::npos) << range_.out;
   EXPECT_NE(refine_.out.find("correlation"), std::string::npos) << refine_.out;
   EXPECT_NE(refine_.out.find("held fixed"), std::string::npos) << refine_.out;
+  // The long verbs report progress on stderr: plain lines here, where stderr is not a terminal.
+  expectPlainProgress(simulate_, "rangenav simulate-calibration: images 1/");
+  expectPlainProgress(refine_, "rangenav calibrate refine: read 1/");
+  expectPlainProgress(refine_, "rangenav calibrate refine: solve ");
+  expectPlainProgress(report_, "rangenav report: planes 1/");
+  expectPlainProgress(report_, "rangenav report: plots ");
 }
 
 static void checkTheDataSetIsComplete() {
@@ -388,8 +419,16 @@ TEST(CalibrationRun, ACameraUnlikeTheProfilesWithDefaultOptionsFromSimulationToR
   spit(d + "/T.yaml", kOddTruth);
   spit(d + "/S.yaml", kOddStart);
   const std::string c = d + "/cal";
-  const CliRun sim = run("simulate-calibration --truth " + d + "/T.yaml --start " + d + "/S.yaml -o " + c);
+  const std::string sim_args = "simulate-calibration --truth " + d + "/T.yaml --start " + d + "/S.yaml -o ";
+  const CliRun sim = run(sim_args + c);
   ASSERT_EQ(sim.status, 0) << sim.err;
+  {
+    SCOPED_TRACE("simulate-calibration --json");
+    const json j = jsonRunOf(sim_args + d + "/cal_json", sim, "simulate-calibration");
+    EXPECT_GE(j["border_targets"].size(), 1u);
+    EXPECT_EQ(j["images"].get<int>(), 4 * j["distances"].get<int>() + 1 + 2);
+    EXPECT_EQ(j["output"], d + "/cal_json");
+  }
   // Targets whose 21 px window does not fit the 200 x 240 image are marked, not dropped.
   const std::string approx = slurp(c + "/targets/approx.csv");
   const std::size_t marked = static_cast<std::size_t>(std::count(approx.begin(), approx.end(), '#'));
@@ -401,6 +440,15 @@ TEST(CalibrationRun, ACameraUnlikeTheProfilesWithDefaultOptionsFromSimulationToR
                         "/targets/refined.csv --report " + c + "/targets/targets.json");
   ASSERT_EQ(tg.status, 0) << tg.err;
   const json tj = json::parse(slurp(c + "/targets/targets.json"));
+  {
+    SCOPED_TRACE("calibrate targets --json");
+    const json j = jsonRunOf("calibrate targets --image " + c + "/targets/board.range --approx " + c +
+                                 "/targets/approx.csv --survey " + c + "/targets/survey.csv -o " + c +
+                                 "/targets/refined.csv --report " + c + "/targets/targets.json",
+                             tg, "calibrate targets");
+    EXPECT_EQ(j["left_out"].size(), tj["skipped"].size());
+    EXPECT_EQ(j["located"].get<std::size_t>() + j["left_out"].size(), j["approximate"].get<std::size_t>());
+  }
   EXPECT_EQ(tj["skipped"].size(), marked) << tg.out;  // exactly the marked ones are left out
   for (const json& k : tj["skipped"]) {
     EXPECT_NE(approx.find("near the border: " + k["id"].get<std::string>() + " "), std::string::npos) << k;
@@ -423,6 +471,32 @@ TEST(CalibrationRun, ACameraUnlikeTheProfilesWithDefaultOptionsFromSimulationToR
   const CliRun rp = run("report --model " + c + "/refined.yaml --validation " + c + "/validation.yaml --truth " + c +
                         "/truth.yaml -o " + c + "/report");
   ASSERT_EQ(rp.status, 0) << rp.err;
+  {
+    SCOPED_TRACE("the calibration verbs with --json");
+    json j = jsonRunOf("calibrate range --manifest " + c + "/range.yaml -o " + c + "/range-model.yaml --report " + c +
+                           "/range.json",
+                       rg, "calibrate range");
+    const json range_report = json::parse(slurp(c + "/range.json"));
+    EXPECT_EQ(j["range_fit"]["distances"].get<std::size_t>(), range_report["fit"]["table"].size());
+    EXPECT_EQ(j["outputs"], json({c + "/range-model.yaml", c + "/range.json"}));
+    j = jsonRunOf("calibrate fov --model " + c + "/range-model.yaml --targets " + c + "/targets/refined.csv -o " + c +
+                      "/fov-model.yaml --report " + c + "/fov.json",
+                  fv, "calibrate fov");
+    EXPECT_EQ(j["targets"].get<std::size_t>(), refined.targets.size());
+    EXPECT_EQ(j["parameters"].size(), 4u);
+    j = jsonRunOf("calibrate refine --manifest " + c + "/refine.yaml -o " + c + "/refined.yaml --report " + c +
+                      "/refine.json",
+                  rf, "calibrate refine");
+    const json refine_report = json::parse(slurp(c + "/refine.json"));
+    EXPECT_EQ(j["converged"], refine_report["converged"]);
+    EXPECT_EQ(j["correlation"]["names"], refine_report["correlation"]["names"]);
+    j = jsonRunOf("report --model " + c + "/refined.yaml --validation " + c + "/validation.yaml --truth " + c +
+                      "/truth.yaml -o " + c + "/report_json",
+                  rp, "report");
+    const json report = json::parse(slurp(c + "/report_json/report.json"));
+    EXPECT_EQ(j["planes"].get<std::size_t>(), report["planes"].size());
+    EXPECT_EQ(j["verdicts"].size(), report["verdicts"].size());
+  }
 
   // The calibrated camera is the true one.
   const ScannerParams truth = loadModelFile(c + "/truth.yaml");
