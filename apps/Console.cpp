@@ -45,12 +45,20 @@ ProgressCallback progressPrinter(const std::string& verb) {
     int last_decile = -1;
     bool tty = isatty(STDERR_FILENO) != 0;
     std::size_t last_len = 0;
+    std::string task;           ///< the task of the last call
+    double task_start_s = 0.0;  ///< when that task began: the previous task's last call [s]
+    double last_call_s = 0.0;   ///< [s]
   };
   auto st = std::make_shared<State>();
   return [st, verb](const Progress& p) {
     std::lock_guard<std::mutex> lock(st->m);
     const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - st->start).count();
     const bool finished = p.total > 0 && p.done >= p.total;
+    if (p.task != st->task) {
+      st->task = p.task;
+      st->task_start_s = st->last_call_s;
+    }
+    st->last_call_s = t;
     std::string line = "rangenav " + verb + ": " + (p.task.empty() || p.task == verb ? "" : p.task + " ");
     line += std::to_string(p.done);
     if (p.total > 0) {
@@ -75,6 +83,9 @@ ProgressCallback progressPrinter(const std::string& verb) {
       st->last_print_s = t;
       std::fprintf(stderr, "%s\n", line.c_str());
     }
+    if (finished && console().verbosity == Verbosity::Verbose && !p.task.empty() && p.task != verb)
+      std::fprintf(stderr, "rangenav %s: %s took %s\n", verb.c_str(), p.task.c_str(),
+                   formatDuration(t - st->task_start_s).c_str());
     std::fflush(stderr);
   };
 }

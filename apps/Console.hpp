@@ -29,7 +29,8 @@ void addConsoleFlags(CLI::App& app);
 
 /// A progress callback for `verb`: on a terminal one line rewritten in place (done/total, percent,
 /// elapsed, estimated time left); otherwise a plain line at most every 10 % or 5 s; nothing with
-/// --quiet. Lines go to stderr.
+/// --quiet. With --verbose, each task that finishes (a verb may run several: "planes", "plots")
+/// adds "rangenav VERB: TASK took DURATION". Lines go to stderr.
 ProgressCallback progressPrinter(const std::string& verb);
 
 /// printf to stdout, unless --json asked for the results as JSON instead.

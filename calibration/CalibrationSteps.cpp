@@ -105,14 +105,13 @@ RefineStepResult runRefineStep(const CalibrationManifest& m, const ManifestImage
   std::vector<FovTarget> targets;
   if (!m.targets.empty()) targets = loadTargetsFor(m.targets, start).targets;
   std::vector<PlaneObservation> planes;
-  const std::size_t units = m.images.size() + 1;  // every image, then the solve
   for (const ManifestImage& im : m.images) {
     PlaneObservation po;
     po.name = im.file;
     po.image = read(im.file, im.place, start);
     po.distance_m = im.z_m;
     planes.push_back(std::move(po));
-    report(progress, {"read", planes.size(), units, baseName(im.file)});
+    report(progress, {"read", planes.size(), m.images.size(), baseName(im.file)});
   }
   // Measured distances only where the range step trusted them: an inlier distance, and an image
   // whose centre median agrees with that distance's most consistent median within 2 units.
@@ -156,7 +155,7 @@ RefineStepResult runRefineStep(const CalibrationManifest& m, const ManifestImage
     if (std::find(m.hold.begin(), m.hold.end(), p) == m.hold.end()) ro.candidates.push_back(p);
   RefineResult& r = out.refine;
   r = degenerateIn(m.path, [&] { return refineCalibration(targets, planes, start, ro); });
-  report(progress, {"solve", units, units, std::to_string(r.solves) + " solve(s)"});
+  report(progress, {"solve", 1, 1, std::to_string(r.solves) + " solve(s)"});
   // The parameters the manifest holds appear in the output too, with that reason.
   for (RefineParam p : m.hold) {
     RefinedParameter rp;

@@ -50,8 +50,8 @@ struct RefineStepResult {
   std::string report_json;                    ///< refineReportJson
 };
 
-/// `calibrate refine` of manifest `m`. `progress` is called after each plane image is read and
-/// once more when the solve is done (total: images + 1).
+/// `calibrate refine` of manifest `m`. `progress` is called after each plane image is read (task
+/// "read", total: the images) and when the solve is done (task "solve", 1 of 1).
 RefineStepResult runRefineStep(const CalibrationManifest& m, const ManifestImageReader& read,
                                const ProgressCallback& progress = {});
 

@@ -229,7 +229,9 @@ static void checkReportHasTheFiguresAndTheOrthogonalModelWarpsPlanes() {
   ASSERT_GE(t.size(), 30u);
   for (std::size_t i = 1; i < t.size(); ++i) EXPECT_GE(t[i - 1]["residual_px"].get<double>(), t[i]["residual_px"].get<double>());
   for (const json& v : j["verdicts"]) {
-    if (!v["informative"].get<bool>()) EXPECT_TRUE(v["pass"].get<bool>()) << v;
+    if (!v["informative"].get<bool>()) {
+      EXPECT_TRUE(v["pass"].get<bool>()) << v;
+    }
   }
   const std::string html = slurp(dir_ + "/report/report.html");
   EXPECT_NE(html.find("<table"), std::string::npos);
@@ -465,9 +467,13 @@ TEST(CalibrationRun, ACameraUnlikeTheProfilesWithDefaultOptionsFromSimulationToR
   const CliRun fv = run("calibrate fov --model " + c + "/range-model.yaml --targets " + c + "/targets/refined.csv -o " +
                         c + "/fov-model.yaml --report " + c + "/fov.json");
   ASSERT_EQ(fv.status, 0) << fv.err;
-  const CliRun rf = run("calibrate refine --manifest " + c + "/refine.yaml -o " + c + "/refined.yaml --report " + c +
+  const CliRun rf = run("-v calibrate refine --manifest " + c + "/refine.yaml -o " + c + "/refined.yaml --report " + c +
                         "/refine.json");
   ASSERT_EQ(rf.status, 0) << rf.err;
+  // --verbose: the time of each task and of the whole verb.
+  for (const char* line : {"rangenav calibrate refine: read took ", "rangenav calibrate refine: solve took ",
+                           "rangenav calibrate refine: done in "})
+    EXPECT_NE(rf.err.find(line), std::string::npos) << line << "\n" << rf.err;
   const CliRun rp = run("report --model " + c + "/refined.yaml --validation " + c + "/validation.yaml --truth " + c +
                         "/truth.yaml -o " + c + "/report");
   ASSERT_EQ(rp.status, 0) << rp.err;
@@ -541,7 +547,9 @@ TEST(CalibrationRun, ACameraUnlikeTheProfilesWithDefaultOptionsFromSimulationToR
   EXPECT_EQ(j["uncertainty"]["source"], "refine");
   EXPECT_GT(j["uncertainty"]["median_mm"].get<double>(), 0.0);
   for (const json& v : j["verdicts"]) {
-    if (!v["informative"].get<bool>()) EXPECT_TRUE(v["pass"].get<bool>()) << v;
+    if (!v["informative"].get<bool>()) {
+      EXPECT_TRUE(v["pass"].get<bool>()) << v;
+    }
   }
   const std::string html = slurp(c + "/report/report.html");
   for (const char* section : {"Provenance", "Targets left out", "Uncertainty map", "&chi;&sup2; / dof", "error [sigma]",

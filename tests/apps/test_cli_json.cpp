@@ -192,6 +192,33 @@ TEST(CliJson, RunBatchMergeManifestsStages) {
   std::system(("rm -rf '" + d + "'").c_str());
 }
 
+TEST(CliJson, NavigateAndNavigateSuite) {
+  const std::string d = freshDir("cli_json_nav");
+  json j = textAndJson("navigate --world " + sourcePath("configs/worlds/corner.yaml") + " --planner optimistic -o " + d +
+                           "/nav",
+                       "navigate");
+  EXPECT_EQ(j, json::parse(slurp(d + "/nav/result.json")));
+  j = textAndJson("navigate-suite --worlds-dir '' --random 1 --seed 3 --planners optimistic -o " + d + "/suite",
+                  "navigate-suite");
+  EXPECT_EQ(j, json::parse(slurp(d + "/suite/suite.json")));
+  std::system(("rm -rf '" + d + "'").c_str());
+}
+
+TEST(CliJson, ProgressOnATerminalIsOneLineRewrittenInPlace) {
+  // script(1) (util-linux, Essential in Debian) runs the command on a pseudo-terminal.
+  const std::string d = freshDir("cli_json_tty");
+  const std::string cmd = std::string(RANGENAV_CLI) + " navigate-suite --worlds-dir '' --random 2 --seed 5 --planners optimistic -o " + d + "/s";
+  const std::string log = d + "/tty.log";
+  ASSERT_EQ(std::system(("script -qec \"" + cmd + "\" /dev/null > " + log + " 2>&1").c_str()), 0) << slurp(log);
+  const std::string tty = slurp(log);
+  EXPECT_NE(tty.find("\rrangenav navigate-suite: 1/2 (50 %)"), std::string::npos) << tty;
+  EXPECT_NE(tty.find("\rrangenav navigate-suite: 2/2 (100 %)"), std::string::npos) << tty;
+  // --quiet: no progress on the terminal either.
+  ASSERT_EQ(std::system(("script -qec \"" + cmd + " -q\" /dev/null > " + log + " 2>&1").c_str()), 0) << slurp(log);
+  EXPECT_EQ(slurp(log).find("rangenav navigate-suite:"), std::string::npos) << slurp(log);
+  std::system(("rm -rf '" + d + "'").c_str());
+}
+
 TEST(CliJson, InfoStatsMatchAnIndependentComputation) {
   const std::string d = freshDir("cli_json_stats");
   const double nan = std::numeric_limits<double>::quiet_NaN();
