@@ -4,6 +4,7 @@
 
 #include <unistd.h>
 
+#include <atomic>
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
@@ -35,6 +36,17 @@ std::string fixed3(double v) {
   return buf;
 }
 
+
+namespace {
+std::atomic<bool> progress_line_open{false};  ///< a terminal line without its newline yet
+}  // namespace
+
+void endProgressLine() {
+  if (progress_line_open.exchange(false)) {
+    std::fputc('\n', stderr);
+    std::fflush(stderr);
+  }
+}
 
 ProgressCallback progressPrinter(const std::string& verb) {
   if (console().verbosity == Verbosity::Quiet) return {};
@@ -76,6 +88,7 @@ ProgressCallback progressPrinter(const std::string& verb) {
       if (padded.size() < st->last_len) padded.append(st->last_len - padded.size(), ' ');
       st->last_len = line.size();
       std::fprintf(stderr, "\r%s%s", padded.c_str(), finished ? "\n" : "");
+      progress_line_open = !finished;
     } else {
       const int decile = p.total > 0 ? static_cast<int>(10 * p.done / p.total) : -1;
       if (!finished && decile == st->last_decile && t - st->last_print_s < 5.0) return;

@@ -33,6 +33,10 @@ void addConsoleFlags(CLI::App& app);
 /// adds "rangenav VERB: TASK took DURATION". Lines go to stderr.
 ProgressCallback progressPrinter(const std::string& verb);
 
+/// Ends a progress line left open on a terminal (a verb that fails mid-way), so that what follows
+/// (the error) starts on a line of its own. Nothing when no line is open.
+void endProgressLine();
+
 /// printf to stdout, unless --json asked for the results as JSON instead.
 void textf(const char* format, ...) __attribute__((format(printf, 1, 2)));
 /// Prints `json_text` (one document) with --json; `text` otherwise.

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <exception>
 #include <iostream>
+#include <string>
 
 #include "apps/Commands.hpp"
 #include "apps/Console.hpp"
@@ -34,8 +35,13 @@ int main(int argc, char** argv) {
   const auto start = std::chrono::steady_clock::now();
   try {
     app.parse(argc, argv);
-    if (!app.get_subcommands().empty())
-      rangenav::cli::verboseTiming(app.get_subcommands().front()->get_name(), "done in",
+    std::string verb;  // "calibrate refine": the whole chain of subcommands
+    for (const CLI::App* sub = &app; !sub->get_subcommands().empty();) {
+      sub = sub->get_subcommands().front();
+      verb += (verb.empty() ? "" : " ") + sub->get_name();
+    }
+    if (!verb.empty())
+      rangenav::cli::verboseTiming(verb, "done in",
                                    std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
@@ -44,18 +50,23 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
+    rangenav::cli::endProgressLine();
     std::cerr << "rangenav: " << e.what() << " (see rangenav --help)\n";
     return 2;
   } catch (const rangenav::Interrupted& e) {
+    rangenav::cli::endProgressLine();
     std::cerr << "rangenav: " << e.what() << "\n";
     return 128 + e.signal();
   } catch (const rangenav::InputError& e) {
+    rangenav::cli::endProgressLine();
     std::cerr << "rangenav: " << e.what() << "\n";
     return 2;
   } catch (const rangenav::IoError& e) {
+    rangenav::cli::endProgressLine();
     std::cerr << "rangenav: " << e.what() << "\n";
     return 2;
   } catch (const std::exception& e) {
+    rangenav::cli::endProgressLine();
     std::cerr << "rangenav: internal error: " << e.what() << "\n";
     return 1;
   }

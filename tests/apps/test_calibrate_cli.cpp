@@ -391,7 +391,8 @@ TEST_F(BadData, SimulateCalibrationRefusesAnExistingDataSetAndBadOptions) {
   EXPECT_FALSE(exists(d + "/new"));
   // A camera that sees too few targets fails after the plane images were simulated: nothing stays.
   spit(d + "/narrow.yaml", "profile: perceptron5000-paper\nh_fov_deg: 4\nv_fov_deg: 4\n");
-  expectOneLineError(run("simulate-calibration --truth " + d + "/narrow.yaml -o " + d + "/narrow"),
+  // (-q: the progress lines of the plane images would come before the error line.)
+  expectOneLineError(run("-q simulate-calibration --truth " + d + "/narrow.yaml -o " + d + "/narrow"),
                      {"narrow.yaml", "fewer than 6 targets"});
   EXPECT_FALSE(exists(d + "/narrow"));
 }

@@ -198,9 +198,18 @@ TEST(CliJson, NavigateAndNavigateSuite) {
                            "/nav",
                        "navigate");
   EXPECT_EQ(j, json::parse(slurp(d + "/nav/result.json")));
-  j = textAndJson("navigate-suite --worlds-dir '' --random 1 --seed 3 --planners optimistic -o " + d + "/suite",
-                  "navigate-suite");
+  // navigate-suite prints suite.md, whose compute-time column has no unit: compared with the JSON
+  // of the same run (which wrote that suite.md), not with another run's timings.
+  const std::string suite = "navigate-suite --worlds-dir '' --random 1 --seed 3 --planners optimistic -o " + d + "/suite";
+  const CliRun text = runCli("-q " + suite);
+  ASSERT_EQ(text.status, 0) << text.err;
+  EXPECT_EQ(text.out, slurp(d + "/suite/suite.md"));
+  const CliRun js = runCli("--json -q " + suite);
+  ASSERT_EQ(js.status, 0) << js.err;
+  EXPECT_EQ(js.err, "");
+  j = json::parse(js.out);
   EXPECT_EQ(j, json::parse(slurp(d + "/suite/suite.json")));
+  expectTextNumbersInJson(slurp(d + "/suite/suite.md"), j, "navigate-suite");
   std::system(("rm -rf '" + d + "'").c_str());
 }
 
