@@ -29,7 +29,7 @@
 #include "core/Error.hpp"
 #include "core/Paths.hpp"
 #include "io/RangeIO.hpp"
-#include "sim/CalibrationDataSet.hpp"
+#include "calibration/CalibrationDataSet.hpp"
 #include "viz/CalibrationReport.hpp"
 
 namespace rangenav::cli {
@@ -45,27 +45,8 @@ RangeImage readImageFor(const std::string& file, const std::string& place, const
   } catch (const InputError& e) {
     throw InputError(place + ": " + e.what());
   }
-  if (img.rows != model.rows || img.cols != model.cols)
-    throw InputError(place + ": " + file + ": image is " + std::to_string(img.rows) + "x" + std::to_string(img.cols) +
-                     " (rows x cols) but the model expects " + std::to_string(model.rows) + "x" +
-                     std::to_string(model.cols));
+  checkImageSize(img.rows, img.cols, model, place + ": " + file + ": image");
   return img;
-}
-
-/// Runs f(); a DegenerateError gets `where` in front, so the user knows which data set it was.
-template <typename F>
-auto degenerateIn(const std::string& where, F f) -> decltype(f()) {
-  try {
-    return f();
-  } catch (const DegenerateError& e) {
-    throw DegenerateError(where + ": degenerate data: " + e.what());
-  }
-}
-
-TargetsCsv loadTargetsFor(const std::string& path, const ScannerParams& model) {
-  TargetsCsv t = loadTargetsCsv(path);
-  checkTargetsInImage(t, model);
-  return t;
 }
 
 /// The parameters of `p` that have a sigma, in display units: [{name, value, sigma, unit}].
@@ -200,14 +181,13 @@ void addFov(CLI::App& parent) {
   addStepOutputOptions(*c, o->out, o->report, "sigmas, residuals worst first");
   c->add_flag("--once", o->once, "Compute the exact angles once, as the paper does (default: iterate to convergence)");
   c->callback([o]() {
-    const ScannerParams start = loadModel(o->model);
-    const TargetsCsv t = loadTargetsFor(o->targets, start);
     FovOptions fo;
     fo.iterate = !o->once;
-    const FovResult f = degenerateIn(o->targets, [&] { return calibrateFov(t.targets, start, fo); });
+    const FovStepResult st = runFovStep(o->targets, loadModel(o->model), fo);
+    const FovResult& f = st.fov;
     writeStepOutputs(f.params, o->out, o->report, [&] { return fovReportJson(f); });
     ResultJson j;
-    j["targets"] = t.targets.size();
+    j["targets"] = st.targets;
     j["rms_px"] = numOrNull(f.rms_px);
     j["rms_alpha_deg"] = numOrNull(f.rms_alpha_deg);
     j["rms_beta_deg"] = numOrNull(f.rms_beta_deg);
