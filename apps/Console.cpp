@@ -1,10 +1,14 @@
 #include "apps/Console.hpp"
 
+#include "core/Json.hpp"
+
 #include <unistd.h>
 
+#include <atomic>
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
+#include <limits>
 #include <memory>
 #include <mutex>
 
@@ -33,6 +37,17 @@ std::string fixed3(double v) {
 }
 
 
+namespace {
+std::atomic<bool> progress_line_open{false};  ///< a terminal line without its newline yet
+}  // namespace
+
+void endProgressLine() {
+  if (progress_line_open.exchange(false)) {
+    std::fputc('\n', stderr);
+    std::fflush(stderr);
+  }
+}
+
 ProgressCallback progressPrinter(const std::string& verb) {
   if (console().verbosity == Verbosity::Quiet) return {};
   struct State {
@@ -42,12 +57,20 @@ ProgressCallback progressPrinter(const std::string& verb) {
     int last_decile = -1;
     bool tty = isatty(STDERR_FILENO) != 0;
     std::size_t last_len = 0;
+    std::string task;           ///< the task of the last call
+    double task_start_s = 0.0;  ///< when that task began: the previous task's last call [s]
+    double last_call_s = 0.0;   ///< [s]
   };
   auto st = std::make_shared<State>();
   return [st, verb](const Progress& p) {
     std::lock_guard<std::mutex> lock(st->m);
     const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - st->start).count();
     const bool finished = p.total > 0 && p.done >= p.total;
+    if (p.task != st->task) {
+      st->task = p.task;
+      st->task_start_s = st->last_call_s;
+    }
+    st->last_call_s = t;
     std::string line = "rangenav " + verb + ": " + (p.task.empty() || p.task == verb ? "" : p.task + " ");
     line += std::to_string(p.done);
     if (p.total > 0) {
@@ -65,6 +88,7 @@ ProgressCallback progressPrinter(const std::string& verb) {
       if (padded.size() < st->last_len) padded.append(st->last_len - padded.size(), ' ');
       st->last_len = line.size();
       std::fprintf(stderr, "\r%s%s", padded.c_str(), finished ? "\n" : "");
+      progress_line_open = !finished;
     } else {
       const int decile = p.total > 0 ? static_cast<int>(10 * p.done / p.total) : -1;
       if (!finished && decile == st->last_decile && t - st->last_print_s < 5.0) return;
@@ -72,6 +96,9 @@ ProgressCallback progressPrinter(const std::string& verb) {
       st->last_print_s = t;
       std::fprintf(stderr, "%s\n", line.c_str());
     }
+    if (finished && console().verbosity == Verbosity::Verbose && !p.task.empty() && p.task != verb)
+      std::fprintf(stderr, "rangenav %s: %s took %s\n", verb.c_str(), p.task.c_str(),
+                   formatDuration(t - st->task_start_s).c_str());
     std::fflush(stderr);
   };
 }
@@ -89,6 +116,39 @@ void printResult(const std::string& text, const std::string& json_text) {
   else std::fputs(text.c_str(), stdout);
   std::fflush(stdout);
 }
+
+void printResult(const ResultJson& j, const ResultText& text) {
+  std::fputs(resultString(j, text).c_str(), stdout);
+  std::fflush(stdout);
+}
+
+void printResultToStderr(const ResultJson& j, const ResultText& text) {
+  std::fputs(resultString(j, text).c_str(), stderr);
+  std::fflush(stderr);
+}
+
+std::string resultString(const ResultJson& j, const ResultText& text) {
+  return console().json ? dumpJson(j) + "\n" : text(j);
+}
+
+std::string strf(const char* format, ...) {
+  va_list args;
+  va_start(args, format);
+  va_list copy;
+  va_copy(copy, args);
+  const int n = std::vsnprintf(nullptr, 0, format, copy);
+  va_end(copy);
+  std::string out(n > 0 ? static_cast<std::size_t>(n) : 0, '\0');
+  if (n > 0) std::vsnprintf(out.data(), out.size() + 1, format, args);
+  va_end(args);
+  return out;
+}
+
+double num(const ResultJson& v) {
+  return v.is_number() ? v.get<double>() : std::numeric_limits<double>::quiet_NaN();
+}
+
+ResultJson numOrNull(double v) { return std::isfinite(v) ? ResultJson(v) : ResultJson(nullptr); }
 
 void verboseTiming(const std::string& verb, const std::string& label, double seconds) {
   if (console().verbosity != Verbosity::Verbose) return;
