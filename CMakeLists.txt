@@ -24,6 +24,8 @@ option(RANGENAV_BUILD_BENCH "Build the Google Benchmark binary" ON)
 # libFuzzer targets (fuzz/): clang only, in a build dir of their own (make fuzz). Every library
 # gets coverage instrumentation and ASan + UBSan; apps, tests and benchmarks are not built.
 option(RANGENAV_FUZZ "Build the libFuzzer targets in fuzz/ (clang)" OFF)
+# With RANGENAV_FUZZ: source-based coverage of the parsers' own files as well (make fuzz-coverage).
+option(RANGENAV_FUZZ_COVERAGE "Add clang source-based coverage to the parser files (fuzz/CMakeLists.txt)" OFF)
 if(RANGENAV_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
     -fno-sanitize-recover=undefined)

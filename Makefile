@@ -3,6 +3,7 @@
 BUILD      ?= build
 ASAN_BUILD ?= build-asan
 FUZZ_BUILD ?= build-fuzz
+FUZZ_COV_BUILD ?= build-fuzz-cov
 FUZZ_SECONDS ?= 30
 JOBS       ?= $(shell nproc)
 CMAKE_ARGS ?=
@@ -10,7 +11,7 @@ CMAKE_ARGS ?=
 export CCACHE_BASEDIR ?= $(CURDIR)
 export CCACHE_NOHASHDIR ?= 1
 
-.PHONY: all deps configure build demo test sanitize-test bench package clean fuzz-deps fuzz-build fuzz fuzz-seeds
+.PHONY: all deps configure build demo test sanitize-test bench package clean fuzz-deps fuzz-build fuzz fuzz-seeds fuzz-coverage
 
 all: build
 
@@ -54,6 +55,15 @@ fuzz-build: fuzz-deps
 
 fuzz: fuzz-build
 	bash scripts/run-fuzzers.sh $(FUZZ_BUILD) $(FUZZ_SECONDS)
+
+# Line coverage of each parser's own files reached by its target's corpus (seeds + the inputs
+# earlier `make fuzz` runs found): clang source-based coverage in build-fuzz-cov/, where only the
+# parser files are compiled anew (the rest is the same as build-fuzz/, from ccache).
+fuzz-coverage: fuzz-deps
+	cmake -S . -B $(FUZZ_COV_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
+	  -DRANGENAV_FUZZ=ON -DRANGENAV_FUZZ_COVERAGE=ON $(CMAKE_ARGS)
+	cmake --build $(FUZZ_COV_BUILD) -j $(JOBS) --target fuzzers
+	FUZZ_WORK=$(FUZZ_BUILD)/fuzz-work bash scripts/fuzz-coverage.sh $(FUZZ_COV_BUILD)
 
 # Writes the seed corpus again with our own writers (after a file format changes).
 fuzz-seeds: fuzz-build

@@ -5,6 +5,25 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "RANGENAV_FUZZ needs clang (cmake -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang)")
 endif()
 
+# RANGENAV_FUZZ_COVERAGE (make fuzz-coverage, build-fuzz-cov/): the files that interpret the
+# bytes also get clang's source-based coverage (-fprofile-instr-generate -fcoverage-mapping), the
+# others keep exactly the flags of build-fuzz/, so ccache serves them. scripts/fuzz-coverage.sh
+# runs each target once over its corpus and reports the line coverage of these files per target.
+if(RANGENAV_FUZZ_COVERAGE)
+  set(rangenav_parser_sources
+    io:UsfIO.cpp io:PgmIO.cpp io:PcdIO.cpp io:Detail.cpp io:Describe.cpp io:RangeIO.cpp io:CloudFile.cpp
+    mapping:MapIO.cpp camera:ModelConfig.cpp calibration:Manifest.cpp calibration:Csv.cpp
+    pipeline:Pipeline.cpp pipeline:Params.cpp sim:Scene.cpp navigation:World.cpp core:Yaml.cpp)
+  foreach(entry ${rangenav_parser_sources})
+    string(REPLACE ":" ";" parts ${entry})
+    list(GET parts 0 dir)
+    list(GET parts 1 file)
+    set_property(SOURCE ${PROJECT_SOURCE_DIR}/${dir}/${file} DIRECTORY ${PROJECT_SOURCE_DIR}/${dir}
+      APPEND PROPERTY COMPILE_OPTIONS -fprofile-instr-generate -fcoverage-mapping)
+  endforeach()
+  add_link_options(-fprofile-instr-generate)  # the profile runtime, for every executable below
+endif()
+
 add_library(rangenav_fuzz_util STATIC FuzzUtil.cpp)
 target_link_libraries(rangenav_fuzz_util PUBLIC rangenav::core PRIVATE rangenav_warnings)
 

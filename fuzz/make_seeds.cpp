@@ -3,6 +3,7 @@
 // The corpus is committed in fuzz/corpus/<target>/; run this again (`make fuzz-seeds`) after a
 // format changes. Pipelines, worlds and manifests come from configs/ and the documented examples.
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -108,8 +109,9 @@ int main(int argc, char** argv) {
     put("fuzz_pgm", "small8.pgm", bytesOf(".pgm", [&](const std::string& p) { writePgm(p, smallImage(3, 4, 250)); }));
     put("fuzz_pgm", "small16.pgm", bytesOf(".pgm", [&](const std::string& p) { writePgm(p, smallImage(3, 4, 4095)); }));
     put("fuzz_pgm", "map-ascii.pgm", encodePgm(pgmFromGrid(smallGrid()), true));
-    for (const auto& [name, enc] : {std::pair{"ascii", PcdEncoding::Ascii}, std::pair{"binary", PcdEncoding::Binary},
-                                    std::pair{"binary_compressed", PcdEncoding::BinaryCompressed}}) {
+    for (const auto& [name, encoding] : {std::pair{"ascii", PcdEncoding::Ascii}, std::pair{"binary", PcdEncoding::Binary},
+                                         std::pair{"binary_compressed", PcdEncoding::BinaryCompressed}}) {
+      const PcdEncoding enc = encoding;  // a structured binding cannot be captured before C++20
       RangeWriteOptions o;
       o.encoding = enc;
       const std::string n = name;
