@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <set>
@@ -60,6 +61,11 @@ std::string writeScratch(const std::string& name, const std::uint8_t* data, std:
 
 std::string writeScratch(const std::string& name, const std::string& bytes) {
   return writeScratch(name, reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
+}
+
+void fail(const std::string& what) {
+  std::fprintf(stderr, "rangenav fuzz: %s\n", what.c_str());
+  std::abort();
 }
 
 Split splitAt(const std::uint8_t* data, std::size_t size, const std::string& marker) {

@@ -26,6 +26,10 @@ struct Split {
 };
 Split splitAt(const std::uint8_t* data, std::size_t size, const std::string& marker);
 
+/// A property of the parser that failed (a writer's output the paired parser rejects, a round
+/// trip that changes a value): prints `what` and aborts, which libFuzzer reports as a crash.
+[[noreturn]] void fail(const std::string& what);
+
 }  // namespace rangenav::fuzz
 
 /// Runs `body`; swallows rangenav::Error (a clean one-line error for the user), lets anything
