@@ -8,6 +8,7 @@
 #include <cstring>
 #include <limits>
 #include <mutex>
+#include <new>
 #include <sstream>
 #include <pcl/PCLPointCloud2.h>
 #include <pcl/console/print.h>
@@ -65,17 +66,25 @@ pcl::PCLPointCloud2 pclRead(const PcdFile& file, const std::string& path) {
     silencePclConsole();
     pcl::PCDReader reader;
     std::istringstream in(file.bytes);
-    rc = reader.readHeader(in, cloud, origin, orientation, version, data_type, data_idx);
-    if (rc >= 0 && data_idx != h.data_offset) rc = -2;
-    if (rc >= 0) {
-      if (data_type == 0) {
-        in.clear();
-        in.seekg(static_cast<std::streamoff>(data_idx));
-        rc = reader.readBodyASCII(in, cloud, version);
-      } else {
-        rc = reader.readBodyBinary(reinterpret_cast<const unsigned char*>(file.bytes.data()), cloud, version,
-                                   data_type == 2, data_idx);
+    // PCL's header loop goes on past the DATA line into the body, and throws std::out_of_range
+    // when a body line starts with "DATA" and holds nothing after it (found by fuzz_pcd).
+    try {
+      rc = reader.readHeader(in, cloud, origin, orientation, version, data_type, data_idx);
+      if (rc >= 0 && data_idx != h.data_offset) rc = -2;
+      if (rc >= 0) {
+        if (data_type == 0) {
+          in.clear();
+          in.seekg(static_cast<std::streamoff>(data_idx));
+          rc = reader.readBodyASCII(in, cloud, version);
+        } else {
+          rc = reader.readBodyBinary(reinterpret_cast<const unsigned char*>(file.bytes.data()), cloud, version,
+                                     data_type == 2, data_idx);
+        }
       }
+    } catch (const std::bad_alloc&) {
+      throw;
+    } catch (const std::exception& e) {
+      throw FormatError(path + ": PCL could not read the PCD data (pcl::PCDReader: " + e.what() + ")");
     }
   }
   if (rc < 0) throw FormatError(path + ": PCL could not read the PCD data (pcl::PCDReader returned " + std::to_string(rc) + ")");

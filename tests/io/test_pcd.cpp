@@ -239,6 +239,23 @@ TEST(RangePcd, MalformedFilesAreFormatErrorsNamingTheFile) {
   check("garbage_cmp.pcd", garbage, {"PCL could not read"});
 }
 
+// Found by fuzz_pcd (fuzz/corpus/fuzz_pcd/crash-pcl-data-line.pcd): PCL's header loop reads on
+// past the DATA line, and a binary body whose first bytes are "DATA" with nothing after them on
+// that "line" made pcl::PCDReader throw std::out_of_range (the CLI: "internal error", exit 1).
+TEST(RangePcd, BinaryBodyStartingWithDataIsAFormatError) {
+  const std::string dir = testDir();
+  // A cloud: 3x2 points of x y z label, the first 4 body bytes "DATA", no newline in the body.
+  std::string body = "DATA";
+  body.append(6 * 16 - body.size(), '\x01');
+  writeBytes(dir + "/cloud.pcd", pcdHeader("x y z label", "4 4 4 4", "F F F U", 3, 2, "binary") + body);
+  expectError<FormatError>([&] { readCloudPcd(dir + "/cloud.pcd"); }, {dir + "/cloud.pcd", "PCL could not read"});
+  // A range image: 2x2 float ranges, the whole body "DATA" and 12 bytes.
+  body = "DATA";
+  body.append(4 * 4 - body.size(), '\x02');
+  writeBytes(dir + "/range.pcd", pcdHeader("range", "4", "F", 2, 2, "binary") + body);
+  expectError<FormatError>([&] { readRangePcd(dir + "/range.pcd"); }, {dir + "/range.pcd", "PCL could not read"});
+}
+
 TEST(RangePcd, WriterRejectsValuesTheTypeCannotHold) {
   const std::string dir = testDir();
   auto attempt = [&](RangeImage img, const std::vector<std::string>& parts, RangeWriteOptions opts = {}) {
