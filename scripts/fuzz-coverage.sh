@@ -44,13 +44,14 @@ for t in "${targets[@]}"; do
   LLVM_PROFILE_FILE="$out/$t.%p.profraw" "$bin" -runs=0 -timeout=30 -rss_limit_mb=3072 "${dirs[@]}" \
     >"$out/$t.log" 2>&1 || echo "fuzz-coverage: $t failed on an input, see $out/$t.log" >&2
   "$profdata" merge -sparse "$out/$t".*.profraw -o "$out/$t.profdata"
-  srcs=()
-  for f in ${files[$t]}; do srcs+=("$PWD/$f"); done
-  # Lines covered / instrumented, per file and in total, as llvm-cov's report counts them.
-  "$llvmcov" report "$bin" -instr-profile="$out/$t.profdata" "${srcs[@]}" >"$out/$t.report" 2>&1
-  summary=$(awk '$1 != "Filename" && NF >= 13 && $1 !~ /^-/ {
-      n = split($1, p, "/"); name = (n > 1 ? p[n-1] "/" p[n] : $1)
-      if ($1 == "TOTAL") name = "total"
-      printf "%s %s (%d/%d)  ", name, $10, $8 - $9, $8 }' "$out/$t.report")
+  # Lines covered / instrumented per parser file and in total, as llvm-cov's report counts them
+  # (the whole file: a writer beside the parser counts as not covered).
+  "$llvmcov" report "$bin" -instr-profile="$out/$t.profdata" >"$out/$t.report" 2>&1
+  summary=$(awk -v want="${files[$t]}" '
+      BEGIN { n = split(want, w, " "); for (i = 1; i <= n; ++i) keep[w[i]] = 1 }
+      NF >= 13 { for (f in keep) if (length($1) >= length(f) && substr($1, length($1) - length(f) + 1) == f) {
+                   printf "%s %s (%d/%d)  ", f, $10, $8 - $9, $8; lines += $8; missed += $9 } }
+      END { if (lines > 0) printf "total %.1f%% (%d/%d)", 100 * (lines - missed) / lines, lines - missed, lines }' \
+      "$out/$t.report")
   printf '%-28s inputs %6s  lines: %s\n' "$t" "$inputs" "$summary"
 done
