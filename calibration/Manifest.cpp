@@ -16,6 +16,8 @@
 #include "camera/ModelConfig.hpp"
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
+#include "core/Format.hpp"
+#include "core/Limits.hpp"
 #include "core/Yaml.hpp"
 
 namespace rangenav {
@@ -347,16 +349,25 @@ void checkTargetsInImage(const TargetsCsv& csv, const ScannerParams& params) {
 }
 
 std::string targetsCsvText(const std::vector<FovTarget>& targets, bool with_ranges) {
-  std::ostringstream os;
-  os.precision(12);
-  os << "id,x_m,y_m,z_m,row,col" << (with_ranges ? ",range_units" : "") << "\n";
+  std::string out = std::string("id,x_m,y_m,z_m,row,col") + (with_ranges ? ",range_units" : "") + "\n";
   for (const FovTarget& t : targets) {
-    os << t.id << "," << t.position_m.x() << "," << t.position_m.y() << "," << t.position_m.z() << "," << t.row << ","
-       << t.col;
-    if (with_ranges) os << "," << t.range_units;
-    os << "\n";
+    // An id parseTargetsCsv would read differently: split at a comma or line break, trimmed, or
+    // (first on its line) taken for a comment.
+    const std::string& id = t.id;
+    const char* problem = id.empty()                                   ? "it is empty"
+                          : id.find_first_of(",\n\r") != std::string::npos ? "it holds a comma or a line break"
+                          : id.front() == '#'                            ? "it starts with '#' (a comment line)"
+                          : (id.front() == ' ' || id.front() == '\t' || id.back() == ' ' || id.back() == '\t')
+                              ? "it starts or ends with a blank"
+                              : nullptr;
+    if (problem) throw InputError("targets CSV: cannot write target id '" + id + "': " + problem);
+    // Numbers in their shortest exact form: the CSV reads back to the same doubles.
+    out += id + "," + formatNumber(t.position_m.x()) + "," + formatNumber(t.position_m.y()) + "," +
+           formatNumber(t.position_m.z()) + "," + formatNumber(t.row) + "," + formatNumber(t.col);
+    if (with_ranges) out += "," + formatNumber(t.range_units);
+    out += "\n";
   }
-  return os.str();
+  return out;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -415,8 +426,10 @@ ValidationManifest parseValidationManifest(const std::string& text, const std::s
         double r = 0, c = 0;
         if (!px.IsSequence() || px.size() != 2 || !px[0].IsScalar() || !px[1].IsScalar() ||
             !StrictMap::parseDouble(px[0].Scalar(), r) || !StrictMap::parseDouble(px[1].Scalar(), c) ||
-            r != std::floor(r) || c != std::floor(c) || r < 0 || c < 0)
-          throw ConfigError(pm.place("pixel") + ": expected [row, col], two integer pixel indices >= 0");
+            r != std::floor(r) || c != std::floor(c) || r < 0 || c < 0 ||
+            r >= static_cast<double>(kMaxImagePixels) || c >= static_cast<double>(kMaxImagePixels))
+          throw ConfigError(pm.place("pixel") + ": expected [row, col], two integer pixel indices >= 0 (and below "
+                            "2^26, the most pixels an image holds: docs/limits.md)");
         vp.row = static_cast<int>(r);
         vp.col = static_cast<int>(c);
         vi.planes.push_back(vp);

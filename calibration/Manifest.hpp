@@ -109,7 +109,10 @@ TargetsCsv loadTargetsCsv(const std::string& path);
 /// (row in [0, rows-1], col in [0, cols-1]).
 void checkTargetsInImage(const TargetsCsv& csv, const ScannerParams& params);
 
-/// CSV text with the header id,x_m,y_m,z_m,row,col[,range_units] (full double precision).
+/// CSV text with the header id,x_m,y_m,z_m,row,col[,range_units], numbers in their shortest
+/// exact form (parseTargetsCsv reads back the same doubles). InputError for an id the parser
+/// would read differently (empty, holding a comma or line break, blank at either end, or
+/// starting with '#').
 std::string targetsCsvText(const std::vector<FovTarget>& targets, bool with_ranges);
 
 /// A plane of a validation image: found automatically or through a seed pixel.

@@ -23,7 +23,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   RANGENAV_FUZZ_GUARD(rangenav::checkTargetsInImage(csv, model));
   // Round trip: a rangenav::Error here is a bug too (our writer wrote what our parser refuses).
-  const std::string again = rangenav::targetsCsvText(csv.targets, csv.has_ranges);
+  std::string again;
+  try {
+    again = rangenav::targetsCsvText(csv.targets, csv.has_ranges);
+  } catch (const rangenav::InputError&) {
+    return 0;  // an id the writer refuses (it would not read back the same, e.g. '#a' first on a line)
+  }
   rangenav::TargetsCsv back;
   try {
     back = rangenav::parseTargetsCsv(again, "written.csv");

@@ -119,6 +119,52 @@ TEST(TargetsCsv, ParsesAnyColumnOrderCommentsAndRanges) {
   }
 }
 
+// Found by fuzz_target_csv (fuzz/corpus/fuzz_target_csv/crash-round-trip-digits.csv): the writer
+// kept 12 significant digits, so a CSV it wrote from parsed targets read back other numbers.
+TEST(TargetsCsv, WrittenTextReadsBackBitForBit) {
+  const std::string text =
+      "id,x_m,y_m,z_m,row,col\n"
+      "t0,.3,0,2,100.5,200.25\n"
+      "t1,0,0.1,2.253333333333333333333333333333333333333333333333333333333333,1480.5,260.25\n";
+  TargetsCsv t = parseTargetsCsv(text, "t.csv");
+  ASSERT_EQ(t.targets.size(), 2u);
+  // Numbers no short decimal holds: 1/3, 0.1 + 0.2, a tiny and the largest double.
+  t.targets[0].position_m = Eigen::Vector3d(1.0 / 3.0, 0.1 + 0.2, 1.2345678901234567e-300);
+  t.targets[0].row = std::numeric_limits<double>::max();
+  t.targets[0].range_units = 1.0 / 7.0;
+  t.targets[1].range_units = 4095;
+  for (const bool ranges : {false, true}) {
+    const TargetsCsv back = parseTargetsCsv(targetsCsvText(t.targets, ranges), "back.csv");
+    ASSERT_EQ(back.targets.size(), 2u);
+    EXPECT_EQ(back.has_ranges, ranges);
+    for (std::size_t i = 0; i < 2; ++i) {
+      EXPECT_EQ(back.targets[i].id, t.targets[i].id);
+      for (int k = 0; k < 3; ++k) EXPECT_EQ(back.targets[i].position_m[k], t.targets[i].position_m[k]) << i << " " << k;
+      EXPECT_EQ(back.targets[i].row, t.targets[i].row);
+      EXPECT_EQ(back.targets[i].col, t.targets[i].col);
+      if (ranges) EXPECT_EQ(back.targets[i].range_units, t.targets[i].range_units);
+    }
+  }
+  EXPECT_EQ(parseTargetsCsv(targetsCsvText(t.targets, false), "b.csv").targets[1].position_m.z(),
+            2.253333333333333333333333333333333333333333333333333333333333);
+}
+
+// An id the reader would take apart is refused by the writer, which never writes a CSV that reads
+// back with fewer targets or other ids (an id '#a' in the second column is fine to read, but
+// first on a line it makes a comment).
+TEST(TargetsCsv, WriterRefusesIdsTheReaderWouldReadDifferently) {
+  const TargetsCsv t = parseTargetsCsv("x_m,id,y_m,z_m,row,col\n0,#a,0,1,2,3\n", "t.csv");
+  ASSERT_EQ(t.targets.size(), 1u);
+  EXPECT_EQ(t.targets[0].id, "#a");
+  expectError<InputError>([&] { targetsCsvText(t.targets, false); }, {"'#a'", "starts with '#'"});
+  for (const char* bad : {"", "a,b", "a\nb", " a", "a\t"}) {
+    std::vector<FovTarget> v(1);
+    v[0].id = bad;
+    v[0].position_m.z() = 1;
+    expectError<InputError>([&] { targetsCsvText(v, false); }, {"cannot write target id"});
+  }
+}
+
 TEST(TargetsCsv, EveryLineIsChecked) {
   const std::string h = "id,x_m,y_m,z_m,row,col\n";
   expectError<FormatError>([&] { parseTargetsCsv(h + "a,0,0,1,2,3\nb,0,0,1,2\n", "t.csv"); },
@@ -194,6 +240,17 @@ TEST(ValidationManifest, ErrorsNameFileLineAndColumn) {
   expectError<ConfigError>(
       [] { parseValidationManifest("images:\n  - file: a.range\n    planes:\n      - {id: f, pixel: [1.5, 2]}\n", "V.yaml"); },
       {"V.yaml:4:24", "[row, col]"});
+  // Found by fuzz_validation_manifest (fuzz/corpus/fuzz_validation_manifest/crash-pixel-4e9.yaml):
+  // a seed pixel beyond int was converted to int (UBSan: 4e+09 is outside the range of int).
+  for (const char* px : {"[4E9, 256]", "[0, 1e300]", "[67108864, 0]"})
+    expectError<ConfigError>(
+        [&] {
+          parseValidationManifest(std::string("images:\n  - file: a.range\n    planes:\n      - {id: f, pixel: ") + px + "}\n",
+                                  "V.yaml");
+        },
+        {"V.yaml:4:24", "[row, col]", "below 2^26"});
+  EXPECT_EQ(parseValidationManifest("images:\n  - file: a.range\n    planes:\n      - {id: f, pixel: [67108863, 0]}\n", "V.yaml")
+                .images[0].planes[0].row, 67108863);
   expectError<ConfigError>([] { parseValidationManifest("images:\n  - file: a.range\n    planes: some\n", "V.yaml"); },
                            {"V.yaml:3:13", "'auto'"});
   expectError<ConfigError>([] { parseValidationManifest("images: []\n", "V.yaml"); }, {"V.yaml:1:9", "non-empty"});
