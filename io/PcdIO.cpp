@@ -65,15 +65,20 @@ pcl::PCLPointCloud2 pclRead(const PcdFile& file, const std::string& path) {
   {
     silencePclConsole();
     pcl::PCDReader reader;
-    std::istringstream in(file.bytes);
-    // PCL's header loop goes on past the DATA line into the body, and throws std::out_of_range
-    // when a body line starts with "DATA" and holds nothing after it (found by fuzz_pcd).
+    // PCL gets the header alone: its header loop does not stop at the DATA line but reads on into
+    // the body, where binary bytes spelling "COLUMNS ..." redefined the fields (and the bytes PCL
+    // then copied, past the end of the buffer) and a lone "DATA" threw std::out_of_range (both
+    // found by fuzz_pcd).
+    std::istringstream head(file.bytes.substr(0, h.data_offset));
     try {
-      rc = reader.readHeader(in, cloud, origin, orientation, version, data_type, data_idx);
-      if (rc >= 0 && data_idx != h.data_offset) rc = -2;
+      rc = reader.readHeader(head, cloud, origin, orientation, version, data_type, data_idx);
+      if (rc >= 0 && (data_idx != h.data_offset || cloud.point_step != h.point_step ||
+                      cloud.width != static_cast<std::uint32_t>(h.width) ||
+                      cloud.height != static_cast<std::uint32_t>(h.height)))
+        rc = -2;  // PCL read another header than ours: do not let it read a body of another size
       if (rc >= 0) {
         if (data_type == 0) {
-          in.clear();
+          std::istringstream in(file.bytes);
           in.seekg(static_cast<std::streamoff>(data_idx));
           rc = reader.readBodyASCII(in, cloud, version);
         } else {

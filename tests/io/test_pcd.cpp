@@ -239,21 +239,41 @@ TEST(RangePcd, MalformedFilesAreFormatErrorsNamingTheFile) {
   check("garbage_cmp.pcd", garbage, {"PCL could not read"});
 }
 
-// Found by fuzz_pcd (fuzz/corpus/fuzz_pcd/crash-pcl-data-line.pcd): PCL's header loop reads on
-// past the DATA line, and a binary body whose first bytes are "DATA" with nothing after them on
-// that "line" made pcl::PCDReader throw std::out_of_range (the CLI: "internal error", exit 1).
-TEST(RangePcd, BinaryBodyStartingWithDataIsAFormatError) {
+// Found by fuzz_pcd (fuzz/corpus/fuzz_pcd/crash-pcl-data-line.pcd, crash-pcl-columns-overflow.pcd):
+// PCL's header loop reads on past the DATA line into the body. A binary body whose first bytes
+// were "DATA" alone made pcl::PCDReader throw std::out_of_range (the CLI: "internal error"); one
+// spelling "COLUMNS ..." redefined the fields, and PCL copied more bytes than the file held (an
+// ASan heap-buffer-overflow). Binary data is data: both files read back with their bytes.
+TEST(RangePcd, BinaryBodyThatSpellsHeaderKeywordsIsReadAsData) {
   const std::string dir = testDir();
-  // A cloud: 3x2 points of x y z label, the first 4 body bytes "DATA", no newline in the body.
-  std::string body = "DATA";
-  body.append(6 * 16 - body.size(), '\x01');
-  writeBytes(dir + "/cloud.pcd", pcdHeader("x y z label", "4 4 4 4", "F F F U", 3, 2, "binary") + body);
-  expectError<FormatError>([&] { readCloudPcd(dir + "/cloud.pcd"); }, {dir + "/cloud.pcd", "PCL could not read"});
-  // A range image: 2x2 float ranges, the whole body "DATA" and 12 bytes.
-  body = "DATA";
-  body.append(4 * 4 - body.size(), '\x02');
-  writeBytes(dir + "/range.pcd", pcdHeader("range", "4", "F", 2, 2, "binary") + body);
-  expectError<FormatError>([&] { readRangePcd(dir + "/range.pcd"); }, {dir + "/range.pcd", "PCL could not read"});
+  for (const std::string& start : {std::string("DATA"), std::string("COLUMNS a b c d e f g h\n"),
+                                  std::string("FIELDS x y\nSIZE 8 8\n")}) {
+    SCOPED_TRACE(start);
+    // 4x3 float ranges: 48 body bytes beginning with `start`, the rest 0x02.
+    std::string body = start;
+    body.append(4 * 12 - body.size(), '\x02');
+    writeBytes(dir + "/range.pcd", pcdHeader("range", "4", "F", 4, 3, "binary") + body);
+    const RangeImage im = readRangePcd(dir + "/range.pcd");
+    ASSERT_EQ(im.size(), 12u);
+    for (std::size_t i = 0; i < 12; ++i) {
+      float v = 0;
+      std::memcpy(&v, body.data() + 4 * i, 4);
+      if (std::isnan(v)) {
+        EXPECT_FALSE(im.valid[i]) << i;
+      } else {
+        EXPECT_EQ(im.range[i], static_cast<double>(v)) << i;
+      }
+    }
+    // A cloud of x y z label, 3x2 points.
+    body = start;
+    body.append(6 * 16 - body.size(), '\x01');
+    writeBytes(dir + "/cloud.pcd", pcdHeader("x y z label", "4 4 4 4", "F F F U", 3, 2, "binary") + body);
+    const OrganizedCloud c = readCloudPcd(dir + "/cloud.pcd");
+    ASSERT_EQ(c.points.size(), 6u);
+    float x0 = 0;
+    std::memcpy(&x0, body.data(), 4);
+    EXPECT_TRUE(sameFloatBits(c.points[0].x, x0));
+  }
 }
 
 TEST(RangePcd, WriterRejectsValuesTheTypeCannotHold) {
