@@ -142,7 +142,9 @@ TEST(TargetsCsv, WrittenTextReadsBackBitForBit) {
       for (int k = 0; k < 3; ++k) EXPECT_EQ(back.targets[i].position_m[k], t.targets[i].position_m[k]) << i << " " << k;
       EXPECT_EQ(back.targets[i].row, t.targets[i].row);
       EXPECT_EQ(back.targets[i].col, t.targets[i].col);
-      if (ranges) EXPECT_EQ(back.targets[i].range_units, t.targets[i].range_units);
+      if (ranges) {
+        EXPECT_EQ(back.targets[i].range_units, t.targets[i].range_units);
+      }
     }
   }
   EXPECT_EQ(parseTargetsCsv(targetsCsvText(t.targets, false), "b.csv").targets[1].position_m.z(),
