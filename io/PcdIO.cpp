@@ -8,6 +8,7 @@
 #include <cstring>
 #include <limits>
 #include <mutex>
+#include <new>
 #include <sstream>
 #include <pcl/PCLPointCloud2.h>
 #include <pcl/console/print.h>
@@ -64,18 +65,31 @@ pcl::PCLPointCloud2 pclRead(const PcdFile& file, const std::string& path) {
   {
     silencePclConsole();
     pcl::PCDReader reader;
-    std::istringstream in(file.bytes);
-    rc = reader.readHeader(in, cloud, origin, orientation, version, data_type, data_idx);
-    if (rc >= 0 && data_idx != h.data_offset) rc = -2;
-    if (rc >= 0) {
-      if (data_type == 0) {
-        in.clear();
-        in.seekg(static_cast<std::streamoff>(data_idx));
-        rc = reader.readBodyASCII(in, cloud, version);
-      } else {
-        rc = reader.readBodyBinary(reinterpret_cast<const unsigned char*>(file.bytes.data()), cloud, version,
-                                   data_type == 2, data_idx);
+    // PCL gets the header alone: its header loop does not stop at the DATA line but reads on into
+    // the body, where binary bytes spelling "COLUMNS ..." redefined the fields (and the bytes PCL
+    // then copied, past the end of the buffer) and a lone "DATA" threw std::out_of_range (both
+    // found by fuzz_pcd).
+    std::istringstream head(file.bytes.substr(0, h.data_offset));
+    try {
+      rc = reader.readHeader(head, cloud, origin, orientation, version, data_type, data_idx);
+      if (rc >= 0 && (data_idx != h.data_offset || cloud.point_step != h.point_step ||
+                      cloud.width != static_cast<std::uint32_t>(h.width) ||
+                      cloud.height != static_cast<std::uint32_t>(h.height)))
+        rc = -2;  // PCL read another header than ours: do not let it read a body of another size
+      if (rc >= 0) {
+        if (data_type == 0) {
+          std::istringstream in(file.bytes);
+          in.seekg(static_cast<std::streamoff>(data_idx));
+          rc = reader.readBodyASCII(in, cloud, version);
+        } else {
+          rc = reader.readBodyBinary(reinterpret_cast<const unsigned char*>(file.bytes.data()), cloud, version,
+                                     data_type == 2, data_idx);
+        }
       }
+    } catch (const std::bad_alloc&) {
+      throw;
+    } catch (const std::exception& e) {
+      throw FormatError(path + ": PCL could not read the PCD data (pcl::PCDReader: " + e.what() + ")");
     }
   }
   if (rc < 0) throw FormatError(path + ": PCL could not read the PCD data (pcl::PCDReader returned " + std::to_string(rc) + ")");
