@@ -78,7 +78,7 @@ RunResult runOnce() {
 std::string kernelLabel() {
   return std::string("median,range_gate:") + toString(resolveFilterKernel(FilterKernel::Auto)) +
          " project:" + (convertKernelSupported(ConvertKernel::Avx2) ? "avx2" : convertKernelSupported(ConvertKernel::Sse2) ? "sse2" : "scalar") +
-         " planes:pcl(scalar) pcd:lzf(scalar)";
+         " planes:grid(scalar) pcd:lzf(scalar)";
 }
 
 void setKernelCounters(benchmark::State& state, FilterKernel k) {
@@ -181,17 +181,20 @@ OrganizedCloud roomCloud() {
 }
 }  // namespace
 
-/// filters.planes' organized path (normals + region growing + refit) on the room cloud.
+/// filters.planes' organized path on the room cloud: arg 0 the grid kernel that filters.planes
+/// runs (extractPlanesOrganized), arg 1 the reference through PCL's classes (the "before").
 static void BM_PlanesOrganized(benchmark::State& state) {
   const OrganizedCloud cloud = roomCloud();
   OrganizedPlaneOptions o;
-  std::size_t planes = extractPlanesOrganized(cloud, o).size();
-  for (auto _ : state) benchmark::DoNotOptimize(planes = extractPlanesOrganized(cloud, o).size());
+  const bool pcl = state.range(0) == 1;
+  auto run = [&] { return pcl ? extractPlanesOrganizedPcl(cloud, o) : extractPlanesOrganized(cloud, o); };
+  std::size_t planes = run().size();
+  for (auto _ : state) benchmark::DoNotOptimize(planes = run().size());
   state.counters["planes"] = static_cast<double>(planes);
-  state.SetLabel("pcl, scalar");
+  state.SetLabel(pcl ? "pcl (reference), scalar" : "grid kernel, scalar");
   setKernelCounters(state, FilterKernel::Scalar);
 }
-BENCHMARK(BM_PlanesOrganized)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PlanesOrganized)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 /// writers.pcd's binary_compressed encoding of the room cloud, to a file.
 static void BM_PcdWriteCompressed(benchmark::State& state) {

@@ -1,27 +1,467 @@
 /// \file OrganizedPlanes.cpp
-/// pcl::IntegralImageNormalEstimation + pcl::OrganizedMultiPlaneSegmentation, then a
-/// least-squares refit per region.
+/// Organized plane extraction on the pixel grid (the method of pcl::IntegralImageNormalEstimation
+/// with COVARIANCE_MATRIX and pcl::OrganizedMultiPlaneSegmentation, see OrganizedPlanes.hpp):
+///   1. depth-edge map and its chamfer distance map (the smoothing window shrinks near edges);
+///   2. per pixel the window covariance from integral images, kept as a few rolling rows;
+///   3. the smallest eigenvector by Newton on the characteristic cubic (no trigonometry), flipped
+///      towards the sensor, and the plane offset d = p . n;
+///   4. union-find regions over the 4-neighbour pairs whose normals and offsets agree;
+///   5. regions larger than min_points whose curvature is below PCL's 0.001, refit by least squares.
+/// Compiled without floating-point contraction (CMakeLists.txt) so that the float steps PCL takes
+/// round the same way here.
 #include "filters/OrganizedPlanes.hpp"
 
-#include <pcl/ModelCoefficients.h>
-#include <pcl/PointIndices.h>
-#include <pcl/features/integral_image_normal.h>
+#include <pcl/common/centroid.h>
+#include <pcl/common/eigen.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
-#include <pcl/segmentation/organized_multi_plane_segmentation.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <string>
 
 #include "core/Error.hpp"
 #include "core/Geometry.hpp"
 #include "filters/CloudFilters.hpp"
-#include "io/PclConsole.hpp"
+#include "filters/RangeFilters.hpp"
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#include <immintrin.h>
+#define RANGENAV_PLANES_X86 1
+#else
+#define RANGENAV_PLANES_X86 0
+#endif
 
 namespace rangenav {
 
-std::vector<ExtractedPlane> extractPlanesOrganized(const OrganizedCloud& cloud, const OrganizedPlaneOptions& o) {
+namespace {
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+/// pcl::OrganizedMultiPlaneSegmentation's default maximum_curvature_.
+constexpr float kMaxRegionCurvature = 0.001f;
+/// Windows whose two smallest eigenvalues are closer than this (matrix scaled to max |a_ij| = 1)
+/// go to pcl::eigen33: there its float result is sensitive to rounding, and ours would not match.
+constexpr double kMinEigenGap = 0.01;
+
+/// Eigen's Vector3f::dot, in its order of operations: a0 b0 + (a1 b1 + a2 b2).
+inline float dot3(float a0, float a1, float a2, float b0, float b1, float b2) { return a0 * b0 + (a1 * b1 + a2 * b2); }
+
+/// One entry of the integral images: first-order sums x, y, z, second-order sums xx, xy, xz, yy,
+/// yz, zz (PCL's IntegralImage2D<float, 3> layout, in double) and the count of finite points.
+struct IntegralEntry {
+  double s[9];
+  std::uint32_t n;
+};
+
+/// A batch of window covariances {a00, a01, a02, a11, a12, a22} (one array per entry) and the
+/// smallest eigenvectors found for them.
+struct CovBatch {
+  std::vector<double> a[6];
+  std::vector<float> n[3];
+  std::vector<std::uint8_t> ok;  ///< 0: ill-conditioned or not converged, use pcl::eigen33
+  std::size_t size = 0;
+  void reset(std::size_t cap) {
+    size = 0;
+    if (ok.size() >= cap) return;
+    for (auto& v : a) v.resize(cap);
+    for (auto& v : n) v.resize(cap);
+    ok.resize(cap);
+  }
+};
+
+/// Halley steps on the characteristic cubic x^3 - c2 x^2 + c1 x - c0 started left of its
+/// smallest root; a step below kStepDone (matrix scaled to max |a_ij| = 1) leaves an error of
+/// order step^3 / gap^2 < 1e-12.
+constexpr double kStepDone = 1e-5;
+constexpr int kVectorIterations = 5;
+/// Smallest root or c0 this close to 0 (scaled): PCL's float solve may or may not clamp to 0.
+constexpr double kPclZeroBand = 1e-6;  ///< fixed count in the AVX2 lanes; unconverged lanes go scalar
+
+/// The smallest eigenvector of one matrix of the batch, as pcl::eigen33(mat, value, vector)
+/// returns it up to rounding: the largest cross product of two rows of (A - lambda_min I),
+/// normalised. Returns false when ill-conditioned (then pcl::eigen33 decides).
+bool smallestEigenvectorScalar(const double in[6], float out[3]) {
+  double scale = 0.0;
+  for (int k = 0; k < 6; ++k) scale = std::max(scale, std::fabs(in[k]));
+  if (!(scale > static_cast<double>(std::numeric_limits<float>::min())) || !std::isfinite(scale)) return false;
+  const double inv = 1.0 / scale;
+  const double a00 = in[0] * inv, a01 = in[1] * inv, a02 = in[2] * inv, a11 = in[3] * inv, a12 = in[4] * inv,
+               a22 = in[5] * inv;
+  const double c2 = a00 + a11 + a22;
+  const double c1 = a00 * a11 - a01 * a01 + a00 * a22 - a02 * a02 + a11 * a22 - a12 * a12;
+  const double c0 = a00 * (a11 * a22 - a12 * a12) - a01 * (a01 * a22 - a12 * a02) + a02 * (a01 * a12 - a11 * a02);
+  // Start: 0 when every root is positive (Descartes' rule of signs), else the Wolkowicz-Styan
+  // lower bound mean - sqrt(2) sd, which also lies left of the inflection point c2 / 3.
+  const double mean = c2 / 3.0;
+  const double sq = a00 * a00 + a11 * a11 + a22 * a22 + 2.0 * (a01 * a01 + a02 * a02 + a12 * a12);
+  const double lower = mean - std::sqrt(2.0 * std::max(0.0, sq / 3.0 - mean * mean));
+  double x = c0 > 0 && c1 > 0 ? std::max(0.0, lower) : lower;
+  bool done = false;
+  for (int it = 0; it < 60 && !done; ++it) {
+    const double p = ((x - c2) * x + c1) * x - c0;
+    const double dp = (3.0 * x - 2.0 * c2) * x + c1;
+    const double ddp = 6.0 * x - 2.0 * c2;
+    const double den = 2.0 * dp * dp - p * ddp;
+    if (!(dp > 0) || !(den > 0)) break;
+    const double step = -2.0 * p * dp / den;
+    x += step;
+    done = std::fabs(step) <= kStepDone;
+  }
+  if (!done) return false;
+  // Gap to the middle eigenvalue: the other two roots have sum c2 - x and product c1 - x (c2 - x).
+  const double sum = c2 - x, prod = c1 - x * sum;
+  const double mid = 0.5 * (sum - std::sqrt(std::max(0.0, sum * sum - 4.0 * prod)));
+  if (!(mid - x >= kMinEigenGap)) return false;
+  // pcl::computeRoots takes 0 for the smallest root when it comes out <= 0 or when |c0| < float
+  // epsilon; where its float rounding could go either way, pcl::eigen33 decides.
+  if (std::fabs(x) < kPclZeroBand || std::fabs(c0) < kPclZeroBand) return false;
+  if (x < 0) x = 0;
+  const double b00 = a00 - x, b11 = a11 - x, b22 = a22 - x;
+  // Rows r0 = (b00, a01, a02), r1 = (a01, b11, a12), r2 = (a02, a12, b22): r0 x r1, r0 x r2, r1 x r2.
+  const double c[3][3] = {{a01 * a12 - a02 * b11, a02 * a01 - b00 * a12, b00 * b11 - a01 * a01},
+                          {a01 * b22 - a02 * a12, a02 * a02 - b00 * b22, b00 * a12 - a01 * a02},
+                          {b11 * b22 - a12 * a12, a12 * a02 - a01 * b22, a01 * a12 - b11 * a02}};
+  double l[3];
+  for (int k = 0; k < 3; ++k) l[k] = c[k][0] * c[k][0] + c[k][1] * c[k][1] + c[k][2] * c[k][2];
+  const int best = l[0] >= l[1] ? (l[0] >= l[2] ? 0 : 2) : (l[1] >= l[2] ? 1 : 2);
+  if (!(l[best] > 0)) return false;
+  const double il = 1.0 / std::sqrt(l[best]);
+  for (int k = 0; k < 3; ++k) out[k] = static_cast<float>(c[best][k] * il);
+  return true;
+}
+
+void solveBatchScalar(CovBatch& b, std::size_t from) {
+  for (std::size_t k = from; k < b.size; ++k) {
+    const double in[6] = {b.a[0][k], b.a[1][k], b.a[2][k], b.a[3][k], b.a[4][k], b.a[5][k]};
+    float out[3];
+    b.ok[k] = smallestEigenvectorScalar(in, out);
+    for (int j = 0; j < 3; ++j) b.n[j][k] = out[j];
+  }
+}
+
+#if RANGENAV_PLANES_X86
+__attribute__((target("avx2"))) inline __m256d msub(__m256d p, __m256d q, __m256d r, __m256d t) {
+  return _mm256_sub_pd(_mm256_mul_pd(p, q), _mm256_mul_pd(r, t));
+}
+__attribute__((target("avx2"))) inline __m256d len2(__m256d u, __m256d v, __m256d w) {
+  return _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(u, u), _mm256_mul_pd(v, v)), _mm256_mul_pd(w, w));
+}
+
+/// The same in four double lanes: kVectorIterations Halley steps from the same start; lanes that
+/// have not converged by then, or are ill-conditioned, are redone by the scalar solver.
+__attribute__((target("avx2"))) void solveBatchAvx2(CovBatch& b) {
+  const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0), two = _mm256_set1_pd(2.0),
+                three = _mm256_set1_pd(3.0), six = _mm256_set1_pd(6.0), third = _mm256_set1_pd(1.0 / 3.0);
+  const __m256d absmask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fffffffffffffffLL));
+  const __m256d fmin = _mm256_set1_pd(static_cast<double>(std::numeric_limits<float>::min()));
+  const __m256d fmax = _mm256_set1_pd(std::numeric_limits<double>::max());
+  const __m256d done_t = _mm256_set1_pd(kStepDone), gap_t = _mm256_set1_pd(kMinEigenGap);
+  std::size_t k = 0;
+  for (; k + 4 <= b.size; k += 4) {
+    __m256d a00 = _mm256_loadu_pd(&b.a[0][k]), a01 = _mm256_loadu_pd(&b.a[1][k]), a02 = _mm256_loadu_pd(&b.a[2][k]),
+            a11 = _mm256_loadu_pd(&b.a[3][k]), a12 = _mm256_loadu_pd(&b.a[4][k]), a22 = _mm256_loadu_pd(&b.a[5][k]);
+    __m256d scale = _mm256_max_pd(_mm256_max_pd(_mm256_and_pd(a00, absmask), _mm256_and_pd(a01, absmask)),
+                                  _mm256_max_pd(_mm256_and_pd(a02, absmask), _mm256_and_pd(a11, absmask)));
+    scale = _mm256_max_pd(scale, _mm256_max_pd(_mm256_and_pd(a12, absmask), _mm256_and_pd(a22, absmask)));
+    __m256d good = _mm256_and_pd(_mm256_cmp_pd(scale, fmin, _CMP_GT_OQ), _mm256_cmp_pd(scale, fmax, _CMP_LE_OQ));
+    const __m256d inv = _mm256_div_pd(one, _mm256_blendv_pd(one, scale, good));
+    a00 = _mm256_mul_pd(a00, inv), a01 = _mm256_mul_pd(a01, inv), a02 = _mm256_mul_pd(a02, inv);
+    a11 = _mm256_mul_pd(a11, inv), a12 = _mm256_mul_pd(a12, inv), a22 = _mm256_mul_pd(a22, inv);
+    const __m256d c2 = _mm256_add_pd(_mm256_add_pd(a00, a11), a22);
+    __m256d c1 = _mm256_sub_pd(_mm256_mul_pd(a00, a11), _mm256_mul_pd(a01, a01));
+    c1 = _mm256_sub_pd(_mm256_add_pd(c1, _mm256_mul_pd(a00, a22)), _mm256_mul_pd(a02, a02));
+    c1 = _mm256_sub_pd(_mm256_add_pd(c1, _mm256_mul_pd(a11, a22)), _mm256_mul_pd(a12, a12));
+    const __m256d m0 = _mm256_sub_pd(_mm256_mul_pd(a11, a22), _mm256_mul_pd(a12, a12));
+    const __m256d m1 = _mm256_sub_pd(_mm256_mul_pd(a01, a22), _mm256_mul_pd(a12, a02));
+    const __m256d m2 = _mm256_sub_pd(_mm256_mul_pd(a01, a12), _mm256_mul_pd(a11, a02));
+    const __m256d c0 = _mm256_add_pd(_mm256_sub_pd(_mm256_mul_pd(a00, m0), _mm256_mul_pd(a01, m1)), _mm256_mul_pd(a02, m2));
+    const __m256d mean = _mm256_mul_pd(c2, third);
+    __m256d sq = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(a00, a00), _mm256_mul_pd(a11, a11)), _mm256_mul_pd(a22, a22));
+    const __m256d off = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(a01, a01), _mm256_mul_pd(a02, a02)), _mm256_mul_pd(a12, a12));
+    sq = _mm256_add_pd(sq, _mm256_mul_pd(two, off));
+    const __m256d var = _mm256_max_pd(zero, _mm256_sub_pd(_mm256_mul_pd(sq, third), _mm256_mul_pd(mean, mean)));
+    const __m256d lower = _mm256_sub_pd(mean, _mm256_sqrt_pd(_mm256_mul_pd(two, var)));
+    const __m256d positive = _mm256_and_pd(_mm256_cmp_pd(c0, zero, _CMP_GT_OQ), _mm256_cmp_pd(c1, zero, _CMP_GT_OQ));
+    __m256d x = _mm256_blendv_pd(lower, _mm256_max_pd(zero, lower), positive);
+    __m256d step = fmax;
+    for (int it = 0; it < kVectorIterations; ++it) {
+      const __m256d p = _mm256_sub_pd(_mm256_mul_pd(_mm256_add_pd(_mm256_mul_pd(_mm256_sub_pd(x, c2), x), c1), x), c0);
+      const __m256d dp = _mm256_add_pd(_mm256_mul_pd(_mm256_sub_pd(_mm256_mul_pd(three, x), _mm256_mul_pd(two, c2)), x), c1);
+      const __m256d ddp = _mm256_sub_pd(_mm256_mul_pd(six, x), _mm256_mul_pd(two, c2));
+      const __m256d den = _mm256_sub_pd(_mm256_mul_pd(two, _mm256_mul_pd(dp, dp)), _mm256_mul_pd(p, ddp));
+      const __m256d live = _mm256_and_pd(_mm256_cmp_pd(dp, zero, _CMP_GT_OQ), _mm256_cmp_pd(den, zero, _CMP_GT_OQ));
+      good = _mm256_and_pd(good, live);
+      step = _mm256_div_pd(_mm256_mul_pd(_mm256_mul_pd(_mm256_set1_pd(-2.0), p), dp), _mm256_blendv_pd(one, den, live));
+      step = _mm256_and_pd(step, live);
+      x = _mm256_add_pd(x, step);
+    }
+    good = _mm256_and_pd(good, _mm256_cmp_pd(_mm256_and_pd(step, absmask), done_t, _CMP_LE_OQ));
+    const __m256d sum = _mm256_sub_pd(c2, x);
+    const __m256d prod = _mm256_sub_pd(c1, _mm256_mul_pd(x, sum));
+    const __m256d disc = _mm256_max_pd(zero, _mm256_sub_pd(_mm256_mul_pd(sum, sum), _mm256_mul_pd(_mm256_set1_pd(4.0), prod)));
+    const __m256d mid = _mm256_mul_pd(_mm256_set1_pd(0.5), _mm256_sub_pd(sum, _mm256_sqrt_pd(disc)));
+    good = _mm256_and_pd(good, _mm256_cmp_pd(_mm256_sub_pd(mid, x), gap_t, _CMP_GE_OQ));
+    const __m256d band = _mm256_set1_pd(kPclZeroBand);
+    good = _mm256_and_pd(good, _mm256_cmp_pd(_mm256_and_pd(x, absmask), band, _CMP_GE_OQ));
+    good = _mm256_and_pd(good, _mm256_cmp_pd(_mm256_and_pd(c0, absmask), band, _CMP_GE_OQ));
+    x = _mm256_max_pd(x, zero);
+    const __m256d b00 = _mm256_sub_pd(a00, x), b11 = _mm256_sub_pd(a11, x), b22 = _mm256_sub_pd(a22, x);
+    const __m256d c00 = msub(a01, a12, a02, b11), c01 = msub(a02, a01, b00, a12), c02 = msub(b00, b11, a01, a01);
+    const __m256d c10 = msub(a01, b22, a02, a12), c11 = msub(a02, a02, b00, b22), c12 = msub(b00, a12, a01, a02);
+    const __m256d c20 = msub(b11, b22, a12, a12), c21 = msub(a12, a02, a01, b22), c22 = msub(a01, a12, b11, a02);
+    const __m256d l0 = len2(c00, c01, c02), l1 = len2(c10, c11, c12), l2 = len2(c20, c21, c22);
+    // best = l0 >= l1 ? (l0 >= l2 ? 0 : 2) : (l1 >= l2 ? 1 : 2), as in the scalar solver.
+    const __m256d take0 = _mm256_and_pd(_mm256_cmp_pd(l0, l1, _CMP_GE_OQ), _mm256_cmp_pd(l0, l2, _CMP_GE_OQ));
+    const __m256d take1 = _mm256_andnot_pd(_mm256_cmp_pd(l0, l1, _CMP_GE_OQ), _mm256_cmp_pd(l1, l2, _CMP_GE_OQ));
+    __m256d v0 = _mm256_blendv_pd(_mm256_blendv_pd(c20, c10, take1), c00, take0);
+    __m256d v1 = _mm256_blendv_pd(_mm256_blendv_pd(c21, c11, take1), c01, take0);
+    __m256d v2 = _mm256_blendv_pd(_mm256_blendv_pd(c22, c12, take1), c02, take0);
+    const __m256d lb = _mm256_blendv_pd(_mm256_blendv_pd(l2, l1, take1), l0, take0);
+    good = _mm256_and_pd(good, _mm256_cmp_pd(lb, zero, _CMP_GT_OQ));
+    const __m256d il = _mm256_div_pd(one, _mm256_sqrt_pd(_mm256_blendv_pd(one, lb, good)));
+    v0 = _mm256_mul_pd(v0, il), v1 = _mm256_mul_pd(v1, il), v2 = _mm256_mul_pd(v2, il);
+    _mm_storeu_ps(&b.n[0][k], _mm256_cvtpd_ps(v0));
+    _mm_storeu_ps(&b.n[1][k], _mm256_cvtpd_ps(v1));
+    _mm_storeu_ps(&b.n[2][k], _mm256_cvtpd_ps(v2));
+    const int mask = _mm256_movemask_pd(good);
+    for (int j = 0; j < 4; ++j) b.ok[k + static_cast<std::size_t>(j)] = (mask >> j) & 1;
+  }
+  solveBatchScalar(b, k);
+  // Lanes that did not converge in the fixed steps: the scalar solver (which iterates on).
+  for (std::size_t j = 0; j < k; ++j)
+    if (!b.ok[j]) {
+      const double in[6] = {b.a[0][j], b.a[1][j], b.a[2][j], b.a[3][j], b.a[4][j], b.a[5][j]};
+      float out[3];
+      b.ok[j] = smallestEigenvectorScalar(in, out);
+      for (int q = 0; q < 3; ++q) b.n[q][j] = out[q];
+    }
+}
+#endif
+
+/// pcl::eigen33 on the float matrix {a00, a01, a02, a11, a12, a22} (PCL's result exactly).
+void pclEigenvector(const float a[6], float out[3]) {
+  Eigen::Matrix3f cov;
+  cov << a[0], a[1], a[2], a[1], a[3], a[4], a[2], a[4], a[5];
+  float value = 0.0f;
+  Eigen::Vector3f v;
+  pcl::eigen33(cov, value, v);
+  out[0] = v[0];
+  out[1] = v[1];
+  out[2] = v[2];
+}
+
+/// Scratch of one extraction, kept per thread.
+struct Workspace {
+  std::vector<std::uint8_t> depth_change;
+  std::vector<float> distance;
+  std::vector<IntegralEntry> ring;  // rolling integral-image rows, ring_rows x (cols + 1)
+  std::vector<float> nx, ny, nz, d;  // normal and plane offset per pixel, NaN where none
+  std::vector<float> cov[6];         // window covariance per pixel (PCL's float values)
+  std::vector<std::uint8_t> exact;   // 1: the normal is pcl::eigen33's
+  std::vector<std::int32_t> batch_pixel;
+  std::vector<std::size_t> recheck;
+  CovBatch batch;
+  std::vector<std::int32_t> parent;  // union-find over region labels
+  std::vector<std::int32_t> label;   // per pixel, -1 where invalid
+  std::vector<std::int32_t> root_size, root_start, members;
+};
+
+Workspace& workspace() {
+  thread_local Workspace ws;
+  return ws;
+}
+
+std::int32_t findRoot(std::vector<std::int32_t>& parent, std::int32_t i) {
+  std::int32_t r = i;
+  while (parent[static_cast<std::size_t>(r)] != r) r = parent[static_cast<std::size_t>(r)];
+  while (parent[static_cast<std::size_t>(i)] != r) {
+    const std::int32_t next = parent[static_cast<std::size_t>(i)];
+    parent[static_cast<std::size_t>(i)] = r;
+    i = next;
+  }
+  return r;
+}
+
+/// Margins of the region tests within which our normal and pcl::eigen33's could decide
+/// differently (ours is accurate to about 1e-10; PCL's float solve was seen up to 3e-4 off the
+/// true eigenvector on the windows we accept, and a dot product of two nearby normals moves by
+/// about that times their angle): such pairs get pcl::eigen33 normals on both pixels.
+constexpr float kDotMargin = 1e-4f;     ///< on n_i . n_j against cos(angle)
+constexpr float kOffsetMargin = 1e-3f;  ///< per metre of |p_i| + |p_j|, on |d_i - d_j| against t z^2
+constexpr float kFlipMargin = 1e-3f;    ///< per metre of |p|, on the sign of (0 - p) . n
+
+/// Stores normal n of pixel i, flipped towards the sensor at the origin (PCL's
+/// flipNormalTowardsViewpoint), and its plane offset. A flip too close to call with our
+/// rounding goes to pcl::eigen33.
+void setNormal(const OrganizedCloud& cloud, Workspace& ws, std::size_t i, float n0, float n1, float n2, bool exact = false) {
+  const CloudPoint& p = cloud.points[i];
+  const float vx = 0.0f - p.x, vy = 0.0f - p.y, vz = 0.0f - p.z;
+  const float cos_theta = vx * n0 + vy * n1 + vz * n2;
+  if (!exact && std::fabs(cos_theta) < kFlipMargin * (std::fabs(p.x) + std::fabs(p.y) + std::fabs(p.z))) {
+    float e[3];
+    const float cv[6] = {ws.cov[0][i], ws.cov[1][i], ws.cov[2][i], ws.cov[3][i], ws.cov[4][i], ws.cov[5][i]};
+    pclEigenvector(cv, e);
+    setNormal(cloud, ws, i, e[0], e[1], e[2], true);
+    return;
+  }
+  if (cos_theta < 0) {
+    n0 = -n0;
+    n1 = -n1;
+    n2 = -n2;
+  }
+  ws.nx[i] = n0;
+  ws.ny[i] = n1;
+  ws.nz[i] = n2;
+  ws.d[i] = dot3(p.x, p.y, p.z, n0, n1, n2);
+  ws.exact[i] = exact;
+}
+
+/// Pixel i's normal from pcl::eigen33 on its window covariance.
+void setExactNormal(const OrganizedCloud& cloud, Workspace& ws, std::size_t i) {
+  float e[3];
+  const float cv[6] = {ws.cov[0][i], ws.cov[1][i], ws.cov[2][i], ws.cov[3][i], ws.cov[4][i], ws.cov[5][i]};
+  pclEigenvector(cv, e);
+  setNormal(cloud, ws, i, e[0], e[1], e[2], true);
+}
+
+/// Steps 1-3: normals and plane offsets of every pixel (NaN where PCL gives none).
+void computeNormals(const OrganizedCloud& cloud, const OrganizedPlaneOptions& o, FilterKernel kernel, Workspace& ws) {
+  const int W = cloud.cols, H = cloud.rows;
+  const std::size_t n = cloud.points.size();
+  const CloudPoint* pts = cloud.points.data();
+  ws.nx.assign(n, kNaN);
+  ws.ny.assign(n, kNaN);
+  ws.nz.assign(n, kNaN);
+  ws.d.assign(n, kNaN);
+
+  // 1. Depth-change map: a pixel next to a depth step (or an invalid pixel) is an edge (0).
+  const float max_change = static_cast<float>(o.max_depth_change_m);
+  std::vector<std::uint8_t>& edge = ws.depth_change;
+  edge.assign(n, 255);
+  for (int r = 0; r + 1 < H; ++r)
+    for (int c = 0; c + 1 < W; ++c) {
+      const std::size_t i = static_cast<std::size_t>(r) * W + c;
+      const float depth = pts[i].z, right = pts[i + 1].z, down = pts[i + W].z;
+      const float change = max_change * (std::fabs(depth) + 1.0f) * 2.0f;
+      if (std::fabs(depth - right) > change || !std::isfinite(depth) || !std::isfinite(right)) edge[i] = edge[i + 1] = 0;
+      if (std::fabs(depth - down) > change || !std::isfinite(depth) || !std::isfinite(down)) edge[i] = edge[i + W] = 0;
+    }
+  // Chamfer distance to the nearest edge pixel (1 and 1.4 steps), two sweeps over the flat array
+  // (the sweeps read one element past a row's end, i.e. the next row's first, as PCL's do).
+  std::vector<float>& dist = ws.distance;
+  dist.resize(n);
+  for (std::size_t i = 0; i < n; ++i) dist[i] = edge[i] == 0 ? 0.0f : static_cast<float>(W + H);
+  {
+    float* prev = dist.data();
+    float* cur = prev + W;
+    for (int r = 1; r < H; ++r, prev = cur, cur += W)
+      for (int c = 1; c < W; ++c) {
+        const float v = std::min(std::min(prev[c - 1] + 1.4f, prev[c] + 1.0f), std::min(cur[c - 1] + 1.0f, prev[c + 1] + 1.4f));
+        if (v < cur[c]) cur[c] = v;
+      }
+    if (H >= 2) {
+      float* next = dist.data() + static_cast<std::size_t>(W) * (H - 1);
+      cur = next - W;
+      for (int r = H - 2; r >= 0; --r, next = cur, cur -= W)
+        for (int c = W - 2; c >= 0; --c) {
+          const float v = std::min(std::min(next[c - 1] + 1.4f, next[c] + 1.0f), std::min(cur[c + 1] + 1.0f, next[c + 1] + 1.4f));
+          if (v < cur[c]) cur[c] = v;
+        }
+    }
+  }
+
+  // 2. Integral images, rows computed as the windows reach them. Integral row k sums pixel rows
+  // < k; a window of size s at row r spans integral rows r - s/2 .. r - s/2 + s.
+  const float smoothing = static_cast<float>(o.normal_smoothing_px);
+  const int border = static_cast<int>(smoothing);
+  if (H <= 2 * border || W <= 2 * border) return;  // no pixel has a full window (PCL: none either)
+  const int max_rect = border;
+  const int ring_rows = max_rect + 2;
+  const std::size_t stride = static_cast<std::size_t>(W) + 1;
+  ws.ring.resize(static_cast<std::size_t>(ring_rows) * stride);
+  auto row = [&](int k) { return ws.ring.data() + static_cast<std::size_t>(k % ring_rows) * stride; };
+  int computed = 0;  // integral rows 0 .. computed - 1 are in the ring
+  auto computeRow = [&](int k) {
+    IntegralEntry* cur = row(k);
+    std::fill(cur, cur + stride, IntegralEntry{});
+    if (k == 0) return;
+    const IntegralEntry* prev = row(k - 1);
+    const CloudPoint* data = pts + static_cast<std::size_t>(k - 1) * W;
+    for (int c = 0; c < W; ++c) {
+      IntegralEntry& e = cur[c + 1];
+      for (int j = 0; j < 9; ++j) e.s[j] = prev[c + 1].s[j] + cur[c].s[j] - prev[c].s[j];
+      e.n = prev[c + 1].n + cur[c].n - prev[c].n;
+      const float x = data[c].x, y = data[c].y, z = data[c].z;
+      if (std::isfinite(x + (y + z))) {  // Eigen's sum() of three
+        e.s[0] += static_cast<double>(x);
+        e.s[1] += static_cast<double>(y);
+        e.s[2] += static_cast<double>(z);
+        e.s[3] += static_cast<double>(x * x);
+        e.s[4] += static_cast<double>(x * y);
+        e.s[5] += static_cast<double>(x * z);
+        e.s[6] += static_cast<double>(y * y);
+        e.s[7] += static_cast<double>(y * z);
+        e.s[8] += static_cast<double>(z * z);
+        ++e.n;
+      }
+    }
+  };
+
+  // 3. Per pixel: window covariance (PCL's float steps), smallest eigenvector, flip, offset.
+  for (auto& v : ws.cov) v.resize(n);
+  ws.exact.assign(n, 0);
+  ws.batch_pixel.resize(static_cast<std::size_t>(W));
+  CovBatch& batch = ws.batch;
+  const std::size_t max_half = static_cast<std::size_t>(max_rect) / 2;
+  std::vector<const IntegralEntry*> rows(static_cast<std::size_t>(max_rect) + 2);
+  for (int r = border; r < H - border; ++r) {
+    while (computed <= std::min(H, r + (max_rect + 1) / 2 + 1)) computeRow(computed++);
+    // rows[j] = integral row r - max_half + j
+    for (std::size_t j = 0; j < rows.size(); ++j) rows[j] = row(r - static_cast<int>(max_half) + static_cast<int>(j));
+    batch.reset(static_cast<std::size_t>(W));
+    for (int c = border; c < W - border; ++c) {
+      const std::size_t i = static_cast<std::size_t>(r) * W + c;
+      if (!std::isfinite(pts[i].z)) continue;
+      const float sm = std::min(dist[i], smoothing);
+      if (!(sm > 2.0f)) continue;
+      const int s = static_cast<int>(sm), h = s / 2;
+      const IntegralEntry* top = rows[max_half - static_cast<std::size_t>(h)];
+      const IntegralEntry* bottom = rows[max_half - static_cast<std::size_t>(h) + static_cast<std::size_t>(s)];
+      const int x0 = c - h, x1 = x0 + s;
+      const std::uint32_t count = bottom[x1].n + top[x0].n - top[x1].n - bottom[x0].n;
+      if (count == 0) continue;
+      float sum[9];
+      for (int j = 0; j < 9; ++j)
+        sum[j] = static_cast<float>(bottom[x1].s[j] + top[x0].s[j] - top[x1].s[j] - bottom[x0].s[j]);
+      const float fc = static_cast<float>(count);
+      const float cv[6] = {sum[3] - (sum[0] * sum[0]) / fc, sum[4] - (sum[0] * sum[1]) / fc, sum[5] - (sum[0] * sum[2]) / fc,
+                           sum[6] - (sum[1] * sum[1]) / fc, sum[7] - (sum[1] * sum[2]) / fc, sum[8] - (sum[2] * sum[2]) / fc};
+      const std::size_t k = batch.size++;
+      for (int j = 0; j < 6; ++j) {
+        ws.cov[j][i] = cv[j];
+        batch.a[j][k] = static_cast<double>(cv[j]);
+      }
+      ws.batch_pixel[k] = static_cast<std::int32_t>(i);
+    }
+#if RANGENAV_PLANES_X86
+    if (kernel == FilterKernel::Avx2) solveBatchAvx2(batch);
+    else solveBatchScalar(batch, 0);
+#else
+    solveBatchScalar(batch, 0);
+#endif
+    for (std::size_t k = 0; k < batch.size; ++k) {
+      const std::size_t i = static_cast<std::size_t>(ws.batch_pixel[k]);
+      if (batch.ok[k]) setNormal(cloud, ws, i, batch.n[0][k], batch.n[1][k], batch.n[2][k]);
+      else setExactNormal(cloud, ws, i);
+    }
+  }
+}
+
+}  // namespace
+
+void validateOrganizedPlaneOptions(const OrganizedPlaneOptions& o) {
   if (!(o.distance_threshold_m > 0)) throw ConfigError("organized planes: distance_threshold_m must be > 0");
   if (!(o.angular_threshold_deg > 0 && o.angular_threshold_deg < 90))
     throw ConfigError("organized planes: angular_threshold_deg must be in (0, 90)");
@@ -29,43 +469,137 @@ std::vector<ExtractedPlane> extractPlanesOrganized(const OrganizedCloud& cloud, 
   if (!(o.normal_smoothing_px >= 1)) throw ConfigError("organized planes: normal_smoothing_px must be >= 1");
   if (o.min_points < 3) throw ConfigError("organized planes: min_points must be >= 3");
   if (o.max_planes < 1) throw ConfigError("organized planes: max_planes must be >= 1");
+}
+
+std::vector<ExtractedPlane> extractPlanesOrganized(const OrganizedCloud& cloud, const OrganizedPlaneOptions& o) {
+  validateOrganizedPlaneOptions(o);
   if (!isOrganized(cloud))
     throw InputError("organized planes: the cloud is not organized (" + std::to_string(cloud.rows) + " x " +
                      std::to_string(cloud.cols) + ")");
-  silencePclConsole();
+  const FilterKernel kernel = o.kernel == FilterKernel::Avx2 || (o.kernel == FilterKernel::Auto &&
+                                                                   resolveFilterKernel(FilterKernel::Auto) == FilterKernel::Avx2)
+                                  ? resolveFilterKernel(FilterKernel::Avx2)
+                                  : FilterKernel::Scalar;
+  if (o.kernel == FilterKernel::Sse2) resolveFilterKernel(FilterKernel::Sse2);  // throws where unsupported
+  Workspace& ws = workspace();
+  computeNormals(cloud, o, kernel, ws);
 
-  pcl::PointCloud<pcl::PointXYZ>::Ptr pc(
-      new pcl::PointCloud<pcl::PointXYZ>(static_cast<std::uint32_t>(cloud.cols), static_cast<std::uint32_t>(cloud.rows)));
-  for (std::size_t i = 0; i < cloud.points.size(); ++i)
-    (*pc)[i] = pcl::PointXYZ(cloud.points[i].x, cloud.points[i].y, cloud.points[i].z);
-  pc->is_dense = false;
+  // 4. Regions: pixel i joins its left and upper neighbour j when |d_i - d_j| < t z_i^2 and
+  // n_i . n_j > cos(angle) (pcl::PlaneCoefficientComparator, depth dependent, z of pixel i).
+  const int W = cloud.cols, H = cloud.rows;
+  const std::size_t n = cloud.points.size();
+  const CloudPoint* pts = cloud.points.data();
+  const float cos_angle = std::cos(static_cast<float>(deg2rad(o.angular_threshold_deg)));
+  const float dist_t = static_cast<float>(o.distance_threshold_m);
+  const float* nx = ws.nx.data();
+  const float* ny = ws.ny.data();
+  const float* nz = ws.nz.data();
+  const float* d = ws.d.data();
+  auto joins = [&](std::size_t i, std::size_t j) {
+    const float z = pts[i].z;
+    const float t = dist_t * (z * z);
+    return std::fabs(d[i] - d[j]) < t && dot3(nx[i], ny[i], nz[i], nx[j], ny[j], nz[j]) > cos_angle;
+  };
+  // Pairs whose test lies within the rounding margins get pcl::eigen33 normals on both pixels, and
+  // the pairs of every pixel so changed are looked at again, until none is left: then every test
+  // decides as it does on PCL's normals.
+  auto l1 = [&](std::size_t i) { return std::fabs(pts[i].x) + std::fabs(pts[i].y) + std::fabs(pts[i].z); };
+  auto borderline = [&](std::size_t i, std::size_t j) {
+    if ((ws.exact[i] && ws.exact[j]) || !std::isfinite(d[i]) || !std::isfinite(d[j])) return false;
+    const float z = pts[i].z;
+    const float t = dist_t * (z * z);
+    if (std::fabs(std::fabs(d[i] - d[j]) - t) < kOffsetMargin * (l1(i) + l1(j))) return true;
+    return std::fabs(dot3(nx[i], ny[i], nz[i], nx[j], ny[j], nz[j]) - cos_angle) < kDotMargin;
+  };
+  ws.recheck.clear();
+  auto check = [&](std::size_t i, std::size_t j) {  // the test PCL makes for pixel i and its earlier neighbour j
+    if (!std::isfinite(pts[i].x) || !borderline(i, j)) return;
+    for (std::size_t q : {i, j})
+      if (!ws.exact[q]) {
+        setExactNormal(cloud, ws, q);
+        ws.recheck.push_back(q);
+      }
+  };
+  for (int r = 0; r < H; ++r)
+    for (int c = 0; c < W; ++c) {
+      const std::size_t i = static_cast<std::size_t>(r) * W + c;
+      if (c > 0) check(i, i - 1);
+      if (r > 0) check(i, i - W);
+    }
+  while (!ws.recheck.empty()) {
+    const std::size_t q = ws.recheck.back();
+    ws.recheck.pop_back();
+    const int r = static_cast<int>(q / static_cast<std::size_t>(W)), c = static_cast<int>(q % static_cast<std::size_t>(W));
+    if (c > 0) check(q, q - 1);
+    if (r > 0) check(q, q - W);
+    if (c + 1 < W) check(q + 1, q);
+    if (r + 1 < H) check(q + W, q);
+  }
 
-  // Normals from integral images (organized neighbourhoods, depth edges respected).
-  pcl::PointCloud<pcl::Normal>::Ptr normals(new pcl::PointCloud<pcl::Normal>);
-  pcl::IntegralImageNormalEstimation<pcl::PointXYZ, pcl::Normal> ne;
-  ne.setNormalEstimationMethod(ne.COVARIANCE_MATRIX);
-  ne.setMaxDepthChangeFactor(static_cast<float>(o.max_depth_change_m));
-  ne.setNormalSmoothingSize(static_cast<float>(o.normal_smoothing_px));
-  ne.setInputCloud(pc);
-  ne.compute(*normals);
-  if (normals->size() != pc->size()) throw Error("organized planes: normal estimation returned a wrong-sized cloud");
+  ws.label.assign(n, -1);
+  ws.parent.clear();
+  std::int32_t* label = ws.label.data();
+  for (int r = 0; r < H; ++r)
+    for (int c = 0; c < W; ++c) {
+      const std::size_t i = static_cast<std::size_t>(r) * W + c;
+      if (!std::isfinite(pts[i].x)) continue;
+      std::int32_t l = -1;
+      if (c > 0 && joins(i, i - 1)) l = label[i - 1];
+      if (r > 0 && joins(i, i - W)) {
+        const std::int32_t u = label[i - W];
+        if (l < 0) {
+          l = u;
+        } else if (u >= 0) {
+          const std::int32_t a = findRoot(ws.parent, l), b = findRoot(ws.parent, u);
+          if (a < b) ws.parent[static_cast<std::size_t>(b)] = a;
+          else ws.parent[static_cast<std::size_t>(a)] = b;
+        }
+      }
+      if (l < 0) {
+        l = static_cast<std::int32_t>(ws.parent.size());
+        ws.parent.push_back(l);
+      }
+      label[i] = l;
+    }
+  // Region sizes, then the members of the large ones in pixel order (counting sort by root).
+  const std::size_t nl = ws.parent.size();
+  ws.root_size.assign(nl, 0);
+  for (std::size_t i = 0; i < n; ++i)
+    if (label[i] >= 0) {
+      label[i] = findRoot(ws.parent, label[i]);
+      ++ws.root_size[static_cast<std::size_t>(label[i])];
+    }
+  ws.root_start.assign(nl + 1, 0);
+  for (std::size_t l = 0; l < nl; ++l)
+    ws.root_start[l + 1] = ws.root_start[l] + (static_cast<std::size_t>(ws.root_size[l]) > o.min_points ? ws.root_size[l] : 0);
+  ws.members.resize(static_cast<std::size_t>(ws.root_start[nl]));
+  std::vector<std::int32_t> fill(ws.root_start.begin(), ws.root_start.end() - 1);
+  for (std::size_t i = 0; i < n; ++i)
+    if (label[i] >= 0 && static_cast<std::size_t>(ws.root_size[static_cast<std::size_t>(label[i])]) > o.min_points)
+      ws.members[static_cast<std::size_t>(fill[static_cast<std::size_t>(label[i])]++)] = static_cast<std::int32_t>(i);
 
-  // Connected regions of similar plane parameters.
-  pcl::OrganizedMultiPlaneSegmentation<pcl::PointXYZ, pcl::Normal, pcl::Label> mps;
-  mps.setMinInliers(static_cast<unsigned>(o.min_points));
-  mps.setAngularThreshold(deg2rad(o.angular_threshold_deg));
-  mps.setDistanceThreshold(o.distance_threshold_m);
-  mps.setInputNormals(normals);
-  mps.setInputCloud(pc);
-  std::vector<pcl::ModelCoefficients> coeffs;
-  std::vector<pcl::PointIndices> inliers;
-  mps.segment(coeffs, inliers);
-
-  // Least-squares refit of each region (same statistics as the RANSAC path).
+  // 5. Flat regions (PCL's curvature test on the region covariance), refit by least squares.
   std::vector<ExtractedPlane> planes;
-  for (const auto& region : inliers) {
-    std::vector<std::size_t> idx(region.indices.begin(), region.indices.end());
-    std::sort(idx.begin(), idx.end());
+  pcl::PointCloud<pcl::PointXYZ> region;
+  for (std::size_t l = 0; l < nl; ++l) {
+    const std::int32_t b = ws.root_start[l], e = ws.root_start[l + 1];
+    if (b == e) continue;
+    region.resize(static_cast<std::size_t>(e - b));
+    for (std::int32_t k = b; k < e; ++k) {
+      const CloudPoint& p = pts[static_cast<std::size_t>(ws.members[static_cast<std::size_t>(k)])];
+      region[static_cast<std::size_t>(k - b)] = pcl::PointXYZ(p.x, p.y, p.z);
+    }
+    region.is_dense = true;
+    Eigen::Matrix3f cov = Eigen::Matrix3f::Zero();
+    Eigen::Vector4f centroid = Eigen::Vector4f::Zero();
+    pcl::computeMeanAndCovarianceMatrix(region, cov, centroid);
+    float value = 0.0f;
+    Eigen::Vector3f vec;
+    pcl::eigen33(cov, value, vec);
+    const float trace = cov.coeff(0) + cov.coeff(4) + cov.coeff(8);
+    const float curvature = trace != 0 ? std::abs(value / trace) : 0.0f;
+    if (!(curvature < kMaxRegionCurvature)) continue;
+    std::vector<std::size_t> idx(ws.members.begin() + b, ws.members.begin() + e);
     try {
       ExtractedPlane p = refitPlane(cloud, idx);
       if (p.indices.size() >= o.min_points) planes.push_back(std::move(p));

@@ -1,13 +1,25 @@
 #pragma once
 /// \file OrganizedPlanes.hpp
-/// Plane extraction that uses the row x column organization of a cloud: normals from
-/// pcl::IntegralImageNormalEstimation, regions from pcl::OrganizedMultiPlaneSegmentation, then a
-/// total-least-squares refit (filters/PlaneExtraction.hpp's refitPlane) of each region's pixels.
-/// Deterministic (no random sampling).
+/// Plane extraction that uses the row x column organization of a cloud, the method of
+/// pcl::IntegralImageNormalEstimation (covariance of a window around each pixel, shrunk near depth
+/// edges) and pcl::OrganizedMultiPlaneSegmentation (4-connected regions of pixels whose normals
+/// and plane offsets agree, kept when larger than min_points and flat), then a total-least-squares
+/// refit (filters/PlaneExtraction.hpp's refitPlane) of each region's pixels. Deterministic (no
+/// random sampling).
+///
+/// extractPlanesOrganized runs it on the pixel grid in one pass (rolling integral rows, a
+/// trigonometry-free smallest-eigenvector solve per pixel, union-find regions); the window sums,
+/// covariances, depth-edge map and region tests are PCL's arithmetic, operation for operation.
+/// Only the per-pixel eigenvector comes from another (more accurate) solver, so a normal may differ
+/// from PCL's in its last float bits; ill-conditioned windows use pcl::eigen33 itself. The regions
+/// therefore equal PCL's except where a neighbour test lies within that rounding of its threshold
+/// (docs/benchmarks.md gives the measured agreement). extractPlanesOrganizedPcl runs PCL's classes,
+/// the reference that tests and benchmarks compare with.
 #include <cstddef>
 
 #include "core/Cloud.hpp"
 #include "filters/PlaneExtraction.hpp"
+#include "filters/RangeFilters.hpp"
 
 namespace rangenav {
 
@@ -18,9 +30,21 @@ struct OrganizedPlaneOptions {
   double normal_smoothing_px = 5.0;      ///< [px] normal estimation window
   std::size_t min_points = 1500;         ///< smallest plane reported [points]
   int max_planes = 12;                   ///< keep the largest this many
+  /// Eigenvector solver of extractPlanesOrganized: Avx2 (four windows at once) or Scalar (Sse2 runs
+  /// the scalar code); Auto = Avx2 where the CPU has it. The planes are the same for every kernel.
+  FilterKernel kernel = FilterKernel::Auto;
 };
 
-/// Planes, largest first. Throws InputError if the cloud is not organized, ConfigError for bad options.
+/// Planes, largest first (ties: lowest first pixel first). Throws InputError if the cloud is not
+/// organized, ConfigError for bad options. Scratch memory (about 30 bytes per pixel) is kept per
+/// thread for the next call.
 std::vector<ExtractedPlane> extractPlanesOrganized(const OrganizedCloud& cloud, const OrganizedPlaneOptions& options);
+
+/// The same through pcl::IntegralImageNormalEstimation and pcl::OrganizedMultiPlaneSegmentation
+/// (the reference; about 4x slower).
+std::vector<ExtractedPlane> extractPlanesOrganizedPcl(const OrganizedCloud& cloud, const OrganizedPlaneOptions& options);
+
+/// Throws ConfigError naming the first bad option.
+void validateOrganizedPlaneOptions(const OrganizedPlaneOptions& options);
 
 }  // namespace rangenav
