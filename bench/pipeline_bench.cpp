@@ -78,7 +78,7 @@ RunResult runOnce() {
 std::string kernelLabel() {
   return std::string("median,range_gate:") + toString(resolveFilterKernel(FilterKernel::Auto)) +
          " project:" + (convertKernelSupported(ConvertKernel::Avx2) ? "avx2" : convertKernelSupported(ConvertKernel::Sse2) ? "sse2" : "scalar") +
-         " planes:grid(scalar) pcd:lzf(scalar)";
+         " planes:grid(" + std::string(resolveFilterKernel(FilterKernel::Auto) == FilterKernel::Avx2 ? "avx2" : "scalar") + ") pcd:lzf(scalar)";
 }
 
 void setKernelCounters(benchmark::State& state, FilterKernel k) {
@@ -181,20 +181,32 @@ OrganizedCloud roomCloud() {
 }
 }  // namespace
 
-/// filters.planes' organized path on the room cloud: arg 0 the grid kernel that filters.planes
-/// runs (extractPlanesOrganized), arg 1 the reference through PCL's classes (the "before").
+/// filters.planes' organized path on the room cloud: arg 0 the grid implementation that
+/// filters.planes runs (extractPlanesOrganized) with the eigenvector kernel of arg 1 (1 scalar,
+/// 3 AVX2; 0 Auto), arg 0 = 1 the reference through PCL's classes (the "before").
 static void BM_PlanesOrganized(benchmark::State& state) {
   const OrganizedCloud cloud = roomCloud();
   OrganizedPlaneOptions o;
   const bool pcl = state.range(0) == 1;
+  o.kernel = static_cast<FilterKernel>(state.range(1));
+  if (!pcl && !filterKernelSupported(o.kernel)) {
+    state.SkipWithError("kernel not supported on this CPU");
+    return;
+  }
   auto run = [&] { return pcl ? extractPlanesOrganizedPcl(cloud, o) : extractPlanesOrganized(cloud, o); };
   std::size_t planes = run().size();
   for (auto _ : state) benchmark::DoNotOptimize(planes = run().size());
   state.counters["planes"] = static_cast<double>(planes);
-  state.SetLabel(pcl ? "pcl (reference), scalar" : "grid kernel, scalar");
-  setKernelCounters(state, FilterKernel::Scalar);
+  const FilterKernel used = pcl ? FilterKernel::Scalar : resolveFilterKernel(o.kernel) == FilterKernel::Avx2 ? FilterKernel::Avx2 : FilterKernel::Scalar;
+  state.SetLabel(pcl ? "pcl (reference), kernel=scalar" : std::string("grid, kernel=") + toString(used));
+  setKernelCounters(state, used);
 }
-BENCHMARK(BM_PlanesOrganized)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PlanesOrganized)
+    ->ArgNames({"pcl", "kernel"})
+    ->Args({0, static_cast<int>(FilterKernel::Scalar)})
+    ->Args({0, static_cast<int>(FilterKernel::Avx2)})
+    ->Args({1, static_cast<int>(FilterKernel::Scalar)})
+    ->Unit(benchmark::kMillisecond);
 
 /// writers.pcd's binary_compressed encoding of the room cloud, to a file.
 static void BM_PcdWriteCompressed(benchmark::State& state) {

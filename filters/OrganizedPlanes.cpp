@@ -258,6 +258,7 @@ struct Workspace {
   std::vector<float> distance;
   std::vector<IntegralEntry> ring;  // rolling integral-image rows, ring_rows x (cols + 1)
   std::vector<float> nx, ny, nz, d;  // normal and plane offset per pixel, NaN where none
+  std::vector<float> l1;             // |x| + |y| + |z| of the pixels that have a normal
   std::vector<float> cov[6];         // window covariance per pixel (PCL's float values)
   std::vector<std::uint8_t> exact;   // 1: the normal is pcl::eigen33's
   std::vector<std::int32_t> batch_pixel;
@@ -299,7 +300,9 @@ void setNormal(const OrganizedCloud& cloud, Workspace& ws, std::size_t i, float 
   const CloudPoint& p = cloud.points[i];
   const float vx = 0.0f - p.x, vy = 0.0f - p.y, vz = 0.0f - p.z;
   const float cos_theta = vx * n0 + vy * n1 + vz * n2;
-  if (!exact && std::fabs(cos_theta) < kFlipMargin * (std::fabs(p.x) + std::fabs(p.y) + std::fabs(p.z))) {
+  const float l1 = std::fabs(p.x) + std::fabs(p.y) + std::fabs(p.z);
+  ws.l1[i] = l1;
+  if (!exact && std::fabs(cos_theta) < kFlipMargin * l1) {
     float e[3];
     const float cv[6] = {ws.cov[0][i], ws.cov[1][i], ws.cov[2][i], ws.cov[3][i], ws.cov[4][i], ws.cov[5][i]};
     pclEigenvector(cv, e);
@@ -335,6 +338,7 @@ void computeNormals(const OrganizedCloud& cloud, const OrganizedPlaneOptions& o,
   ws.ny.assign(n, kNaN);
   ws.nz.assign(n, kNaN);
   ws.d.assign(n, kNaN);
+  ws.l1.resize(n);
 
   // 1. Depth-change map: a pixel next to a depth step (or an invalid pixel) is an edge (0).
   const float max_change = static_cast<float>(o.max_depth_change_m);
@@ -503,13 +507,15 @@ std::vector<ExtractedPlane> extractPlanesOrganized(const OrganizedCloud& cloud, 
   // Pairs whose test lies within the rounding margins get pcl::eigen33 normals on both pixels, and
   // the pairs of every pixel so changed are looked at again, until none is left: then every test
   // decides as it does on PCL's normals.
-  auto l1 = [&](std::size_t i) { return std::fabs(pts[i].x) + std::fabs(pts[i].y) + std::fabs(pts[i].z); };
+  const float* l1 = ws.l1.data();
+  const std::uint8_t* exact = ws.exact.data();
   auto borderline = [&](std::size_t i, std::size_t j) {
-    if ((ws.exact[i] && ws.exact[j]) || !std::isfinite(d[i]) || !std::isfinite(d[j])) return false;
+    // NaN offsets (no normal) fail every test below, as they fail PCL's.
     const float z = pts[i].z;
     const float t = dist_t * (z * z);
-    if (std::fabs(std::fabs(d[i] - d[j]) - t) < kOffsetMargin * (l1(i) + l1(j))) return true;
-    return std::fabs(dot3(nx[i], ny[i], nz[i], nx[j], ny[j], nz[j]) - cos_angle) < kDotMargin;
+    const bool near = std::fabs(std::fabs(d[i] - d[j]) - t) < kOffsetMargin * (l1[i] + l1[j]) ||
+                      std::fabs(dot3(nx[i], ny[i], nz[i], nx[j], ny[j], nz[j]) - cos_angle) < kDotMargin;
+    return near && !(exact[i] && exact[j]);
   };
   ws.recheck.clear();
   auto check = [&](std::size_t i, std::size_t j) {  // the test PCL makes for pixel i and its earlier neighbour j
