@@ -6,17 +6,17 @@
 ///   3. the smallest eigenvector by Newton on the characteristic cubic (no trigonometry), flipped
 ///      towards the sensor, and the plane offset d = p . n;
 ///   4. union-find regions over the 4-neighbour pairs whose normals and offsets agree;
-///   5. regions larger than min_points whose curvature is below PCL's 0.001, refit by least squares.
+///   5. regions larger than min_points whose curvature is below PCL's 0.001, refit by least squares
+///      (one pass of shifted double sums; the planes agree with refitPlane's to rounding).
 /// Compiled without floating-point contraction (CMakeLists.txt) so that the float steps PCL takes
 /// round the same way here.
 #include "filters/OrganizedPlanes.hpp"
 
-#include <pcl/common/centroid.h>
 #include <pcl/common/eigen.h>
-#include <pcl/point_cloud.h>
-#include <pcl/point_types.h>
+#include <Eigen/Eigenvalues>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -259,7 +259,7 @@ struct Workspace {
   std::vector<IntegralEntry> ring;  // rolling integral-image rows, ring_rows x (cols + 1)
   std::vector<float> nx, ny, nz, d;  // normal and plane offset per pixel, NaN where none
   std::vector<float> l1;             // |x| + |y| + |z| of the pixels that have a normal
-  std::vector<float> cov[6];         // window covariance per pixel (PCL's float values)
+  std::vector<std::array<float, 6>> cov;  // window covariance per pixel (PCL's float values)
   std::vector<std::uint8_t> exact;   // 1: the normal is pcl::eigen33's
   std::vector<std::int32_t> batch_pixel;
   std::vector<std::size_t> recheck;
@@ -296,7 +296,7 @@ constexpr float kFlipMargin = 1e-3f;    ///< per metre of |p|, on the sign of (0
 /// Stores normal n of pixel i, flipped towards the sensor at the origin (PCL's
 /// flipNormalTowardsViewpoint), and its plane offset. A flip too close to call with our
 /// rounding goes to pcl::eigen33.
-void setNormal(const OrganizedCloud& cloud, Workspace& ws, std::size_t i, float n0, float n1, float n2, bool exact = false) {
+inline void setNormal(const OrganizedCloud& cloud, Workspace& ws, std::size_t i, float n0, float n1, float n2, bool exact = false) {
   const CloudPoint& p = cloud.points[i];
   const float vx = 0.0f - p.x, vy = 0.0f - p.y, vz = 0.0f - p.z;
   const float cos_theta = vx * n0 + vy * n1 + vz * n2;
@@ -304,8 +304,7 @@ void setNormal(const OrganizedCloud& cloud, Workspace& ws, std::size_t i, float 
   ws.l1[i] = l1;
   if (!exact && std::fabs(cos_theta) < kFlipMargin * l1) {
     float e[3];
-    const float cv[6] = {ws.cov[0][i], ws.cov[1][i], ws.cov[2][i], ws.cov[3][i], ws.cov[4][i], ws.cov[5][i]};
-    pclEigenvector(cv, e);
+    pclEigenvector(ws.cov[i].data(), e);
     setNormal(cloud, ws, i, e[0], e[1], e[2], true);
     return;
   }
@@ -324,8 +323,7 @@ void setNormal(const OrganizedCloud& cloud, Workspace& ws, std::size_t i, float 
 /// Pixel i's normal from pcl::eigen33 on its window covariance.
 void setExactNormal(const OrganizedCloud& cloud, Workspace& ws, std::size_t i) {
   float e[3];
-  const float cv[6] = {ws.cov[0][i], ws.cov[1][i], ws.cov[2][i], ws.cov[3][i], ws.cov[4][i], ws.cov[5][i]};
-  pclEigenvector(cv, e);
+  pclEigenvector(ws.cov[i].data(), e);
   setNormal(cloud, ws, i, e[0], e[1], e[2], true);
 }
 
@@ -413,8 +411,49 @@ void computeNormals(const OrganizedCloud& cloud, const OrganizedPlaneOptions& o,
     }
   };
 
+  // Pairs whose region test (step 4) lies within the rounding margins get pcl::eigen33 normals on
+  // both pixels, and the pairs of every pixel so changed are looked at again, until none is left:
+  // then every test decides as it does on PCL's normals. Run after each row, on the pairs that
+  // row completes (pairs with a row not yet done have a NaN offset and wait for it).
+  const float cos_angle = std::cos(static_cast<float>(deg2rad(o.angular_threshold_deg)));
+  const float dist_t = static_cast<float>(o.distance_threshold_m);
+  auto borderline = [&](std::size_t i, std::size_t j) {
+    // NaN offsets (no normal) fail every test below, as they fail PCL's.
+    const float* d = ws.d.data();
+    const float z = pts[i].z;
+    const float t = dist_t * (z * z);
+    const bool near = std::fabs(std::fabs(d[i] - d[j]) - t) < kOffsetMargin * (ws.l1[i] + ws.l1[j]) ||
+                      std::fabs(dot3(ws.nx[i], ws.ny[i], ws.nz[i], ws.nx[j], ws.ny[j], ws.nz[j]) - cos_angle) < kDotMargin;
+    return near && !(ws.exact[i] && ws.exact[j]);
+  };
+  ws.recheck.clear();
+  auto check = [&](std::size_t i, std::size_t j) {  // the test PCL makes for pixel i and its earlier neighbour j
+    if (!std::isfinite(pts[i].x) || !borderline(i, j)) return;
+    for (std::size_t q : {i, j})
+      if (!ws.exact[q]) {
+        setExactNormal(cloud, ws, q);
+        ws.recheck.push_back(q);
+      }
+  };
+  auto checkRow = [&](int r) {
+    for (int c = 0; c < W; ++c) {
+      const std::size_t i = static_cast<std::size_t>(r) * W + c;
+      if (c > 0) check(i, i - 1);
+      if (r > 0) check(i, i - W);
+    }
+    while (!ws.recheck.empty()) {
+      const std::size_t q = ws.recheck.back();
+      ws.recheck.pop_back();
+      const int qr = static_cast<int>(q / static_cast<std::size_t>(W)), qc = static_cast<int>(q % static_cast<std::size_t>(W));
+      if (qc > 0) check(q, q - 1);
+      if (qr > 0) check(q, q - W);
+      if (qc + 1 < W) check(q + 1, q);
+      if (qr + 1 < H) check(q + W, q);
+    }
+  };
+
   // 3. Per pixel: window covariance (PCL's float steps), smallest eigenvector, flip, offset.
-  for (auto& v : ws.cov) v.resize(n);
+  ws.cov.resize(n);
   ws.exact.assign(n, 0);
   ws.batch_pixel.resize(static_cast<std::size_t>(W));
   CovBatch& batch = ws.batch;
@@ -444,7 +483,7 @@ void computeNormals(const OrganizedCloud& cloud, const OrganizedPlaneOptions& o,
                            sum[6] - (sum[1] * sum[1]) / fc, sum[7] - (sum[1] * sum[2]) / fc, sum[8] - (sum[2] * sum[2]) / fc};
       const std::size_t k = batch.size++;
       for (int j = 0; j < 6; ++j) {
-        ws.cov[j][i] = cv[j];
+        ws.cov[i][static_cast<std::size_t>(j)] = cv[j];
         batch.a[j][k] = static_cast<double>(cv[j]);
       }
       ws.batch_pixel[k] = static_cast<std::int32_t>(i);
@@ -460,7 +499,85 @@ void computeNormals(const OrganizedCloud& cloud, const OrganizedPlaneOptions& o,
       if (batch.ok[k]) setNormal(cloud, ws, i, batch.n[0][k], batch.n[1][k], batch.n[2][k]);
       else setExactNormal(cloud, ws, i);
     }
+    checkRow(r);
   }
+}
+
+/// Step 5 for one region (pixel indices ascending): PCL's flatness test, i.e.
+/// pcl::computeMeanAndCovarianceMatrix (float sums shifted by the first point, operation for
+/// operation) and pcl::eigen33, curvature |lambda_min / trace| below kMaxRegionCurvature; then
+/// the total-least-squares plane (as core/Geometry's fitPlaneLeastSquares: smallest eigenvector of
+/// the scatter, here from double sums shifted by the first point, one pass) and its residuals.
+/// False if the region is not flat or its points are collinear.
+bool fitRegion(const CloudPoint* pts, const std::int32_t* idx, std::size_t m, ExtractedPlane& out) {
+  const CloudPoint& k0 = pts[static_cast<std::size_t>(idx[0])];
+  const float kx = k0.x, ky = k0.y, kz = k0.z;
+  float accu[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+  double sx = 0, sy = 0, sz = 0, sxx = 0, sxy = 0, sxz = 0, syy = 0, syz = 0, szz = 0;
+  const double dkx = kx, dky = ky, dkz = kz;
+  for (std::size_t k = 0; k < m; ++k) {
+    const CloudPoint& p = pts[static_cast<std::size_t>(idx[k])];
+    const float x = p.x - kx, y = p.y - ky, z = p.z - kz;
+    accu[0] += x * x;
+    accu[1] += x * y;
+    accu[2] += x * z;
+    accu[3] += y * y;
+    accu[4] += y * z;
+    accu[5] += z * z;
+    accu[6] += x;
+    accu[7] += y;
+    accu[8] += z;
+    const double qx = static_cast<double>(p.x) - dkx, qy = static_cast<double>(p.y) - dky, qz = static_cast<double>(p.z) - dkz;
+    sx += qx, sy += qy, sz += qz;
+    sxx += qx * qx, sxy += qx * qy, sxz += qx * qz, syy += qy * qy, syz += qy * qz, szz += qz * qz;
+  }
+  const float fm = static_cast<float>(m);
+  for (float& a : accu) a /= fm;
+  Eigen::Matrix3f cov;
+  cov(0, 0) = accu[0] - accu[6] * accu[6];
+  cov(0, 1) = cov(1, 0) = accu[1] - accu[6] * accu[7];
+  cov(0, 2) = cov(2, 0) = accu[2] - accu[6] * accu[8];
+  cov(1, 1) = accu[3] - accu[7] * accu[7];
+  cov(1, 2) = cov(2, 1) = accu[4] - accu[7] * accu[8];
+  cov(2, 2) = accu[5] - accu[8] * accu[8];
+  float value = 0.0f;
+  Eigen::Vector3f vec;
+  pcl::eigen33(cov, value, vec);
+  const float trace = cov.coeff(0) + cov.coeff(4) + cov.coeff(8);
+  const float curvature = trace != 0 ? std::abs(value / trace) : 0.0f;
+  if (!(curvature < kMaxRegionCurvature)) return false;
+
+  const double n = static_cast<double>(m);
+  Eigen::Matrix3d scatter;
+  scatter << sxx - sx * sx / n, sxy - sx * sy / n, sxz - sx * sz / n, 0, syy - sy * sy / n, syz - sy * sz / n, 0, 0,
+      szz - sz * sz / n;
+  scatter(1, 0) = scatter(0, 1);
+  scatter(2, 0) = scatter(0, 2);
+  scatter(2, 1) = scatter(1, 2);
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(scatter);
+  const auto ev = es.eigenvalues();  // ascending
+  if (ev(1) <= 1e-12 * std::max(1.0, ev(2))) return false;  // collinear (fitPlaneLeastSquares' test)
+  const Eigen::Vector3d mean(dkx + sx / n, dky + sy / n, dkz + sz / n);
+  Plane pl;
+  pl.normal = es.eigenvectors().col(0).normalized();
+  pl.d = pl.normal.dot(mean);
+  if (pl.d < 0) {
+    pl.normal = -pl.normal;
+    pl.d = -pl.d;
+  }
+  double ss = 0.0, worst = 0.0;
+  for (std::size_t k = 0; k < m; ++k) {
+    const CloudPoint& p = pts[static_cast<std::size_t>(idx[k])];
+    const double r = pl.distance(Eigen::Vector3d(p.x, p.y, p.z));
+    ss += r * r;
+    worst = std::max(worst, std::fabs(r));
+  }
+  out.plane = pl;
+  out.indices.assign(idx, idx + m);
+  out.stats.points = m;
+  out.stats.rms_m = std::sqrt(ss / n);
+  out.stats.max_m = worst;
+  return true;
 }
 
 }  // namespace
@@ -504,44 +621,6 @@ std::vector<ExtractedPlane> extractPlanesOrganized(const OrganizedCloud& cloud, 
     const float t = dist_t * (z * z);
     return std::fabs(d[i] - d[j]) < t && dot3(nx[i], ny[i], nz[i], nx[j], ny[j], nz[j]) > cos_angle;
   };
-  // Pairs whose test lies within the rounding margins get pcl::eigen33 normals on both pixels, and
-  // the pairs of every pixel so changed are looked at again, until none is left: then every test
-  // decides as it does on PCL's normals.
-  const float* l1 = ws.l1.data();
-  const std::uint8_t* exact = ws.exact.data();
-  auto borderline = [&](std::size_t i, std::size_t j) {
-    // NaN offsets (no normal) fail every test below, as they fail PCL's.
-    const float z = pts[i].z;
-    const float t = dist_t * (z * z);
-    const bool near = std::fabs(std::fabs(d[i] - d[j]) - t) < kOffsetMargin * (l1[i] + l1[j]) ||
-                      std::fabs(dot3(nx[i], ny[i], nz[i], nx[j], ny[j], nz[j]) - cos_angle) < kDotMargin;
-    return near && !(exact[i] && exact[j]);
-  };
-  ws.recheck.clear();
-  auto check = [&](std::size_t i, std::size_t j) {  // the test PCL makes for pixel i and its earlier neighbour j
-    if (!std::isfinite(pts[i].x) || !borderline(i, j)) return;
-    for (std::size_t q : {i, j})
-      if (!ws.exact[q]) {
-        setExactNormal(cloud, ws, q);
-        ws.recheck.push_back(q);
-      }
-  };
-  for (int r = 0; r < H; ++r)
-    for (int c = 0; c < W; ++c) {
-      const std::size_t i = static_cast<std::size_t>(r) * W + c;
-      if (c > 0) check(i, i - 1);
-      if (r > 0) check(i, i - W);
-    }
-  while (!ws.recheck.empty()) {
-    const std::size_t q = ws.recheck.back();
-    ws.recheck.pop_back();
-    const int r = static_cast<int>(q / static_cast<std::size_t>(W)), c = static_cast<int>(q % static_cast<std::size_t>(W));
-    if (c > 0) check(q, q - 1);
-    if (r > 0) check(q, q - W);
-    if (c + 1 < W) check(q + 1, q);
-    if (r + 1 < H) check(q + W, q);
-  }
-
   ws.label.assign(n, -1);
   ws.parent.clear();
   std::int32_t* label = ws.label.data();
@@ -586,32 +665,11 @@ std::vector<ExtractedPlane> extractPlanesOrganized(const OrganizedCloud& cloud, 
 
   // 5. Flat regions (PCL's curvature test on the region covariance), refit by least squares.
   std::vector<ExtractedPlane> planes;
-  pcl::PointCloud<pcl::PointXYZ> region;
   for (std::size_t l = 0; l < nl; ++l) {
     const std::int32_t b = ws.root_start[l], e = ws.root_start[l + 1];
     if (b == e) continue;
-    region.resize(static_cast<std::size_t>(e - b));
-    for (std::int32_t k = b; k < e; ++k) {
-      const CloudPoint& p = pts[static_cast<std::size_t>(ws.members[static_cast<std::size_t>(k)])];
-      region[static_cast<std::size_t>(k - b)] = pcl::PointXYZ(p.x, p.y, p.z);
-    }
-    region.is_dense = true;
-    Eigen::Matrix3f cov = Eigen::Matrix3f::Zero();
-    Eigen::Vector4f centroid = Eigen::Vector4f::Zero();
-    pcl::computeMeanAndCovarianceMatrix(region, cov, centroid);
-    float value = 0.0f;
-    Eigen::Vector3f vec;
-    pcl::eigen33(cov, value, vec);
-    const float trace = cov.coeff(0) + cov.coeff(4) + cov.coeff(8);
-    const float curvature = trace != 0 ? std::abs(value / trace) : 0.0f;
-    if (!(curvature < kMaxRegionCurvature)) continue;
-    std::vector<std::size_t> idx(ws.members.begin() + b, ws.members.begin() + e);
-    try {
-      ExtractedPlane p = refitPlane(cloud, idx);
-      if (p.indices.size() >= o.min_points) planes.push_back(std::move(p));
-    } catch (const DegenerateError&) {
-      // a region of collinear points is no plane
-    }
+    ExtractedPlane p;
+    if (fitRegion(pts, ws.members.data() + b, static_cast<std::size_t>(e - b), p)) planes.push_back(std::move(p));
   }
   std::stable_sort(planes.begin(), planes.end(), [](const ExtractedPlane& a, const ExtractedPlane& b) {
     return a.indices.size() != b.indices.size() ? a.indices.size() > b.indices.size() : a.indices.front() < b.indices.front();
