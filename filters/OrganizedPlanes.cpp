@@ -186,6 +186,7 @@ __attribute__((target("avx2"))) void solveBatchAvx2(CovBatch& b) {
     const __m256d positive = _mm256_and_pd(_mm256_cmp_pd(c0, zero, _CMP_GT_OQ), _mm256_cmp_pd(c1, zero, _CMP_GT_OQ));
     __m256d x = _mm256_blendv_pd(lower, _mm256_max_pd(zero, lower), positive);
     __m256d step = fmax;
+    __m256d accepted = zero;
     for (int it = 0; it < kVectorIterations; ++it) {
       const __m256d p = _mm256_sub_pd(_mm256_mul_pd(_mm256_add_pd(_mm256_mul_pd(_mm256_sub_pd(x, c2), x), c1), x), c0);
       const __m256d dp = _mm256_add_pd(_mm256_mul_pd(_mm256_sub_pd(_mm256_mul_pd(three, x), _mm256_mul_pd(two, c2)), x), c1);
@@ -196,8 +197,19 @@ __attribute__((target("avx2"))) void solveBatchAvx2(CovBatch& b) {
       step = _mm256_div_pd(_mm256_mul_pd(_mm256_mul_pd(_mm256_set1_pd(-2.0), p), dp), _mm256_blendv_pd(one, den, live));
       step = _mm256_and_pd(step, live);
       x = _mm256_add_pd(x, step);
+      if (it == 0) continue;
+      // Halley leaves an error of about step^3 / gap^2, which moves the eigenvector by about
+      // (step / gap)^3: accept once that is below 1e-8 (or the plain kStepDone).
+      const __m256d s_ = _mm256_sub_pd(c2, x);
+      const __m256d pr = _mm256_sub_pd(c1, _mm256_mul_pd(x, s_));
+      const __m256d di = _mm256_max_pd(zero, _mm256_sub_pd(_mm256_mul_pd(s_, s_), _mm256_mul_pd(_mm256_set1_pd(4.0), pr)));
+      const __m256d gap = _mm256_sub_pd(_mm256_mul_pd(_mm256_set1_pd(0.5), _mm256_sub_pd(s_, _mm256_sqrt_pd(di))), x);
+      const __m256d astep = _mm256_and_pd(step, absmask);
+      accepted = _mm256_or_pd(_mm256_cmp_pd(astep, _mm256_mul_pd(_mm256_set1_pd(2e-3), gap), _CMP_LE_OQ),
+                              _mm256_cmp_pd(astep, done_t, _CMP_LE_OQ));
+      if (_mm256_movemask_pd(_mm256_or_pd(accepted, _mm256_xor_pd(good, _mm256_castsi256_pd(_mm256_set1_epi64x(-1))))) == 0xF) break;
     }
-    good = _mm256_and_pd(good, _mm256_cmp_pd(_mm256_and_pd(step, absmask), done_t, _CMP_LE_OQ));
+    good = _mm256_and_pd(good, accepted);
     const __m256d sum = _mm256_sub_pd(c2, x);
     const __m256d prod = _mm256_sub_pd(c1, _mm256_mul_pd(x, sum));
     const __m256d disc = _mm256_max_pd(zero, _mm256_sub_pd(_mm256_mul_pd(sum, sum), _mm256_mul_pd(_mm256_set1_pd(4.0), prod)));
@@ -263,6 +275,7 @@ struct Workspace {
   std::vector<std::uint8_t> exact;   // 1: the normal is pcl::eigen33's
   std::vector<std::int32_t> batch_pixel;
   std::vector<std::size_t> recheck;
+  std::vector<std::uint8_t> near_left, near_up;  // one row's pairs within the rounding margins
   CovBatch batch;
   std::vector<std::int32_t> parent;  // union-find over region labels
   std::vector<std::int32_t> label;   // per pixel, -1 where invalid
@@ -435,11 +448,35 @@ void computeNormals(const OrganizedCloud& cloud, const OrganizedPlaneOptions& o,
         ws.recheck.push_back(q);
       }
   };
+  ws.near_left.resize(static_cast<std::size_t>(W));
+  ws.near_up.resize(static_cast<std::size_t>(W));
   auto checkRow = [&](int r) {
+    // Branch-free margin tests over the row first (the compiler vectorises them), then the few
+    // pairs flagged go through check().
+    const std::size_t o = static_cast<std::size_t>(r) * W;
+    const float* d = ws.d.data() + o;
+    const float* x0 = ws.nx.data() + o;
+    const float* y0 = ws.ny.data() + o;
+    const float* z0 = ws.nz.data() + o;
+    const float* l0 = ws.l1.data() + o;
+    std::uint8_t* nl = ws.near_left.data();
+    std::uint8_t* nu = ws.near_up.data();
+    auto nearPair = [&](std::size_t c, std::ptrdiff_t off) {
+      const std::ptrdiff_t j = static_cast<std::ptrdiff_t>(c) + off;
+      const float z = pts[o + c].z;
+      const float t = dist_t * (z * z);
+      const bool a = std::fabs(std::fabs(d[c] - d[j]) - t) < kOffsetMargin * (l0[c] + l0[j]);
+      const bool b = std::fabs(dot3(x0[c], y0[c], z0[c], x0[j], y0[j], z0[j]) - cos_angle) < kDotMargin;
+      return static_cast<std::uint8_t>(a | b);
+    };
+    nl[0] = 0;
+    for (std::size_t c = 1; c < static_cast<std::size_t>(W); ++c) nl[c] = nearPair(c, -1);
+    if (r > 0)
+      for (std::size_t c = 0; c < static_cast<std::size_t>(W); ++c) nu[c] = nearPair(c, -static_cast<std::ptrdiff_t>(W));
     for (int c = 0; c < W; ++c) {
-      const std::size_t i = static_cast<std::size_t>(r) * W + c;
-      if (c > 0) check(i, i - 1);
-      if (r > 0) check(i, i - W);
+      const std::size_t i = o + static_cast<std::size_t>(c);
+      if (nl[c]) check(i, i - 1);
+      if (r > 0 && nu[c]) check(i, i - W);
     }
     while (!ws.recheck.empty()) {
       const std::size_t q = ws.recheck.back();
