@@ -1,6 +1,7 @@
 /// \file stages_planes.cpp
-/// filters.planes: organized clouds through normals + organized multi-plane segmentation,
-/// others through seeded RANSAC + least-squares refit; a plane table for writers.summary.
+/// filters.planes: organized clouds through normals + organized multi-plane segmentation on the
+/// pixel grid (filters/OrganizedPlanes.hpp), others through seeded RANSAC + least-squares refit;
+/// a plane table for writers.summary.
 #include "core/Error.hpp"
 #include "core/Geometry.hpp"
 #include "filters/CloudFilters.hpp"
@@ -16,7 +17,8 @@ class Planes final : public Stage {
 public:
   StageInfo info() const override {
     return {"filters.planes",
-            "Plane extraction: organized clouds by pcl::OrganizedMultiPlaneSegmentation on integral-image normals, "
+            "Plane extraction: organized clouds by region growing on the pixel grid (the method and planes of "
+            "pcl::OrganizedMultiPlaneSegmentation on integral-image normals), "
             "others by seeded RANSAC; every plane refit by least squares; coefficients, inliers, RMS and max "
             "residual, angles between all pairs",
             1, 1};
