@@ -3,8 +3,10 @@
 /// with COVARIANCE_MATRIX and pcl::OrganizedMultiPlaneSegmentation, see OrganizedPlanes.hpp):
 ///   1. depth-edge map and its chamfer distance map (the smoothing window shrinks near edges);
 ///   2. per pixel the window covariance from integral images, kept as a few rolling rows;
-///   3. the smallest eigenvector by Newton on the characteristic cubic (no trigonometry), flipped
-///      towards the sensor, and the plane offset d = p . n;
+///   3. the smallest eigenvector by Halley's method on the characteristic cubic (no trigonometry;
+///      four windows at a time in AVX2 lanes, or scalar), flipped towards the sensor, and the plane
+///      offset d = p . n; pairs whose region test lies within rounding of its threshold get
+///      pcl::eigen33's normals, so that step 4 decides as on PCL's;
 ///   4. union-find regions over the 4-neighbour pairs whose normals and offsets agree;
 ///   5. regions larger than min_points whose curvature is below PCL's 0.001, refit by least squares
 ///      (one pass of shifted double sums; the planes agree with refitPlane's to rounding).
@@ -75,9 +77,9 @@ struct CovBatch {
 /// smallest root; a step below kStepDone (matrix scaled to max |a_ij| = 1) leaves an error of
 /// order step^3 / gap^2 < 1e-12.
 constexpr double kStepDone = 1e-5;
-constexpr int kVectorIterations = 5;
+constexpr int kVectorIterations = 5;  ///< most steps in the AVX2 lanes; unconverged lanes go scalar
 /// Smallest root or c0 this close to 0 (scaled): PCL's float solve may or may not clamp to 0.
-constexpr double kPclZeroBand = 1e-6;  ///< fixed count in the AVX2 lanes; unconverged lanes go scalar
+constexpr double kPclZeroBand = 1e-6;
 
 /// The smallest eigenvector of one matrix of the batch, as pcl::eigen33(mat, value, vector)
 /// returns it up to rounding: the largest cross product of two rows of (A - lambda_min I),
@@ -364,34 +366,33 @@ void computeNormals(const OrganizedCloud& cloud, const OrganizedPlaneOptions& o,
       if (std::fabs(depth - down) > change || !std::isfinite(depth) || !std::isfinite(down)) edge[i] = edge[i + W] = 0;
     }
   // Chamfer distance to the nearest edge pixel (1 and 1.4 steps), two sweeps over the flat array
-  // (the sweeps read one element past a row's end, i.e. the next row's first, as PCL's do).
+  // (at the row ends the sweeps read the neighbouring row's first or last element, as PCL's do).
   std::vector<float>& dist = ws.distance;
   dist.resize(n);
   for (std::size_t i = 0; i < n; ++i) dist[i] = edge[i] == 0 ? 0.0f : static_cast<float>(W + H);
-  {
-    float* prev = dist.data();
-    float* cur = prev + W;
-    for (int r = 1; r < H; ++r, prev = cur, cur += W)
-      for (int c = 1; c < W; ++c) {
-        const float v = std::min(std::min(prev[c - 1] + 1.4f, prev[c] + 1.0f), std::min(cur[c - 1] + 1.0f, prev[c + 1] + 1.4f));
-        if (v < cur[c]) cur[c] = v;
-      }
-    if (H >= 2) {
-      float* next = dist.data() + static_cast<std::size_t>(W) * (H - 1);
-      cur = next - W;
-      for (int r = H - 2; r >= 0; --r, next = cur, cur -= W)
-        for (int c = W - 2; c >= 0; --c) {
-          const float v = std::min(std::min(next[c - 1] + 1.4f, next[c] + 1.0f), std::min(cur[c + 1] + 1.0f, next[c + 1] + 1.4f));
-          if (v < cur[c]) cur[c] = v;
-        }
+  for (int r = 1; r < H; ++r) {
+    const float* prev = dist.data() + static_cast<std::size_t>(r - 1) * W;
+    float* cur = dist.data() + static_cast<std::size_t>(r) * W;
+    for (int c = 1; c < W; ++c) {
+      const float v = std::min(std::min(prev[c - 1] + 1.4f, prev[c] + 1.0f), std::min(cur[c - 1] + 1.0f, prev[c + 1] + 1.4f));
+      if (v < cur[c]) cur[c] = v;
+    }
+  }
+  for (int r = H - 2; r >= 0; --r) {
+    float* cur = dist.data() + static_cast<std::size_t>(r) * W;
+    const float* next = cur + W;
+    for (int c = W - 2; c >= 0; --c) {
+      const float v = std::min(std::min(next[c - 1] + 1.4f, next[c] + 1.0f), std::min(cur[c + 1] + 1.0f, next[c + 1] + 1.4f));
+      if (v < cur[c]) cur[c] = v;
     }
   }
 
   // 2. Integral images, rows computed as the windows reach them. Integral row k sums pixel rows
   // < k; a window of size s at row r spans integral rows r - s/2 .. r - s/2 + s.
   const float smoothing = static_cast<float>(o.normal_smoothing_px);
+  if (!(smoothing < static_cast<float>(std::min(W, H)))) return;  // no pixel has a full window
   const int border = static_cast<int>(smoothing);
-  if (H <= 2 * border || W <= 2 * border) return;  // no pixel has a full window (PCL: none either)
+  if (H <= 2 * border || W <= 2 * border) return;  // (PCL: none either)
   const int max_rect = border;
   const int ring_rows = max_rect + 2;
   const std::size_t stride = static_cast<std::size_t>(W) + 1;
