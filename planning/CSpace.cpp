@@ -1,6 +1,7 @@
 #include "planning/CSpace.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -27,12 +28,14 @@ struct Workspace {
   std::vector<std::int64_t> f;
   std::vector<std::int32_t> tile_start, tile_fill;
   std::vector<Eigen::Matrix<std::int16_t, 2, 1>> frontier;  // window (col, row) of each frontier cell, by tile
-  // Line table: for every offset (dx, dy) with dx^2 + dy^2 <= R^2 the linear offsets (grid stride)
-  // of the supercover cells strictly between the ends, ordered from both ends inwards.
+  // Line table: for every offset 0 <= dy <= dx with dx^2 + dy^2 <= R^2 (one octant; the others
+  // are its reflections, as the supercover is) the cells (x, y) strictly between the ends, ordered
+  // from both ends inwards. An eighth of the table, four bytes a cell, keeps it in the L2 cache.
   int table_radius = -1;
   int table_stride = -1;
   double table_blind2 = -1.0;
-  std::vector<std::int32_t> line_start, line_cells;
+  std::vector<std::int32_t> line_start;
+  std::vector<std::array<std::int16_t, 2>> line_cells;
 };
 
 Workspace& workspace() {
@@ -187,21 +190,21 @@ void boundedDistanceTransform(Workspace& ws, const std::vector<std::uint8_t>& fe
   else distanceTransform(ws, feature, w, h, d2);
 }
 
-/// Builds (or keeps) the line table for radius R [cells] and the grid stride.
+/// Builds (or keeps) the line table for radius R [cells] (R <= kMaxBlindCells).
 void buildLineTable(Workspace& ws, int R, double blind2, int stride) {
   if (ws.table_radius == R && ws.table_stride == stride && ws.table_blind2 == blind2) return;
-  const int side = 2 * R + 1;
+  const int side = R + 1;
   ws.line_start.assign(static_cast<std::size_t>(side) * side + 1, 0);
   ws.line_cells.clear();
-  std::vector<std::int32_t> cells;
-  for (int dy = -R; dy <= R; ++dy)
-    for (int dx = -R; dx <= R; ++dx) {
-      const std::size_t key = static_cast<std::size_t>(dy + R) * side + (dx + R);
+  std::vector<std::array<std::int16_t, 2>> cells;
+  for (int dy = 0; dy <= R; ++dy)
+    for (int dx = 0; dx <= R; ++dx) {
+      const std::size_t key = static_cast<std::size_t>(dy) * side + dx;
       ws.line_start[key] = static_cast<std::int32_t>(ws.line_cells.size());
-      if (static_cast<double>(dx * dx + dy * dy) > blind2) continue;
+      if (dy > dx || static_cast<double>(dx * dx + dy * dy) > blind2) continue;
       cells.clear();
       forEachLineCell(Eigen::Vector2i(0, 0), Eigen::Vector2i(dx, dy), [&](int x, int y) {
-        if ((x || y) && (x != dx || y != dy)) cells.push_back(y * stride + x);
+        if ((x || y) && (x != dx || y != dy)) cells.push_back({static_cast<std::int16_t>(x), static_cast<std::int16_t>(y)});
         return true;
       });
       // From both ends inwards: a blocker near either end is found early.
@@ -384,14 +387,22 @@ void classifyWindow(const Grid2D& grid, CSpace& cs, const CellBox& area) {
 
   const int R = rad.blind;
   buildLineTable(ws, R, rad.blind2, gw);
-  const int side = 2 * R + 1;
+  const int side = R + 1;
   const std::int32_t* line_start = ws.line_start.data();
-  const std::int32_t* line_cells = ws.line_cells.data();
-  // Is the cell at grid index `base` (window cell c, r) able to see window cell f directly?
+  const std::array<std::int16_t, 2>* line_cells = ws.line_cells.data();
+  const std::ptrdiff_t gstride = gw;
+  // Is the cell at grid index `base` able to see the cell (dx, dy) away directly? The octant
+  // entry of (|dx|, |dy|) (swapped when |dy| > |dx|) mapped back: a stored (x, y) is x steps along
+  // ux and y along uy.
   auto sees = [&](std::size_t base, int dx, int dy) {
-    const std::size_t key = static_cast<std::size_t>(dy + R) * side + (dx + R);
+    const int ax = dx < 0 ? -dx : dx, ay = dy < 0 ? -dy : dy;
+    const std::ptrdiff_t sx = dx < 0 ? -1 : 1, sy = dy < 0 ? -gstride : gstride;
+    const bool swap = ay > ax;
+    const std::ptrdiff_t ux = swap ? sy : sx, uy = swap ? sx : sy;
+    const std::size_t key = swap ? static_cast<std::size_t>(ax) * side + ay : static_cast<std::size_t>(ay) * side + ax;
+    const Cell* b = cells + base;
     for (std::int32_t k = line_start[key]; k < line_start[key + 1]; ++k)
-      if (cells[static_cast<std::ptrdiff_t>(base) + line_cells[k]] != Cell::Empty) return false;
+      if (b[line_cells[k][0] * ux + line_cells[k][1] * uy] != Cell::Empty) return false;
     return true;
   };
   // Is any frontier cell within R_blind of window cell (c, r) directly visible?
