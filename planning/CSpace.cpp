@@ -3,7 +3,13 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <limits>
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#include <immintrin.h>
+#define RANGENAV_CSPACE_X86 1
+#endif
 
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
@@ -15,10 +21,17 @@ namespace {
 constexpr std::int32_t kInf = std::numeric_limits<std::int32_t>::max() / 4;
 constexpr int kMaxBlindCells = 200;
 
+/// One run of a line's cells along its major axis, in the canonical octant 0 <= dy <= dx: the
+/// cells (major0 .. major0 + len - 1, minor). len <= 56, so one unaligned 64-bit load holds it.
+struct LineRun {
+  std::uint8_t minor, major0, len, pad;
+};
+constexpr int kMaxRun = 56;
+
 /// Scratch buffers of one classification, kept per thread so that repeated classifications
 /// (and incremental updates) do not pay for fresh pages every time.
 struct Workspace {
-  std::vector<std::uint8_t> occ, unk, fr, empty_row;
+  std::vector<std::uint8_t> occ, unk, fr, empty_row, g8;
   std::vector<std::int32_t> d2occ, d2unk, g;
   std::vector<std::int16_t> g16, row16;  // clamped transform: column distances, one padded row
   std::vector<std::uint16_t> geo;      // 4-connected path length from the frontier through Empty cells
@@ -27,15 +40,21 @@ struct Workspace {
   std::vector<std::int64_t> zn, zd;
   std::vector<std::int64_t> f;
   std::vector<std::int32_t> tile_start, tile_fill;
-  std::vector<Eigen::Matrix<std::int16_t, 2, 1>> frontier;  // window (col, row) of each frontier cell, by tile
+  std::vector<std::int16_t> frontier;  // window (col, row) pairs of the frontier cells, by tile, padded
+  // Non-Empty cells of the window as bits: row-major (bit c of row r) and column-major (bit r of
+  // row c), so that the cells of a line are a few runs of bits along its major axis.
+  std::vector<std::uint8_t> row_bits, col_bits;
+  std::vector<std::array<std::int16_t, 2>> last_blocker;  // per frontier cell: what blocked its last line
   // Line table: for every offset 0 <= dy <= dx with dx^2 + dy^2 <= R^2 (one octant; the others
-  // are its reflections, as the supercover is) the cells (x, y) strictly between the ends, ordered
-  // from both ends inwards. An eighth of the table, four bytes a cell, keeps it in the L2 cache.
+  // are its reflections, as the supercover is) the cells strictly between the ends as runs along
+  // the major axis, ordered from the far end back.
   int table_radius = -1;
-  int table_stride = -1;
   double table_blind2 = -1.0;
   std::vector<std::int32_t> line_start;
-  std::vector<std::array<std::int16_t, 2>> line_cells;
+  std::vector<LineRun> line_runs;
+  // Clearance [m] of the squared distances 0 .. size - 1 [cells^2] for the cap and resolution below.
+  std::vector<float> clearance_of_d2;
+  double clearance_cap = -1.0, clearance_res = -1.0;
 };
 
 Workspace& workspace() {
@@ -133,8 +152,9 @@ constexpr int kMaxWindowedClamp = 48;
 /// g(p*) < G, so its term is in the window and unclamped, and every other term is either an
 /// exact value (>= d2) or at least G^2; at or above G^2 every term is >= G^2. Plain int16 loops
 /// that the compiler vectorises (values <= 2 G^2 < 32768).
-void clampedDistanceTransform(Workspace& ws, const std::vector<std::uint8_t>& feature, int w, int h, int G,
-                              std::vector<std::int32_t>& d2) {
+/// The body is inlined twice: into the baseline function and into an AVX2 one (run-time dispatch).
+__attribute__((always_inline)) inline void clampedDistanceTransformBody(Workspace& ws, const std::vector<std::uint8_t>& feature,
+                                                                        int w, int h, int G, std::vector<std::int32_t>& d2) {
   const std::size_t n = static_cast<std::size_t>(w) * h;
   std::vector<std::int16_t>& g = ws.g16;
   g.resize(n);
@@ -182,41 +202,172 @@ void clampedDistanceTransform(Workspace& ws, const std::vector<std::uint8_t>& fe
   }
 }
 
-/// d2 = min(exact squared distance, G^2) at least, exact below G^2: the windowed transform when
-/// G is small, else the exact one (which is exact everywhere, kInf without features).
-void boundedDistanceTransform(Workspace& ws, const std::vector<std::uint8_t>& feature, int w, int h, int G,
-                              std::vector<std::int32_t>& d2) {
-  if (G >= 1 && G <= kMaxWindowedClamp) clampedDistanceTransform(ws, feature, w, h, G, d2);
-  else distanceTransform(ws, feature, w, h, d2);
+void clampedDistanceTransformScalar(Workspace& ws, const std::vector<std::uint8_t>& feature, int w, int h, int G,
+                                    std::vector<std::int32_t>& d2) {
+  clampedDistanceTransformBody(ws, feature, w, h, G, d2);
 }
 
-/// Builds (or keeps) the line table for radius R [cells] (R <= kMaxBlindCells).
-void buildLineTable(Workspace& ws, int R, double blind2, int stride) {
-  if (ws.table_radius == R && ws.table_stride == stride && ws.table_blind2 == blind2) return;
+#ifdef RANGENAV_CSPACE_X86
+__attribute__((target("avx2"))) void clampedDistanceTransformAvx2(Workspace& ws, const std::vector<std::uint8_t>& feature,
+                                                                  int w, int h, int G, std::vector<std::int32_t>& d2) {
+  clampedDistanceTransformBody(ws, feature, w, h, G, d2);
+}
+#endif
+
+/// d2 = min(exact squared distance, G^2) at least, exact below G^2: the windowed transform when
+/// G is small, else the exact one (which is exact everywhere, kInf without features).
+void boundedDistanceTransform(Workspace& ws, const std::vector<std::uint8_t>& feature, int w, int h, int G, bool avx2,
+                              std::vector<std::int32_t>& d2) {
+  if (G >= 1 && G <= kMaxWindowedClamp) {
+#ifdef RANGENAV_CSPACE_X86
+    if (avx2) {
+      clampedDistanceTransformAvx2(ws, feature, w, h, G, d2);
+      return;
+    }
+#endif
+    (void)avx2;
+    clampedDistanceTransformScalar(ws, feature, w, h, G, d2);
+  } else {
+    distanceTransform(ws, feature, w, h, d2);
+  }
+}
+
+/// Builds (or keeps) the line table for radius R [cells] (R <= kMaxBlindCells): for every
+/// canonical offset the supercover cells strictly between the ends, grouped into runs of
+/// consecutive cells along the major axis (x) at the same minor coordinate (y), at most kMaxRun
+/// long, the runs ordered from the far end (the frontier cell's) back to the robot: on the office
+/// map a blocked line is blocked near the frontier more often (5.9 runs read per blocked line
+/// against 7.2 from both ends inwards).
+void buildLineTable(Workspace& ws, int R, double blind2) {
+  if (ws.table_radius == R && ws.table_blind2 == blind2) return;
   const int side = R + 1;
   ws.line_start.assign(static_cast<std::size_t>(side) * side + 1, 0);
-  ws.line_cells.clear();
-  std::vector<std::array<std::int16_t, 2>> cells;
+  ws.line_runs.clear();
+  std::vector<std::array<int, 2>> cells;  // (y, x)
+  std::vector<LineRun> runs;
   for (int dy = 0; dy <= R; ++dy)
     for (int dx = 0; dx <= R; ++dx) {
       const std::size_t key = static_cast<std::size_t>(dy) * side + dx;
-      ws.line_start[key] = static_cast<std::int32_t>(ws.line_cells.size());
+      ws.line_start[key] = static_cast<std::int32_t>(ws.line_runs.size());
       if (dy > dx || static_cast<double>(dx * dx + dy * dy) > blind2) continue;
       cells.clear();
       forEachLineCell(Eigen::Vector2i(0, 0), Eigen::Vector2i(dx, dy), [&](int x, int y) {
-        if ((x || y) && (x != dx || y != dy)) cells.push_back({static_cast<std::int16_t>(x), static_cast<std::int16_t>(y)});
+        if ((x || y) && (x != dx || y != dy)) cells.push_back({y, x});
         return true;
       });
-      // From both ends inwards: a blocker near either end is found early.
-      for (std::size_t lo = 0, hi = cells.size(); lo < hi;) {
-        ws.line_cells.push_back(cells[lo++]);
-        if (lo < hi) ws.line_cells.push_back(cells[--hi]);
+      std::sort(cells.begin(), cells.end());
+      runs.clear();
+      for (std::size_t k = 0; k < cells.size();) {
+        std::size_t e = k + 1;
+        while (e < cells.size() && cells[e][0] == cells[k][0] && cells[e][1] == cells[e - 1][1] + 1 &&
+               static_cast<int>(e - k) < kMaxRun)
+          ++e;
+        runs.push_back({static_cast<std::uint8_t>(cells[k][0]), static_cast<std::uint8_t>(cells[k][1]),
+                        static_cast<std::uint8_t>(e - k), 0});
+        k = e;
       }
+      for (std::size_t k = runs.size(); k-- > 0;) ws.line_runs.push_back(runs[k]);
     }
-  ws.line_start.back() = static_cast<std::int32_t>(ws.line_cells.size());
+  ws.line_start.back() = static_cast<std::int32_t>(ws.line_runs.size());
   ws.table_radius = R;
-  ws.table_stride = stride;
   ws.table_blind2 = blind2;
+}
+
+/// The non-Empty bits of the window (row-major, `rs` bytes a row) from the occ/unk bytes (0/1),
+/// and their transpose (`cs` bytes a row, one row per window column). Both zero-padded.
+void buildBits(Workspace& ws, int ww, int wh, int rs, int cs) {
+  static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "the bit rows are read with little-endian 64-bit loads");
+  ws.row_bits.assign(static_cast<std::size_t>(wh) * rs + 16, 0);
+  ws.col_bits.assign(static_cast<std::size_t>(ww) * cs + 16, 0);
+  const std::uint8_t* occ = ws.occ.data();
+  const std::uint8_t* unk = ws.unk.data();
+  for (int r = 0; r < wh; ++r) {
+    const std::uint8_t* o = occ + static_cast<std::size_t>(r) * ww;
+    const std::uint8_t* u = unk + static_cast<std::size_t>(r) * ww;
+    std::uint8_t* dst = ws.row_bits.data() + static_cast<std::size_t>(r) * rs;
+    int c = 0;
+    for (; c + 8 <= ww; c += 8) {
+      std::uint64_t a, b;
+      std::memcpy(&a, o + c, 8);
+      std::memcpy(&b, u + c, 8);
+      // Bytes 0/1 -> bit i = byte i.
+      dst[c >> 3] = static_cast<std::uint8_t>(((a | b) * 0x0102040810204080ULL) >> 56);
+    }
+    for (; c < ww; ++c)
+      if (o[c] | u[c]) dst[c >> 3] = static_cast<std::uint8_t>(dst[c >> 3] | (1u << (c & 7)));
+  }
+  // 8 x 8 bit blocks: byte i of x = row 8 r8 + i (bit j = column 8 j8 + j); transposed, byte j =
+  // column 8 j8 + j (bit i = row 8 r8 + i).
+  const int bytes_per_row = (ww + 7) / 8;
+  for (int r8 = 0; r8 * 8 < wh; ++r8)
+    for (int j8 = 0; j8 < bytes_per_row; ++j8) {
+      std::uint64_t x = 0;
+      for (int i = 0; i < 8 && r8 * 8 + i < wh; ++i)
+        x |= static_cast<std::uint64_t>(ws.row_bits[static_cast<std::size_t>(r8 * 8 + i) * rs + j8]) << (8 * i);
+      if (!x) continue;
+      std::uint64_t t = (x ^ (x >> 7)) & 0x00AA00AA00AA00AAULL;
+      x = x ^ t ^ (t << 7);
+      t = (x ^ (x >> 14)) & 0x0000CCCC0000CCCCULL;
+      x = x ^ t ^ (t << 14);
+      t = (x ^ (x >> 28)) & 0x00000000F0F0F0F0ULL;
+      x = x ^ t ^ (t << 28);
+      for (int j = 0; j < 8 && j8 * 8 + j < ww; ++j)
+        ws.col_bits[static_cast<std::size_t>(j8 * 8 + j) * cs + r8] = static_cast<std::uint8_t>(x >> (8 * j));
+    }
+}
+
+/// Candidate filter of the visibility search: writes the indices k in [k0, k1) of the frontier
+/// cells (fxy: interleaved window col, row) with |ex| + |ey| >= g0 and ex^2 + ey^2 <= b2, where
+/// (ex, ey) = cell - (c, r); returns their number (<= k1 - k0). Reads fxy up to 8 cells past k1.
+int filterCandidatesScalar(const std::int16_t* fxy, int k0, int k1, int c, int r, int g0, int b2, std::int32_t* out) {
+  int n = 0;
+  for (int k = k0; k < k1; ++k) {
+    const int ex = fxy[2 * k] - c, ey = fxy[2 * k + 1] - r;
+    out[n] = k;
+    n += static_cast<int>((std::abs(ex) + std::abs(ey) >= g0) & (ex * ex + ey * ey <= b2));
+  }
+  return n;
+}
+
+#ifdef RANGENAV_CSPACE_X86
+/// The same, eight cells at a time: (ex, ey) in int16 pairs, ex^2 + ey^2 and |ex| + |ey| by
+/// pairwise multiply-add into int32 (|ex|, |ey| <= R_blind + 16 in every lane that counts).
+__attribute__((target("avx2"))) int filterCandidatesAvx2(const std::int16_t* fxy, int k0, int k1, int c, int r, int g0,
+                                                         int b2, std::int32_t* out) {
+  const __m256i cr = _mm256_set1_epi32(static_cast<int>((static_cast<std::uint32_t>(r) << 16) | static_cast<std::uint32_t>(c & 0xFFFF)));
+  const __m256i ones = _mm256_set1_epi16(1);
+  const __m256i g0m1 = _mm256_set1_epi32(g0 - 1), b2p1 = _mm256_set1_epi32(b2 + 1);
+  int n = 0;
+  for (int k = k0; k < k1; k += 8) {
+    const __m256i v = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(fxy + 2 * static_cast<std::ptrdiff_t>(k)));
+    const __m256i e = _mm256_sub_epi16(v, cr);
+    const __m256i d2 = _mm256_madd_epi16(e, e);
+    const __m256i l1 = _mm256_madd_epi16(_mm256_abs_epi16(e), ones);
+    const __m256i ok = _mm256_and_si256(_mm256_cmpgt_epi32(l1, g0m1), _mm256_cmpgt_epi32(b2p1, d2));
+    unsigned m = static_cast<unsigned>(_mm256_movemask_ps(_mm256_castsi256_ps(ok)));
+    if (k1 - k < 8) m &= (1u << (k1 - k)) - 1u;
+    while (m) {
+      out[n++] = k + __builtin_ctz(m);
+      m &= m - 1;
+    }
+  }
+  return n;
+}
+#endif
+
+bool cpuHas(CSpaceKernel k) {
+#ifdef RANGENAV_CSPACE_X86
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  if (k == CSpaceKernel::Avx2) return avx2;
+#endif
+  return k == CSpaceKernel::Scalar || k == CSpaceKernel::Auto;
+}
+
+/// The kernel a classification runs: the requested one (ConfigError if the CPU lacks it), Auto resolved.
+CSpaceKernel resolveKernel(CSpaceKernel k) {
+  if (!cpuHas(k))
+    throw ConfigError(std::string("CSpace: kernel '") + toString(k) + "' is not supported on this CPU or build");
+  return k == CSpaceKernel::Auto ? cspaceKernelAuto() : k;
 }
 
 void validate(const CSpaceConfig& c, double res) {
@@ -281,6 +432,8 @@ inline bool visibleFast(const Grid2D& grid, int ax, int ay, int bx, int by) {
 /// Classifies the cells in `area` (clipped, non-empty) reading the grid within area + margin.
 void classifyWindow(const Grid2D& grid, CSpace& cs, const CellBox& area) {
   Workspace& ws = workspace();
+  const CSpaceKernel kernel = resolveKernel(cs.config.kernel);
+  const bool avx2 = kernel == CSpaceKernel::Avx2;
   const Radii rad = radiiOf(cs.config, grid.resolution_m);
   const CellBox win = clip(grow(area, rad.margin), grid.width, grid.height);
   const int ww = win.col_max - win.col_min + 1, wh = win.row_max - win.row_min + 1;
@@ -294,16 +447,19 @@ void classifyWindow(const Grid2D& grid, CSpace& cs, const CellBox& area) {
   ws.occ.resize(wn);
   ws.unk.resize(wn);
   ws.fr.resize(wn);
+  std::vector<std::uint8_t>& is_empty = ws.g8;  // Empty flags of window columns -1 .. ww of one row
+  is_empty.resize(static_cast<std::size_t>(ww) + 2);
   auto dilatedEmptyRow = [&](int gy, std::uint8_t* out) {  // out[c] for window columns
     if (gy < 0 || gy >= grid.height) {
       std::fill(out, out + ww, std::uint8_t{0});
       return;
     }
-    const Cell* row = cells + static_cast<std::size_t>(gy) * gw;
-    for (int c = 0; c < ww; ++c) {
-      const int x = win.col_min + c;
-      out[c] = (row[x] == Cell::Empty) | (x > 0 && row[x - 1] == Cell::Empty) | (x + 1 < gw && row[x + 1] == Cell::Empty);
-    }
+    const Cell* row = cells + static_cast<std::size_t>(gy) * gw + win.col_min;
+    std::uint8_t* e = is_empty.data() + 1;
+    e[-1] = win.col_min > 0 && row[-1] == Cell::Empty;
+    e[ww] = win.col_max + 1 < gw && row[ww] == Cell::Empty;
+    for (int c = 0; c < ww; ++c) e[c] = row[c] == Cell::Empty;
+    for (int c = 0; c < ww; ++c) out[c] = static_cast<std::uint8_t>(e[c - 1] | e[c] | e[c + 1]);
   };
   ws.empty_row.resize(static_cast<std::size_t>(ww) * 3);
   std::uint8_t* rows3[3] = {ws.empty_row.data(), ws.empty_row.data() + ww, ws.empty_row.data() + 2 * ww};
@@ -328,8 +484,8 @@ void classifyWindow(const Grid2D& grid, CSpace& cs, const CellBox& area) {
   }
   // The consumers below only need d2occ exactly below max(cap, rho)^2 (clearance, plannable) and
   // d2unk exactly below rho^2 (overlap): clamped transforms give identical results.
-  boundedDistanceTransform(ws, ws.occ, ww, wh, rad.clamp_occ, ws.d2occ);
-  boundedDistanceTransform(ws, ws.unk, ww, wh, rad.clamp_unk, ws.d2unk);
+  boundedDistanceTransform(ws, ws.occ, ww, wh, rad.clamp_occ, avx2, ws.d2occ);
+  boundedDistanceTransform(ws, ws.unk, ww, wh, rad.clamp_unk, avx2, ws.d2unk);
   const std::vector<std::int32_t>& d2occ = ws.d2occ;
   const std::vector<std::int32_t>& d2unk = ws.d2unk;
 
@@ -367,55 +523,140 @@ void classifyWindow(const Grid2D& grid, CSpace& cs, const CellBox& area) {
     }
   }
 
-  // Frontier cells bucketed in 16 x 16 tiles (CSR) for the disc queries.
+  // Frontier cells bucketed in 16 x 16 tiles (CSR, row-major over the tiles, so the tiles of a
+  // tile row are one contiguous range) for the disc queries; 8 padding cells for the vector filter.
   constexpr int T = 16;
   const int tx_n = (ww + T - 1) / T, ty_n = (wh + T - 1) / T;
   ws.tile_start.assign(static_cast<std::size_t>(tx_n) * ty_n + 1, 0);
-  for (int r = 0; r < wh; ++r)
-    for (int c = 0; c < ww; ++c)
-      if (ws.fr[static_cast<std::size_t>(r) * ww + c]) ++ws.tile_start[static_cast<std::size_t>(r / T) * tx_n + c / T + 1];
+  // The frontier is sparse: runs of eight non-frontier cells are skipped a word at a time.
+  auto forEachFrontier = [&](auto&& visit) {
+    for (int r = 0; r < wh; ++r) {
+      const std::uint8_t* f = ws.fr.data() + static_cast<std::size_t>(r) * ww;
+      int c = 0;
+      for (; c + 8 <= ww; c += 8) {
+        std::uint64_t word;
+        std::memcpy(&word, f + c, 8);
+        if (!word) continue;
+        for (int i = 0; i < 8; ++i)
+          if (f[c + i]) visit(c + i, r);
+      }
+      for (; c < ww; ++c)
+        if (f[c]) visit(c, r);
+    }
+  };
+  forEachFrontier([&](int c, int r) { ++ws.tile_start[static_cast<std::size_t>(r / T) * tx_n + c / T + 1]; });
   for (std::size_t t = 1; t < ws.tile_start.size(); ++t) ws.tile_start[t] += ws.tile_start[t - 1];
   ws.tile_fill.assign(ws.tile_start.begin(), ws.tile_start.end() - 1);
-  ws.frontier.resize(static_cast<std::size_t>(ws.tile_start.back()));
-  for (int r = 0; r < wh; ++r)
-    for (int c = 0; c < ww; ++c) {
-      const std::size_t wi = static_cast<std::size_t>(r) * ww + c;
-      if (ws.fr[wi])
-        ws.frontier[static_cast<std::size_t>(ws.tile_fill[static_cast<std::size_t>(r / T) * tx_n + c / T]++)] =
-            Eigen::Matrix<std::int16_t, 2, 1>(static_cast<std::int16_t>(c), static_cast<std::int16_t>(r));
-    }
+  ws.frontier.assign(2 * (static_cast<std::size_t>(ws.tile_start.back()) + 8), 0);
+  forEachFrontier([&](int c, int r) {
+    const std::size_t k = static_cast<std::size_t>(ws.tile_fill[static_cast<std::size_t>(r / T) * tx_n + c / T]++);
+    ws.frontier[2 * k] = static_cast<std::int16_t>(c);
+    ws.frontier[2 * k + 1] = static_cast<std::int16_t>(r);
+  });
+  // Far outside any window: touches() is false until a line records a real blocker.
+  ws.last_blocker.assign(static_cast<std::size_t>(ws.tile_start.back()), {std::int16_t{-30000}, std::int16_t{-30000}});
+  const std::int16_t* fxy = ws.frontier.data();
+  const std::int32_t* tile_start = ws.tile_start.data();
 
   const int R = rad.blind;
-  buildLineTable(ws, R, rad.blind2, gw);
+  buildLineTable(ws, R, rad.blind2);
   const int side = R + 1;
   const std::int32_t* line_start = ws.line_start.data();
-  const std::array<std::int16_t, 2>* line_cells = ws.line_cells.data();
-  const std::ptrdiff_t gstride = gw;
-  // Is the cell at grid index `base` able to see the cell (dx, dy) away directly? The octant
-  // entry of (|dx|, |dy|) (swapped when |dy| > |dx|) mapped back: a stored (x, y) is x steps along
-  // ux and y along uy.
-  auto sees = [&](std::size_t base, int dx, int dy) {
-    const int ax = dx < 0 ? -dx : dx, ay = dy < 0 ? -dy : dy;
-    const std::ptrdiff_t sx = dx < 0 ? -1 : 1, sy = dy < 0 ? -gstride : gstride;
-    const bool swap = ay > ax;
-    const std::ptrdiff_t ux = swap ? sy : sx, uy = swap ? sx : sy;
-    const std::size_t key = swap ? static_cast<std::size_t>(ax) * side + ay : static_cast<std::size_t>(ay) * side + ax;
-    const Cell* b = cells + base;
-    for (std::int32_t k = line_start[key]; k < line_start[key + 1]; ++k)
-      if (b[line_cells[k][0] * ux + line_cells[k][1] * uy] != Cell::Empty) return false;
+  const LineRun* line_runs = ws.line_runs.data();
+  const int rs = (ww + 63) / 64 * 8, cstride = (wh + 63) / 64 * 8;
+  buildBits(ws, ww, wh, rs, cstride);
+  const std::uint8_t* row_bits = ws.row_bits.data();
+  const std::uint8_t* col_bits = ws.col_bits.data();
+  // Integer forms of the radius tests: d2 <= blind2 <=> d2 <= b2 for integer d2.
+  const int b2 = static_cast<int>(std::floor(rad.blind2));
+  std::vector<int> half_width(static_cast<std::size_t>(R) + 1, -1);  // largest x with x^2 + y^2 <= b2, by y
+  for (int y = 0; y <= R; ++y) {
+    if (y * y > b2) break;
+    int x = static_cast<int>(std::sqrt(static_cast<double>(b2 - y * y)));
+    while (x * x + y * y > b2) --x;
+    while ((x + 1) * (x + 1) + y * y <= b2) ++x;
+    half_width[static_cast<std::size_t>(y)] = x;
+  }
+  // Is window cell (c, r) able to see the cell (ex, ey) away directly? The octant entry of
+  // (|ex|, |ey|) (swapped when |ey| > |ex|) mapped back: its runs lie along the major axis, i.e.
+  // in the row-major bits (x major) or the column-major ones (y major); every run's bits must be 0.
+  std::array<std::int16_t, 2> blocker{};  // the non-Empty cell the last blocked line met
+  auto sees = [&](int c, int r, int ex, int ey) {
+    const int ax = ex < 0 ? -ex : ex, ay = ey < 0 ? -ey : ey;
+    const std::uint8_t* bits;
+    std::size_t stride, key;
+    int major, minor, minor_step;
+    bool major_down;
+    if (ay > ax) {
+      bits = col_bits;
+      stride = static_cast<std::size_t>(cstride);
+      key = static_cast<std::size_t>(ax) * side + ay;
+      major = r;
+      minor = c;
+      major_down = ey < 0;
+      minor_step = ex < 0 ? -1 : 1;
+    } else {
+      bits = row_bits;
+      stride = static_cast<std::size_t>(rs);
+      key = static_cast<std::size_t>(ay) * side + ax;
+      major = c;
+      minor = r;
+      major_down = ex < 0;
+      minor_step = ey < 0 ? -1 : 1;
+    }
+    for (std::int32_t k = line_start[key]; k < line_start[key + 1]; ++k) {
+      const LineRun u = line_runs[k];
+      const int row = minor + minor_step * u.minor;
+      const int s0 = major_down ? major - u.major0 - u.len + 1 : major + u.major0;
+      std::uint64_t word;
+      std::memcpy(&word, bits + static_cast<std::size_t>(row) * stride + static_cast<std::size_t>(s0 >> 3), 8);
+      const std::uint64_t hit = (word >> (s0 & 7)) & (~std::uint64_t{0} >> (64 - u.len));
+      if (hit) {
+        const int at = s0 + __builtin_ctzll(hit);  // a non-Empty cell on the line
+        if (ay > ax) blocker = {static_cast<std::int16_t>(row), static_cast<std::int16_t>(at)};
+        else blocker = {static_cast<std::int16_t>(at), static_cast<std::int16_t>(row)};
+        return false;
+      }
+    }
     return true;
   };
+  // Does the closed square of window cell b touch the segment from (c, r) to (c + ex, r + ey)?
+  // Reflected to ex, ey >= 0 (p = b - (c, r) reflected alike): 0 <= px <= ex, 0 <= py <= ey and
+  // the line passes within half a cell in the max norm, |2 (px ey - py ex)| <= ex + ey. Exactly
+  // the supercover (tests/planning check it against forEachLineCell).
+  auto touches = [](std::array<std::int16_t, 2> b, int c, int r, int ex, int ey) {
+    int px = b[0] - c, py = b[1] - r;
+    if (ex < 0) {
+      ex = -ex;
+      px = -px;
+    }
+    if (ey < 0) {
+      ey = -ey;
+      py = -py;
+    }
+    const int cross = 2 * (px * ey - py * ex);
+    return (px >= 0) & (px <= ex) & (py >= 0) & (py <= ey) & (cross <= ex + ey) & (-cross <= ex + ey);
+  };
+  const auto filter = avx2 ?
+#ifdef RANGENAV_CSPACE_X86
+                           filterCandidatesAvx2
+#else
+                           filterCandidatesScalar
+#endif
+                           : filterCandidatesScalar;
+  constexpr int kBlock = 64;
+  std::int32_t picked[kBlock];
   // Is any frontier cell within R_blind of window cell (c, r) directly visible?
   Eigen::Vector2i last_seen(0, 0);  // window cell a cell of row last_seen_row saw
   int last_seen_row = -1;
-  auto seesFrontier = [&](std::size_t base, int c, int r, std::size_t wi) {
+  auto seesFrontier = [&](int c, int r, std::size_t wi) {
     // The frontier cell the shortest path comes from first: most cells near a frontier see it.
     const int g0 = ws.geo[wi];
     const std::int32_t nf = ws.geo_src[wi];
     const int nfr = nf / ww, nfc = nf - nfr * ww;
     {
       const int ex = nfc - c, ey = nfr - r;
-      if (static_cast<double>(ex * ex + ey * ey) <= rad.blind2 && sees(base, ex, ey)) {
+      if (ex * ex + ey * ey <= b2 && sees(c, r, ex, ey)) {
         last_seen = Eigen::Vector2i(nfc, nfr);
         last_seen_row = r;
         return true;
@@ -424,26 +665,33 @@ void classifyWindow(const Grid2D& grid, CSpace& cs, const CellBox& area) {
     // Then the one the previous cell of the row saw.
     if (last_seen_row == r && (last_seen.x() != nfc || last_seen.y() != nfr)) {
       const int ex = last_seen.x() - c, ey = last_seen.y() - r;
-      if (static_cast<double>(ex * ex + ey * ey) <= rad.blind2 && sees(base, ex, ey)) return true;
+      if (ex * ex + ey * ey <= b2 && sees(c, r, ex, ey)) return true;
     }
-    const int tx0 = std::max(0, (c - R) / T), tx1 = std::min(tx_n - 1, (c + R) / T);
     const int ty0 = std::max(0, (r - R) / T), ty1 = std::min(ty_n - 1, (r + R) / T);
     for (int ty = ty0; ty <= ty1; ++ty) {
       const int y0 = ty * T, y1 = y0 + T - 1;
       const int ddy = std::max({0, y0 - r, r - y1});
-      for (int tx = tx0; tx <= tx1; ++tx) {
-        const std::size_t t = static_cast<std::size_t>(ty) * tx_n + tx;
-        if (ws.tile_start[t] == ws.tile_start[t + 1]) continue;
-        const int x0 = tx * T, x1 = x0 + T - 1;
-        const int ddx = std::max({0, x0 - c, c - x1});
-        if (static_cast<double>(ddx * ddx + ddy * ddy) > rad.blind2) continue;
-        for (std::int32_t k = ws.tile_start[t]; k < ws.tile_start[t + 1]; ++k) {
-          const auto& f = ws.frontier[static_cast<std::size_t>(k)];
-          const int ex = f.x() - c, ey = f.y() - r;
-          if (std::abs(ex) + std::abs(ey) < g0) continue;  // cannot be seen (see geo above)
-          if (static_cast<double>(ex * ex + ey * ey) > rad.blind2) continue;
-          if (sees(base, ex, ey)) {
-            last_seen = Eigen::Vector2i(f.x(), f.y());
+      if (ddy > R) continue;
+      const int hw = half_width[static_cast<std::size_t>(ddy)];
+      if (hw < 0) continue;
+      // The tiles of this row within hw columns of c: a contiguous range of frontier cells.
+      const int tx0 = std::max(0, c - hw) / T, tx1 = std::min(ww - 1, c + hw) / T;
+      const int k0 = tile_start[static_cast<std::size_t>(ty) * tx_n + tx0];
+      const int k1 = tile_start[static_cast<std::size_t>(ty) * tx_n + tx1 + 1];
+      for (int kb = k0; kb < k1; kb += kBlock) {
+        // Candidates: |ex| + |ey| >= g0 (nearer ones cannot be seen, see geo above), within R_blind.
+        const int n = filter(fxy, kb, std::min(k1, kb + kBlock), c, r, g0, b2, picked);
+        for (int i = 0; i < n; ++i) {
+          const std::int32_t f = picked[i];
+          const int fx = fxy[2 * f], fy = fxy[2 * f + 1];
+          // Neighbouring robot cells are mostly blocked from a frontier cell by the same cell:
+          // try the one that blocked this frontier cell's last line first.
+          std::array<std::int16_t, 2>& last = ws.last_blocker[static_cast<std::size_t>(f)];
+          if (touches(last, c, r, fx - c, fy - r)) continue;
+          if (!sees(c, r, fx - c, fy - r)) {
+            last = blocker;
+          } else {
+            last_seen = Eigen::Vector2i(fx, fy);
             last_seen_row = r;
             return true;
           }
@@ -453,32 +701,75 @@ void classifyWindow(const Grid2D& grid, CSpace& cs, const CellBox& area) {
     return false;
   };
 
-  const float res = static_cast<float>(grid.resolution_m);
+  // Per-cell outputs. Integer thresholds: d2 >= rho2 <=> d2 >= ceil(rho2) for integer d2; the
+  // clearance of a squared distance from a table of the same float expression.
+  const std::int64_t rho2i = static_cast<std::int64_t>(std::ceil(rad.rho2));
+  if (ws.clearance_cap != rad.cap || ws.clearance_res != grid.resolution_m) {
+    const float resf = static_cast<float>(grid.resolution_m);
+    // Entries up to floor(cap^2) + 1: the last is >= cap^2, i.e. the capped value for every larger d2.
+    const std::size_t nt = static_cast<std::size_t>(std::floor(rad.cap * rad.cap)) + 2;
+    ws.clearance_of_d2.resize(nt);
+    for (std::size_t d = 0; d < nt; ++d) {
+      const double d2o = static_cast<double>(d);
+      ws.clearance_of_d2[d] = d2o >= rad.cap * rad.cap ? static_cast<float>(rad.cap) * resf
+                                                       : static_cast<float>(std::sqrt(d2o)) * resf;
+    }
+    ws.clearance_cap = rad.cap;
+    ws.clearance_res = grid.resolution_m;
+  }
+  const float* clearance_of_d2 = ws.clearance_of_d2.data();
+  const std::int32_t clearance_last = static_cast<std::int32_t>(ws.clearance_of_d2.size()) - 1;
+  const std::uint16_t geo_limit = static_cast<std::uint16_t>(geo_max);
+  std::vector<std::int32_t>& search = ws.queue;  // the BFS queue is done with: cells of a row to search
+  search.resize(static_cast<std::size_t>(area.col_max - area.col_min) + 1);
   for (int gy = area.row_min; gy <= area.row_max; ++gy) {
     const int r = gy - win.row_min;
-    for (int gx = area.col_min; gx <= area.col_max; ++gx) {
-      const int c = gx - win.col_min;
-      const std::size_t wi = static_cast<std::size_t>(r) * ww + c;
-      const std::size_t gi = grid.index(gx, gy);
-      const Cell cell = cells[gi];
-      const double d2o = static_cast<double>(d2occ[wi]);
-      cs.clearance_m[gi] = d2o >= rad.cap * rad.cap ? static_cast<float>(rad.cap) * res
-                                                      : static_cast<float>(std::sqrt(d2o)) * res;
-      const bool plannable = cell != Cell::Occupied && d2o >= rad.rho2;
-      const bool overlap = cell == Cell::Unknown || static_cast<double>(d2unk[wi]) < rad.rho2;
-      cs.plannable[gi] = plannable;
-      cs.overlaps_unknown[gi] = overlap;
-      ConfigClass k;
-      if (cell == Cell::Unknown) k = ConfigClass::Unknown;
-      else if (!plannable || overlap) k = ConfigClass::Collision;
-      else if (ws.geo[wi] > geo_max) k = ConfigClass::VisionSafe;
-      else k = seesFrontier(gi, c, r, wi) ? ConfigClass::PhysicalSafe : ConfigClass::VisionSafe;
-      cs.classes[gi] = k;
+    const int c0 = area.col_min - win.col_min, n = area.col_max - area.col_min + 1;
+    const std::size_t w0 = static_cast<std::size_t>(r) * ww + c0;
+    const std::size_t g0 = grid.index(area.col_min, gy);
+    const Cell* cl = cells + g0;
+    const std::int32_t* d2o = d2occ.data() + w0;
+    const std::int32_t* d2u = d2unk.data() + w0;
+    const std::uint16_t* geo = ws.geo.data() + w0;
+    float* clearance = cs.clearance_m.data() + g0;
+    std::uint8_t* plannable = cs.plannable.data() + g0;
+    std::uint8_t* overlap = cs.overlaps_unknown.data() + g0;
+    ConfigClass* cls = cs.classes.data() + g0;
+    int ns = 0;
+    for (int i = 0; i < n; ++i) {
+      const Cell cell = cl[i];
+      clearance[i] = clearance_of_d2[std::min(d2o[i], clearance_last)];
+      const bool pl = (cell != Cell::Occupied) & (d2o[i] >= rho2i);
+      const bool ov = (cell == Cell::Unknown) | (d2u[i] < rho2i);
+      plannable[i] = pl;
+      overlap[i] = ov;
+      const ConfigClass k = cell == Cell::Unknown ? ConfigClass::Unknown
+                                                  : (!pl | ov ? ConfigClass::Collision : ConfigClass::VisionSafe);
+      cls[i] = k;
+      search[static_cast<std::size_t>(ns)] = i;
+      ns += static_cast<int>((k == ConfigClass::VisionSafe) & (geo[i] <= geo_limit));
+    }
+    for (int j = 0; j < ns; ++j) {
+      const int i = search[static_cast<std::size_t>(j)];
+      if (seesFrontier(c0 + i, r, w0 + static_cast<std::size_t>(i))) cls[i] = ConfigClass::PhysicalSafe;
     }
   }
 }
 
 }  // namespace
+
+const char* toString(CSpaceKernel k) {
+  switch (k) {
+    case CSpaceKernel::Auto: return "auto";
+    case CSpaceKernel::Scalar: return "scalar";
+    case CSpaceKernel::Avx2: return "avx2";
+  }
+  return "?";
+}
+
+bool cspaceKernelSupported(CSpaceKernel k) { return cpuHas(k); }
+
+CSpaceKernel cspaceKernelAuto() { return cpuHas(CSpaceKernel::Avx2) ? CSpaceKernel::Avx2 : CSpaceKernel::Scalar; }
 
 const char* toString(ConfigClass c) {
   switch (c) {

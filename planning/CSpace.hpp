@@ -51,11 +51,24 @@ enum class ConfigClass : std::uint8_t {
 
 const char* toString(ConfigClass c);
 
+/// The classification kernels: the clamped distance transforms and the visibility candidate
+/// filter are plain C++ (Scalar, the x86-64 baseline the compiler vectorises with SSE2) or AVX2
+/// (function target attributes, chosen at run time). Auto picks AVX2 where the CPU has it. The
+/// result is the same with every kernel.
+enum class CSpaceKernel : std::uint8_t { Auto = 0, Scalar = 1, Avx2 = 2 };
+/// "auto", "scalar", "avx2".
+const char* toString(CSpaceKernel k);
+/// Whether this CPU and build can run the kernel (Auto and Scalar: always).
+bool cspaceKernelSupported(CSpaceKernel k);
+/// The kernel Auto resolves to on this CPU.
+CSpaceKernel cspaceKernelAuto();
+
 struct CSpaceConfig {
   double robot_radius_m = 0.3;   ///< [m] ρ, radius of the robot disc
   double blind_radius_m = 1.5;   ///< [m] R_blind, sensor footprint radius (nearest imageable distance)
   double clearance_cap_m = 2.0;  ///< [m] clearance is exact below this and clamped to it; bounds
                                  ///< the window an incremental update recomputes
+  CSpaceKernel kernel = CSpaceKernel::Auto;  ///< a kernel other than Auto that the CPU lacks: ConfigError
 };
 
 /// Inclusive rectangle of cells.
