@@ -31,11 +31,11 @@ constexpr int kMaxRun = 56;
 /// Scratch buffers of one classification, kept per thread so that repeated classifications
 /// (and incremental updates) do not pay for fresh pages every time.
 struct Workspace {
-  std::vector<std::uint8_t> occ, unk, fr, empty_row, g8;
+  std::vector<std::uint8_t> occ, unk, fr, empty_row, g8, need, open;
   std::vector<std::int32_t> d2occ, d2unk, g;
   std::vector<std::int16_t> g16, row16;  // clamped transform: column distances, one padded row
-  std::vector<std::uint16_t> geo;      // 4-connected path length from the frontier through Empty cells
-  std::vector<std::int32_t> geo_src, queue;  // the frontier cell each path starts from; BFS queue
+  std::vector<std::uint16_t> geo;      // 4-connected path length from the frontier through Empty cells (padded window)
+  std::vector<std::int32_t> geo_src, queue;  // the frontier cell (window index) each path starts from; BFS queue
   std::vector<int> v;
   std::vector<std::int64_t> zn, zd;
   std::vector<std::int64_t> f;
@@ -181,24 +181,40 @@ __attribute__((always_inline)) inline void clampedDistanceTransformBody(Workspac
   d2.resize(n);
   const int pad = G - 1;
   std::vector<std::int16_t>& buf = ws.row16;
-  buf.assign(static_cast<std::size_t>(w + 2 * pad) * 2, static_cast<std::int16_t>(G * G));
-  std::int16_t* sq = buf.data() + pad;                                   // sq[-pad .. w + pad)
-  std::int16_t* out = buf.data() + static_cast<std::size_t>(w + 2 * pad);  // out[0 .. w)
+  buf.assign(static_cast<std::size_t>(w + 2 * pad), static_cast<std::int16_t>(G * G));
+  std::int16_t* sq = buf.data() + pad;  // sq[-pad .. w + pad)
   for (int r = 0; r < h; ++r) {
     const std::int16_t* gr = g.data() + static_cast<std::size_t>(r) * w;
     for (int c = 0; c < w; ++c) sq[c] = static_cast<std::int16_t>(gr[c] * gr[c]);
-    for (int c = 0; c < w; ++c) out[c] = sq[c];
-    for (int k = 1; k < G; ++k) {
-      const std::int16_t kk = static_cast<std::int16_t>(k * k);
-      const std::int16_t* lo = sq - k;
-      const std::int16_t* hi = sq + k;
-      for (int c = 0; c < w; ++c) {
-        const std::int16_t m = static_cast<std::int16_t>(std::min(lo[c], hi[c]) + kk);
-        out[c] = std::min(out[c], m);
-      }
-    }
     std::int32_t* dr = d2.data() + static_cast<std::size_t>(r) * w;
-    for (int c = 0; c < w; ++c) dr[c] = out[c];
+    // Blocks of B cells, the running minimum in registers. A block whose window holds no
+    // column distance below G is G^2 throughout (every term is >= G^2).
+    constexpr int B = 32;
+    const std::int16_t gg = static_cast<std::int16_t>(G * G);
+    int cb = 0;
+    for (; cb + B <= w; cb += B) {
+      std::int16_t mn = gg;
+      for (int i = -pad; i < B + pad; ++i) mn = std::min(mn, sq[cb + i]);
+      if (mn >= gg) {
+        for (int i = 0; i < B; ++i) dr[cb + i] = gg;
+        continue;
+      }
+      std::int16_t acc[B];
+      for (int i = 0; i < B; ++i) acc[i] = sq[cb + i];
+      for (int k = 1; k < G; ++k) {
+        const std::int16_t kk = static_cast<std::int16_t>(k * k);
+        const std::int16_t* lo = sq + cb - k;
+        const std::int16_t* hi = sq + cb + k;
+        for (int i = 0; i < B; ++i) acc[i] = std::min(acc[i], static_cast<std::int16_t>(std::min(lo[i], hi[i]) + kk));
+      }
+      for (int i = 0; i < B; ++i) dr[cb + i] = acc[i];
+    }
+    for (int c = cb; c < w; ++c) {
+      std::int16_t m = sq[c];
+      for (int k = 1; k < G; ++k)
+        m = std::min(m, static_cast<std::int16_t>(std::min(sq[c - k], sq[c + k]) + static_cast<std::int16_t>(k * k)));
+      dr[c] = m;
+    }
   }
 }
 
@@ -355,6 +371,64 @@ __attribute__((target("avx2"))) int filterCandidatesAvx2(const std::int16_t* fxy
 }
 #endif
 
+/// Table lookups, kept out of the AVX2 function on purpose: a gather is slower than scalar loads
+/// on CPUs with the gather data sampling mitigation.
+__attribute__((noinline)) void clearanceRow(int n, const std::int32_t* d2o, const float* table, std::int32_t last,
+                                            float* clearance) {
+  for (int i = 0; i < n; ++i) clearance[i] = table[std::min(d2o[i], last)];
+}
+
+/// The per-cell outputs of one row of n cells: clearance [m] from the table of squared distances
+/// (index clamped to `last`, the capped value), plannable (not Occupied, d2occ >= rho2i), overlap
+/// (Unknown, or d2unk < rho2i), the class without visibility (Unknown, Collision, else
+/// VisionSafe) and need[i] = 1 where a VisionSafe cell is within geo_limit of the frontier and
+/// needs the visibility search. Written so that the compiler vectorises it.
+__attribute__((always_inline)) inline void cellRowBody(int n, const Cell* __restrict__ cl, const std::int32_t* __restrict__ d2o,
+                                                       const std::int32_t* __restrict__ d2u, const std::uint16_t* __restrict__ geo,
+                                                       const float* table, std::int32_t last, std::int32_t rho2i,
+                                                       std::uint16_t geo_limit, float* clearance,
+                                                       std::uint8_t* __restrict__ plannable, std::uint8_t* __restrict__ overlap,
+                                                       ConfigClass* __restrict__ cls, std::uint8_t* __restrict__ need) {
+  clearanceRow(n, d2o, table, last, clearance);
+  for (int i = 0; i < n; ++i) {
+    const std::uint8_t cell = static_cast<std::uint8_t>(cl[i]);
+    const std::uint8_t unk = cell == static_cast<std::uint8_t>(Cell::Unknown);
+    const std::uint8_t occ = cell == static_cast<std::uint8_t>(Cell::Occupied);
+    const std::uint8_t pl = static_cast<std::uint8_t>((occ ^ 1) & (d2o[i] >= rho2i));
+    const std::uint8_t ov = static_cast<std::uint8_t>(unk | (d2u[i] < rho2i));
+    plannable[i] = pl;
+    overlap[i] = ov;
+    const std::uint8_t free = static_cast<std::uint8_t>(pl & (ov ^ 1));  // implies not Unknown
+    static_assert(static_cast<int>(ConfigClass::Collision) == 0 && static_cast<int>(ConfigClass::VisionSafe) == 2 &&
+                      static_cast<int>(ConfigClass::Unknown) == 3,
+                  "class codes");
+    cls[i] = static_cast<ConfigClass>(unk ? 3 : 2 * free);
+    need[i] = static_cast<std::uint8_t>(free & (geo[i] <= geo_limit));
+  }
+}
+
+void cellRowScalar(int n, const Cell* cl, const std::int32_t* d2o, const std::int32_t* d2u, const std::uint16_t* geo,
+                   const float* table, std::int32_t last, std::int32_t rho2i, std::uint16_t geo_limit, float* clearance,
+                   std::uint8_t* plannable, std::uint8_t* overlap, ConfigClass* cls, std::uint8_t* need) {
+  cellRowBody(n, cl, d2o, d2u, geo, table, last, rho2i, geo_limit, clearance, plannable, overlap, cls, need);
+}
+
+#ifdef RANGENAV_CSPACE_X86
+__attribute__((target("avx2"))) void cellRowAvx2(int n, const Cell* cl, const std::int32_t* d2o, const std::int32_t* d2u,
+                                                 const std::uint16_t* geo, const float* table, std::int32_t last,
+                                                 std::int32_t rho2i, std::uint16_t geo_limit, float* clearance,
+                                                 std::uint8_t* plannable, std::uint8_t* overlap, ConfigClass* cls,
+                                                 std::uint8_t* need) {
+  cellRowBody(n, cl, d2o, d2u, geo, table, last, rho2i, geo_limit, clearance, plannable, overlap, cls, need);
+}
+#else
+void cellRowAvx2(int n, const Cell* cl, const std::int32_t* d2o, const std::int32_t* d2u, const std::uint16_t* geo,
+                 const float* table, std::int32_t last, std::int32_t rho2i, std::uint16_t geo_limit, float* clearance,
+                 std::uint8_t* plannable, std::uint8_t* overlap, ConfigClass* cls, std::uint8_t* need) {
+  cellRowBody(n, cl, d2o, d2u, geo, table, last, rho2i, geo_limit, clearance, plannable, overlap, cls, need);
+}
+#endif
+
 bool cpuHas(CSpaceKernel k) {
 #ifdef RANGENAV_CSPACE_X86
   static const bool avx2 = __builtin_cpu_supports("avx2");
@@ -496,38 +570,6 @@ void classifyWindow(const Grid2D& grid, CSpace& cs, const CellBox& area) {
   // sees, and a frontier cell nearer than geo(C) in |dx| + |dy| cannot be seen. The chain lies in
   // the bounding box of C and F, inside the window, so a search confined to the window gives a
   // geo(C) that is still <= |dx| + |dy| for every visible F: pruning never changes the answer.
-  const int geo_max = static_cast<int>(std::floor(std::sqrt(2.0 * rad.blind2)));
-  constexpr std::uint16_t kFar = 0xFFFF;
-  ws.geo.assign(wn, kFar);
-  ws.geo_src.resize(wn);
-  ws.queue.clear();
-  for (std::size_t wi = 0; wi < wn; ++wi)
-    if (ws.fr[wi]) {
-      ws.geo[wi] = 0;
-      ws.geo_src[wi] = static_cast<std::int32_t>(wi);
-      ws.queue.push_back(static_cast<std::int32_t>(wi));
-    }
-  for (std::size_t head = 0; head < ws.queue.size(); ++head) {
-    const std::int32_t a = ws.queue[head];
-    const int d = ws.geo[static_cast<std::size_t>(a)] + 1;
-    if (d > geo_max) break;  // FIFO: every later entry is at least as far
-    const int ar = a / ww, ac = a - ar * ww;
-    const std::int32_t nbr[4] = {ac > 0 ? a - 1 : -1, ac + 1 < ww ? a + 1 : -1, ar > 0 ? a - ww : -1,
-                                 ar + 1 < wh ? a + ww : -1};
-    for (const std::int32_t b : nbr) {
-      if (b < 0 || ws.geo[static_cast<std::size_t>(b)] != kFar) continue;
-      if (ws.occ[static_cast<std::size_t>(b)] | ws.unk[static_cast<std::size_t>(b)]) continue;  // Empty cells only
-      ws.geo[static_cast<std::size_t>(b)] = static_cast<std::uint16_t>(d);
-      ws.geo_src[static_cast<std::size_t>(b)] = ws.geo_src[static_cast<std::size_t>(a)];
-      ws.queue.push_back(b);
-    }
-  }
-
-  // Frontier cells bucketed in 16 x 16 tiles (CSR, row-major over the tiles, so the tiles of a
-  // tile row are one contiguous range) for the disc queries; 8 padding cells for the vector filter.
-  constexpr int T = 16;
-  const int tx_n = (ww + T - 1) / T, ty_n = (wh + T - 1) / T;
-  ws.tile_start.assign(static_cast<std::size_t>(tx_n) * ty_n + 1, 0);
   // The frontier is sparse: runs of eight non-frontier cells are skipped a word at a time.
   auto forEachFrontier = [&](auto&& visit) {
     for (int r = 0; r < wh; ++r) {
@@ -544,6 +586,53 @@ void classifyWindow(const Grid2D& grid, CSpace& cs, const CellBox& area) {
         if (f[c]) visit(c, r);
     }
   };
+  // The search runs on the window padded by one blocked cell on every side (no bounds tests):
+  // padded index p = (r + 1) * pw + c + 1. open[p] = 1: an Empty cell not reached yet.
+  const int geo_max = static_cast<int>(std::floor(std::sqrt(2.0 * rad.blind2)));
+  constexpr std::uint16_t kFar = 0xFFFF;
+  const int pw = ww + 2;
+  const std::size_t pn = static_cast<std::size_t>(pw) * (wh + 2);
+  ws.geo.assign(pn, kFar);
+  ws.geo_src.resize(pn);
+  std::vector<std::uint8_t>& open = ws.open;
+  open.assign(pn, 0);
+  for (int r = 0; r < wh; ++r) {
+    const std::uint8_t* o = ws.occ.data() + static_cast<std::size_t>(r) * ww;
+    const std::uint8_t* u = ws.unk.data() + static_cast<std::size_t>(r) * ww;
+    std::uint8_t* dst = open.data() + static_cast<std::size_t>(r + 1) * pw + 1;
+    for (int c = 0; c < ww; ++c) dst[c] = static_cast<std::uint8_t>((o[c] | u[c]) ^ 1);
+  }
+  ws.queue.clear();
+  forEachFrontier([&](int c, int r) {
+    const std::int32_t p = (r + 1) * pw + c + 1;
+    ws.geo[static_cast<std::size_t>(p)] = 0;
+    ws.geo_src[static_cast<std::size_t>(p)] = r * ww + c;  // the frontier cell's window index
+    ws.queue.push_back(p);
+  });
+  {
+    std::uint16_t* geo = ws.geo.data();
+    std::int32_t* src = ws.geo_src.data();
+    std::uint8_t* op = open.data();
+    for (std::size_t head = 0; head < ws.queue.size(); ++head) {
+      const std::int32_t a = ws.queue[head];
+      const int d = geo[a] + 1;
+      if (d > geo_max) break;  // FIFO: every later entry is at least as far
+      const std::int32_t nbr[4] = {a - 1, a + 1, a - pw, a + pw};
+      for (const std::int32_t b : nbr) {
+        if (!op[b]) continue;  // not Empty, or reached
+        op[b] = 0;
+        geo[b] = static_cast<std::uint16_t>(d);
+        src[b] = src[a];
+        ws.queue.push_back(b);
+      }
+    }
+  }
+
+  // Frontier cells bucketed in 16 x 16 tiles (CSR, row-major over the tiles, so the tiles of a
+  // tile row are one contiguous range) for the disc queries; 8 padding cells for the vector filter.
+  constexpr int T = 16;
+  const int tx_n = (ww + T - 1) / T, ty_n = (wh + T - 1) / T;
+  ws.tile_start.assign(static_cast<std::size_t>(tx_n) * ty_n + 1, 0);
   forEachFrontier([&](int c, int r) { ++ws.tile_start[static_cast<std::size_t>(r / T) * tx_n + c / T + 1]; });
   for (std::size_t t = 1; t < ws.tile_start.size(); ++t) ws.tile_start[t] += ws.tile_start[t - 1];
   ws.tile_fill.assign(ws.tile_start.begin(), ws.tile_start.end() - 1);
@@ -649,10 +738,11 @@ void classifyWindow(const Grid2D& grid, CSpace& cs, const CellBox& area) {
   // Is any frontier cell within R_blind of window cell (c, r) directly visible?
   Eigen::Vector2i last_seen(0, 0);  // window cell a cell of row last_seen_row saw
   int last_seen_row = -1;
-  auto seesFrontier = [&](int c, int r, std::size_t wi) {
+  auto seesFrontier = [&](int c, int r) {
     // The frontier cell the shortest path comes from first: most cells near a frontier see it.
-    const int g0 = ws.geo[wi];
-    const std::int32_t nf = ws.geo_src[wi];
+    const std::size_t pi = static_cast<std::size_t>(r + 1) * pw + c + 1;
+    const int g0 = ws.geo[pi];
+    const std::int32_t nf = ws.geo_src[pi];
     const int nfr = nf / ww, nfc = nf - nfr * ww;
     {
       const int ex = nfc - c, ey = nfr - r;
@@ -703,7 +793,7 @@ void classifyWindow(const Grid2D& grid, CSpace& cs, const CellBox& area) {
 
   // Per-cell outputs. Integer thresholds: d2 >= rho2 <=> d2 >= ceil(rho2) for integer d2; the
   // clearance of a squared distance from a table of the same float expression.
-  const std::int64_t rho2i = static_cast<std::int64_t>(std::ceil(rad.rho2));
+  const std::int32_t rho2i = static_cast<std::int32_t>(std::ceil(rad.rho2));
   if (ws.clearance_cap != rad.cap || ws.clearance_res != grid.resolution_m) {
     const float resf = static_cast<float>(grid.resolution_m);
     // Entries up to floor(cap^2) + 1: the last is >= cap^2, i.e. the capped value for every larger d2.
@@ -720,8 +810,7 @@ void classifyWindow(const Grid2D& grid, CSpace& cs, const CellBox& area) {
   const float* clearance_of_d2 = ws.clearance_of_d2.data();
   const std::int32_t clearance_last = static_cast<std::int32_t>(ws.clearance_of_d2.size()) - 1;
   const std::uint16_t geo_limit = static_cast<std::uint16_t>(geo_max);
-  std::vector<std::int32_t>& search = ws.queue;  // the BFS queue is done with: cells of a row to search
-  search.resize(static_cast<std::size_t>(area.col_max - area.col_min) + 1);
+  ws.need.resize(static_cast<std::size_t>(area.col_max - area.col_min) + 1);
   for (int gy = area.row_min; gy <= area.row_max; ++gy) {
     const int r = gy - win.row_min;
     const int c0 = area.col_min - win.col_min, n = area.col_max - area.col_min + 1;
@@ -730,28 +819,26 @@ void classifyWindow(const Grid2D& grid, CSpace& cs, const CellBox& area) {
     const Cell* cl = cells + g0;
     const std::int32_t* d2o = d2occ.data() + w0;
     const std::int32_t* d2u = d2unk.data() + w0;
-    const std::uint16_t* geo = ws.geo.data() + w0;
+    const std::uint16_t* geo = ws.geo.data() + static_cast<std::size_t>(r + 1) * pw + 1 + c0;
     float* clearance = cs.clearance_m.data() + g0;
     std::uint8_t* plannable = cs.plannable.data() + g0;
     std::uint8_t* overlap = cs.overlaps_unknown.data() + g0;
     ConfigClass* cls = cs.classes.data() + g0;
-    int ns = 0;
-    for (int i = 0; i < n; ++i) {
-      const Cell cell = cl[i];
-      clearance[i] = clearance_of_d2[std::min(d2o[i], clearance_last)];
-      const bool pl = (cell != Cell::Occupied) & (d2o[i] >= rho2i);
-      const bool ov = (cell == Cell::Unknown) | (d2u[i] < rho2i);
-      plannable[i] = pl;
-      overlap[i] = ov;
-      const ConfigClass k = cell == Cell::Unknown ? ConfigClass::Unknown
-                                                  : (!pl | ov ? ConfigClass::Collision : ConfigClass::VisionSafe);
-      cls[i] = k;
-      search[static_cast<std::size_t>(ns)] = i;
-      ns += static_cast<int>((k == ConfigClass::VisionSafe) & (geo[i] <= geo_limit));
-    }
-    for (int j = 0; j < ns; ++j) {
-      const int i = search[static_cast<std::size_t>(j)];
-      if (seesFrontier(c0 + i, r, w0 + static_cast<std::size_t>(i))) cls[i] = ConfigClass::PhysicalSafe;
+    std::uint8_t* need = ws.need.data();
+    if (avx2) cellRowAvx2(n, cl, d2o, d2u, geo, clearance_of_d2, clearance_last, rho2i, geo_limit, clearance, plannable, overlap, cls, need);
+    else cellRowScalar(n, cl, d2o, d2u, geo, clearance_of_d2, clearance_last, rho2i, geo_limit, clearance, plannable, overlap, cls, need);
+    // Search the marked cells in order (the cells needing a search are a minority: skip words).
+    int i = 0;
+    for (; i < n; i += 8) {
+      std::uint64_t word = 0;
+      if (i + 8 <= n) std::memcpy(&word, need + i, 8);
+      else
+        for (int j = i; j < n; ++j) word |= static_cast<std::uint64_t>(need[j]) << (8 * (j - i));
+      while (word) {
+        const int j = i + __builtin_ctzll(word) / 8;
+        word &= word - 1;
+        if (seesFrontier(c0 + j, r)) cls[j] = ConfigClass::PhysicalSafe;
+      }
     }
   }
 }
