@@ -6,6 +6,7 @@
 #include <benchmark/benchmark.h>
 
 #include <random>
+#include <string>
 
 #include "mapping/Grid2D.hpp"
 #include "planning/CSpace.hpp"
@@ -16,8 +17,9 @@ namespace {
 using namespace rangenav;
 
 constexpr int kSize = 1024;
-/// The planning code has no hand-written SIMD: plain C++ built for the x86-64 baseline, which the
-/// compiler vectorises with SSE2 where it can (the distance transforms). Every benchmark says so.
+/// The wavefront has no hand-written SIMD: plain C++ built for the x86-64 baseline, which the
+/// compiler vectorises with SSE2 where it can. The C-space benchmarks take the kernel as an
+/// argument (0 Auto, 1 Scalar, 2 AVX2; see CSpaceKernel) and name the one that ran.
 constexpr const char* kKernelLabel = "kernel=sse2 (compiler-vectorised, no run-time dispatch)";
 constexpr double kRes = 0.05;  // [m]
 
@@ -63,10 +65,23 @@ const Grid2D& officeMap() {
   return g;
 }
 
+/// The C-space kernel of argument `k` (0 Auto, 1 Scalar, 2 AVX2); labels the benchmark with the
+/// kernel that runs (Auto resolved). False (benchmark skipped) when the CPU lacks it.
+bool useCSpaceKernel(benchmark::State& state, std::int64_t k, CSpaceConfig& cfg) {
+  cfg.kernel = static_cast<CSpaceKernel>(k);
+  if (!cspaceKernelSupported(cfg.kernel)) {
+    state.SkipWithError("C-space kernel not supported on this CPU");
+    return false;
+  }
+  const CSpaceKernel ran = cfg.kernel == CSpaceKernel::Auto ? cspaceKernelAuto() : cfg.kernel;
+  state.SetLabel(std::string("kernel=") + toString(ran) + (cfg.kernel == CSpaceKernel::Auto ? " (auto)" : ""));
+  return true;
+}
+
 void BM_ClassifyCSpace1024(benchmark::State& state) {
-  state.SetLabel(kKernelLabel);
   const Grid2D& g = officeMap();
-  const CSpaceConfig cfg = benchConfig();
+  CSpaceConfig cfg = benchConfig();
+  if (!useCSpaceKernel(state, state.range(0), cfg)) return;
   for (auto _ : state) {
     CSpace cs = classifyCSpace(g, cfg);
     benchmark::DoNotOptimize(cs.classes.data());
@@ -79,14 +94,14 @@ void BM_ClassifyCSpace1024(benchmark::State& state) {
   state.counters["vision_safe"] = static_cast<double>(counts[2]);
   state.counters["unknown"] = static_cast<double>(counts[3]);
 }
-BENCHMARK(BM_ClassifyCSpace1024)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ClassifyCSpace1024)->ArgName("kernel")->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
 /// Incremental update after a "scan" revealing a square of `range(0)` cells at a frontier.
 void BM_UpdateCSpace(benchmark::State& state) {
-  state.SetLabel(kKernelLabel);
   const int side = static_cast<int>(state.range(0));
   Grid2D g = officeMap();
-  const CSpaceConfig cfg = benchConfig();
+  CSpaceConfig cfg = benchConfig();
+  if (!useCSpaceKernel(state, state.range(1), cfg)) return;
   CSpace cs = classifyCSpace(g, cfg);
   const Grid2D truth = makeOfficeMap(5);
   const CellBox box{800 - side / 2, 500 - side / 2, 800 - side / 2 + side - 1, 500 - side / 2 + side - 1};
@@ -105,7 +120,10 @@ void BM_UpdateCSpace(benchmark::State& state) {
   state.counters["changed_cells"] = static_cast<double>(side) * side;
   state.counters["recomputed_cells"] = static_cast<double>(a.col_max - a.col_min + 1) * (a.row_max - a.row_min + 1);
 }
-BENCHMARK(BM_UpdateCSpace)->Arg(1)->Arg(16)->Arg(64)->Arg(256)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_UpdateCSpace)
+    ->ArgNames({"", "kernel"})
+    ->ArgsProduct({{1, 16, 64, 256}, {0, 1, 2}})
+    ->Unit(benchmark::kMillisecond);
 
 void BM_NF1Wavefront1024(benchmark::State& state) {
   state.SetLabel(kKernelLabel);

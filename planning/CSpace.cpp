@@ -154,20 +154,24 @@ constexpr int kMaxWindowedClamp = 48;
 /// that the compiler vectorises (values <= 2 G^2 < 32768).
 /// The body is inlined twice: into the baseline function and into an AVX2 one (run-time dispatch).
 __attribute__((always_inline)) inline void clampedDistanceTransformBody(Workspace& ws, const std::vector<std::uint8_t>& feature,
-                                                                        int w, int h, int G, std::vector<std::int32_t>& d2) {
+                                                                        int w, int h, int G, const CellBox& out,
+                                                                        std::vector<std::int32_t>& d2) {
   const std::size_t n = static_cast<std::size_t>(w) * h;
   std::vector<std::int16_t>& g = ws.g16;
   g.resize(n);
   const std::int16_t gmax = static_cast<std::int16_t>(G);
+  const int pad = G - 1;
+  // Only the columns within pad of the output box matter to it (the others are G^2 below).
+  const int gc0 = std::max(0, out.col_min - pad), gc1 = std::min(w - 1, out.col_max + pad), gn = gc1 - gc0 + 1;
   {
-    const std::uint8_t* f = feature.data();
-    std::int16_t* g0 = g.data();
-    for (int c = 0; c < w; ++c) g0[c] = f[c] ? std::int16_t{0} : gmax;
+    const std::uint8_t* f = feature.data() + gc0;
+    std::int16_t* g0 = g.data() + gc0;
+    for (int c = 0; c < gn; ++c) g0[c] = f[c] ? std::int16_t{0} : gmax;
     for (int r = 1; r < h; ++r) {
       const std::uint8_t* fr = f + static_cast<std::size_t>(r) * w;
       const std::int16_t* up = g0 + static_cast<std::size_t>(r - 1) * w;
       std::int16_t* cur = g0 + static_cast<std::size_t>(r) * w;
-      for (int c = 0; c < w; ++c) {
+      for (int c = 0; c < gn; ++c) {
         const std::int16_t u = static_cast<std::int16_t>(std::min<int>(up[c] + 1, G));
         cur[c] = fr[c] ? std::int16_t{0} : u;
       }
@@ -175,24 +179,23 @@ __attribute__((always_inline)) inline void clampedDistanceTransformBody(Workspac
     for (int r = h - 2; r >= 0; --r) {
       const std::int16_t* below = g0 + static_cast<std::size_t>(r + 1) * w;
       std::int16_t* cur = g0 + static_cast<std::size_t>(r) * w;
-      for (int c = 0; c < w; ++c) cur[c] = static_cast<std::int16_t>(std::min<int>(cur[c], below[c] + 1));
+      for (int c = 0; c < gn; ++c) cur[c] = static_cast<std::int16_t>(std::min<int>(cur[c], below[c] + 1));
     }
   }
   d2.resize(n);
-  const int pad = G - 1;
   std::vector<std::int16_t>& buf = ws.row16;
   buf.assign(static_cast<std::size_t>(w + 2 * pad), static_cast<std::int16_t>(G * G));
   std::int16_t* sq = buf.data() + pad;  // sq[-pad .. w + pad)
-  for (int r = 0; r < h; ++r) {
+  const std::int16_t gg = static_cast<std::int16_t>(G * G);
+  for (int r = out.row_min; r <= out.row_max; ++r) {
     const std::int16_t* gr = g.data() + static_cast<std::size_t>(r) * w;
-    for (int c = 0; c < w; ++c) sq[c] = static_cast<std::int16_t>(gr[c] * gr[c]);
+    for (int c = gc0; c <= gc1; ++c) sq[c] = static_cast<std::int16_t>(gr[c] * gr[c]);
     std::int32_t* dr = d2.data() + static_cast<std::size_t>(r) * w;
     // Blocks of B cells, the running minimum in registers. A block whose window holds no
     // column distance below G is G^2 throughout (every term is >= G^2).
     constexpr int B = 32;
-    const std::int16_t gg = static_cast<std::int16_t>(G * G);
-    int cb = 0;
-    for (; cb + B <= w; cb += B) {
+    int cb = out.col_min;
+    for (; cb + B <= out.col_max + 1; cb += B) {
       std::int16_t mn = gg;
       for (int i = -pad; i < B + pad; ++i) mn = std::min(mn, sq[cb + i]);
       if (mn >= gg) {
@@ -209,7 +212,7 @@ __attribute__((always_inline)) inline void clampedDistanceTransformBody(Workspac
       }
       for (int i = 0; i < B; ++i) dr[cb + i] = acc[i];
     }
-    for (int c = cb; c < w; ++c) {
+    for (int c = cb; c <= out.col_max; ++c) {
       std::int16_t m = sq[c];
       for (int k = 1; k < G; ++k)
         m = std::min(m, static_cast<std::int16_t>(std::min(sq[c - k], sq[c + k]) + static_cast<std::int16_t>(k * k)));
@@ -219,30 +222,33 @@ __attribute__((always_inline)) inline void clampedDistanceTransformBody(Workspac
 }
 
 void clampedDistanceTransformScalar(Workspace& ws, const std::vector<std::uint8_t>& feature, int w, int h, int G,
-                                    std::vector<std::int32_t>& d2) {
-  clampedDistanceTransformBody(ws, feature, w, h, G, d2);
+                                    const CellBox& out, std::vector<std::int32_t>& d2) {
+  clampedDistanceTransformBody(ws, feature, w, h, G, out, d2);
 }
 
 #ifdef RANGENAV_CSPACE_X86
 __attribute__((target("avx2"))) void clampedDistanceTransformAvx2(Workspace& ws, const std::vector<std::uint8_t>& feature,
-                                                                  int w, int h, int G, std::vector<std::int32_t>& d2) {
-  clampedDistanceTransformBody(ws, feature, w, h, G, d2);
+                                                                  int w, int h, int G, const CellBox& out,
+                                                                  std::vector<std::int32_t>& d2) {
+  clampedDistanceTransformBody(ws, feature, w, h, G, out, d2);
 }
 #endif
 
 /// d2 = min(exact squared distance, G^2) at least, exact below G^2: the windowed transform when
 /// G is small, else the exact one (which is exact everywhere, kInf without features).
+/// The windowed transform fills only the cells of `out` (window coordinates; the rest of d2 is
+/// left unspecified), the exact one the whole window.
 void boundedDistanceTransform(Workspace& ws, const std::vector<std::uint8_t>& feature, int w, int h, int G, bool avx2,
-                              std::vector<std::int32_t>& d2) {
+                              const CellBox& out, std::vector<std::int32_t>& d2) {
   if (G >= 1 && G <= kMaxWindowedClamp) {
 #ifdef RANGENAV_CSPACE_X86
     if (avx2) {
-      clampedDistanceTransformAvx2(ws, feature, w, h, G, d2);
+      clampedDistanceTransformAvx2(ws, feature, w, h, G, out, d2);
       return;
     }
 #endif
     (void)avx2;
-    clampedDistanceTransformScalar(ws, feature, w, h, G, d2);
+    clampedDistanceTransformScalar(ws, feature, w, h, G, out, d2);
   } else {
     distanceTransform(ws, feature, w, h, d2);
   }
@@ -368,6 +374,50 @@ __attribute__((target("avx2"))) int filterCandidatesAvx2(const std::int16_t* fxy
     }
   }
   return n;
+}
+#endif
+
+/// e[c] = cell c is Empty (c in 0 .. n-1; e[-1] and e[n] set by the caller), out[c] = e[c-1] | e[c] | e[c+1].
+__attribute__((always_inline)) inline void dilateEmptyRowBody(int n, const Cell* __restrict__ row, std::uint8_t* __restrict__ e,
+                                                              std::uint8_t* __restrict__ out) {
+  for (int c = 0; c < n; ++c) e[c] = row[c] == Cell::Empty;
+  for (int c = 0; c < n; ++c) out[c] = static_cast<std::uint8_t>(e[c - 1] | e[c] | e[c + 1]);
+}
+
+/// Feature bytes of one window row: Occupied, Unknown, frontier (Unknown with an Empty cell in
+/// the 3 x 3 block: up | mid | down are the row-dilated Empty flags of the three rows).
+__attribute__((always_inline)) inline void featureRowBody(int n, const Cell* __restrict__ row, const std::uint8_t* __restrict__ up,
+                                                          const std::uint8_t* __restrict__ mid,
+                                                          const std::uint8_t* __restrict__ down, std::uint8_t* __restrict__ occ,
+                                                          std::uint8_t* __restrict__ unk, std::uint8_t* __restrict__ fr) {
+  for (int c = 0; c < n; ++c) {
+    const Cell cell = row[c];
+    occ[c] = cell == Cell::Occupied;
+    const std::uint8_t u = cell == Cell::Unknown;
+    unk[c] = u;
+    fr[c] = static_cast<std::uint8_t>(u & (up[c] | mid[c] | down[c]));
+  }
+}
+
+void dilateEmptyRowScalar(int n, const Cell* row, std::uint8_t* e, std::uint8_t* out) { dilateEmptyRowBody(n, row, e, out); }
+void featureRowScalar(int n, const Cell* row, const std::uint8_t* up, const std::uint8_t* mid, const std::uint8_t* down,
+                      std::uint8_t* occ, std::uint8_t* unk, std::uint8_t* fr) {
+  featureRowBody(n, row, up, mid, down, occ, unk, fr);
+}
+#ifdef RANGENAV_CSPACE_X86
+__attribute__((target("avx2"))) void dilateEmptyRowAvx2(int n, const Cell* row, std::uint8_t* e, std::uint8_t* out) {
+  dilateEmptyRowBody(n, row, e, out);
+}
+__attribute__((target("avx2"))) void featureRowAvx2(int n, const Cell* row, const std::uint8_t* up, const std::uint8_t* mid,
+                                                    const std::uint8_t* down, std::uint8_t* occ, std::uint8_t* unk,
+                                                    std::uint8_t* fr) {
+  featureRowBody(n, row, up, mid, down, occ, unk, fr);
+}
+#else
+void dilateEmptyRowAvx2(int n, const Cell* row, std::uint8_t* e, std::uint8_t* out) { dilateEmptyRowBody(n, row, e, out); }
+void featureRowAvx2(int n, const Cell* row, const std::uint8_t* up, const std::uint8_t* mid, const std::uint8_t* down,
+                    std::uint8_t* occ, std::uint8_t* unk, std::uint8_t* fr) {
+  featureRowBody(n, row, up, mid, down, occ, unk, fr);
 }
 #endif
 
@@ -532,8 +582,7 @@ void classifyWindow(const Grid2D& grid, CSpace& cs, const CellBox& area) {
     std::uint8_t* e = is_empty.data() + 1;
     e[-1] = win.col_min > 0 && row[-1] == Cell::Empty;
     e[ww] = win.col_max + 1 < gw && row[ww] == Cell::Empty;
-    for (int c = 0; c < ww; ++c) e[c] = row[c] == Cell::Empty;
-    for (int c = 0; c < ww; ++c) out[c] = static_cast<std::uint8_t>(e[c - 1] | e[c] | e[c + 1]);
+    (avx2 ? dilateEmptyRowAvx2 : dilateEmptyRowScalar)(ww, row, e, out);
   };
   ws.empty_row.resize(static_cast<std::size_t>(ww) * 3);
   std::uint8_t* rows3[3] = {ws.empty_row.data(), ws.empty_row.data() + ww, ws.empty_row.data() + 2 * ww};
@@ -544,13 +593,8 @@ void classifyWindow(const Grid2D& grid, CSpace& cs, const CellBox& area) {
     dilatedEmptyRow(gy + 1, rows3[2]);
     const Cell* row = cells + static_cast<std::size_t>(gy) * gw + win.col_min;
     const std::size_t o = static_cast<std::size_t>(r) * ww;
-    for (int c = 0; c < ww; ++c) {
-      const Cell cell = row[c];
-      ws.occ[o + c] = cell == Cell::Occupied;
-      const bool u = cell == Cell::Unknown;
-      ws.unk[o + c] = u;
-      ws.fr[o + c] = u & (rows3[0][c] | rows3[1][c] | rows3[2][c]);
-    }
+    (avx2 ? featureRowAvx2 : featureRowScalar)(ww, row, rows3[0], rows3[1], rows3[2], ws.occ.data() + o, ws.unk.data() + o,
+                                               ws.fr.data() + o);
     std::uint8_t* t = rows3[0];
     rows3[0] = rows3[1];
     rows3[1] = rows3[2];
@@ -558,8 +602,11 @@ void classifyWindow(const Grid2D& grid, CSpace& cs, const CellBox& area) {
   }
   // The consumers below only need d2occ exactly below max(cap, rho)^2 (clearance, plannable) and
   // d2unk exactly below rho^2 (overlap): clamped transforms give identical results.
-  boundedDistanceTransform(ws, ws.occ, ww, wh, rad.clamp_occ, avx2, ws.d2occ);
-  boundedDistanceTransform(ws, ws.unk, ww, wh, rad.clamp_unk, avx2, ws.d2unk);
+  // Only the area's distances are read (in window coordinates below).
+  const CellBox area_w{area.col_min - win.col_min, area.row_min - win.row_min, area.col_max - win.col_min,
+                       area.row_max - win.row_min};
+  boundedDistanceTransform(ws, ws.occ, ww, wh, rad.clamp_occ, avx2, area_w, ws.d2occ);
+  boundedDistanceTransform(ws, ws.unk, ww, wh, rad.clamp_unk, avx2, area_w, ws.d2unk);
   const std::vector<std::int32_t>& d2occ = ws.d2occ;
   const std::vector<std::int32_t>& d2unk = ws.d2unk;
 
