@@ -22,9 +22,10 @@ constexpr std::int32_t kInf = std::numeric_limits<std::int32_t>::max() / 4;
 constexpr int kMaxBlindCells = 200;
 
 /// One run of a line's cells along its major axis, in the canonical octant 0 <= dy <= dx: the
-/// cells (major0 .. major0 + len - 1, minor). len <= 56, so one unaligned 64-bit load holds it.
+/// cells (major0 .. end - 1, minor). len = end - major0 <= 56, so one unaligned 64-bit load holds
+/// it (read as one little-endian 32-bit word: minor, major0, end, len from the low byte up).
 struct LineRun {
-  std::uint8_t minor, major0, len, pad;
+  std::uint8_t minor, major0, end, len;  // end = major0 + len
 };
 constexpr int kMaxRun = 56;
 
@@ -35,7 +36,7 @@ struct Workspace {
   std::vector<std::int32_t> d2occ, d2unk, g;
   std::vector<std::int16_t> g16, row16;  // clamped transform: column distances, one padded row
   std::vector<std::uint16_t> geo;      // 4-connected path length from the frontier through Empty cells (padded window)
-  std::vector<std::int32_t> geo_src, queue;  // the frontier cell (window index) each path starts from; BFS queue
+  std::vector<std::int32_t> geo_src, queue;  // the frontier cell (index in `frontier`) each path starts from; BFS queue
   std::vector<int> v;
   std::vector<std::int64_t> zn, zd;
   std::vector<std::int64_t> f;
@@ -254,6 +255,14 @@ void boundedDistanceTransform(Workspace& ws, const std::vector<std::uint8_t>& fe
   }
 }
 
+/// run_masks[shift * (kMaxRun + 1) + len]: bits shift .. shift + len - 1 set (shift < 8, len <= kMaxRun).
+const std::array<std::uint64_t, 8 * (kMaxRun + 1)> run_masks = [] {
+  std::array<std::uint64_t, 8 * (kMaxRun + 1)> m{};
+  for (int sh = 0; sh < 8; ++sh)
+    for (int len = 1; len <= kMaxRun; ++len) m[static_cast<std::size_t>(sh * (kMaxRun + 1) + len)] = (~std::uint64_t{0} >> (64 - len)) << sh;
+  return m;
+}();
+
 /// Builds (or keeps) the line table for radius R [cells] (R <= kMaxBlindCells): for every
 /// canonical offset the supercover cells strictly between the ends, grouped into runs of
 /// consecutive cells along the major axis (x) at the same minor coordinate (y), at most kMaxRun
@@ -285,7 +294,7 @@ void buildLineTable(Workspace& ws, int R, double blind2) {
                static_cast<int>(e - k) < kMaxRun)
           ++e;
         runs.push_back({static_cast<std::uint8_t>(cells[k][0]), static_cast<std::uint8_t>(cells[k][1]),
-                        static_cast<std::uint8_t>(e - k), 0});
+                        static_cast<std::uint8_t>(cells[k][1] + static_cast<int>(e - k)), static_cast<std::uint8_t>(e - k)});
         k = e;
       }
       for (std::size_t k = runs.size(); k-- > 0;) ws.line_runs.push_back(runs[k]);
@@ -633,6 +642,25 @@ void classifyWindow(const Grid2D& grid, CSpace& cs, const CellBox& area) {
         if (f[c]) visit(c, r);
     }
   };
+  // Frontier cells bucketed in 16 x 16 tiles (CSR, row-major over the tiles, so the tiles of a
+  // tile row are one contiguous range) for the disc queries; 8 padding cells for the vector filter.
+  constexpr int T = 16;
+  const int tx_n = (ww + T - 1) / T, ty_n = (wh + T - 1) / T;
+  ws.tile_start.assign(static_cast<std::size_t>(tx_n) * ty_n + 1, 0);
+  forEachFrontier([&](int c, int r) { ++ws.tile_start[static_cast<std::size_t>(r / T) * tx_n + c / T + 1]; });
+  for (std::size_t t = 1; t < ws.tile_start.size(); ++t) ws.tile_start[t] += ws.tile_start[t - 1];
+  ws.tile_fill.assign(ws.tile_start.begin(), ws.tile_start.end() - 1);
+  ws.frontier.assign(2 * (static_cast<std::size_t>(ws.tile_start.back()) + 8), 0);
+  forEachFrontier([&](int c, int r) {
+    const std::size_t k = static_cast<std::size_t>(ws.tile_fill[static_cast<std::size_t>(r / T) * tx_n + c / T]++);
+    ws.frontier[2 * k] = static_cast<std::int16_t>(c);
+    ws.frontier[2 * k + 1] = static_cast<std::int16_t>(r);
+  });
+  // Far outside any window: touches() is false until a line records a real blocker.
+  ws.last_blocker.assign(static_cast<std::size_t>(ws.tile_start.back()), {std::int16_t{-30000}, std::int16_t{-30000}});
+  const std::int16_t* fxy = ws.frontier.data();
+  const std::int32_t* tile_start = ws.tile_start.data();
+
   // The search runs on the window padded by one blocked cell on every side (no bounds tests):
   // padded index p = (r + 1) * pw + c + 1. open[p] = 1: an Empty cell not reached yet.
   const int geo_max = static_cast<int>(std::floor(std::sqrt(2.0 * rad.blind2)));
@@ -650,12 +678,12 @@ void classifyWindow(const Grid2D& grid, CSpace& cs, const CellBox& area) {
     for (int c = 0; c < ww; ++c) dst[c] = static_cast<std::uint8_t>((o[c] | u[c]) ^ 1);
   }
   ws.queue.clear();
-  forEachFrontier([&](int c, int r) {
-    const std::int32_t p = (r + 1) * pw + c + 1;
+  for (std::int32_t k = 0; k < ws.tile_start.back(); ++k) {
+    const std::int32_t p = (fxy[2 * k + 1] + 1) * pw + fxy[2 * k] + 1;
     ws.geo[static_cast<std::size_t>(p)] = 0;
-    ws.geo_src[static_cast<std::size_t>(p)] = r * ww + c;  // the frontier cell's window index
+    ws.geo_src[static_cast<std::size_t>(p)] = k;  // the frontier cell's index in `frontier`
     ws.queue.push_back(p);
-  });
+  }
   {
     std::uint16_t* geo = ws.geo.data();
     std::int32_t* src = ws.geo_src.data();
@@ -675,24 +703,6 @@ void classifyWindow(const Grid2D& grid, CSpace& cs, const CellBox& area) {
     }
   }
 
-  // Frontier cells bucketed in 16 x 16 tiles (CSR, row-major over the tiles, so the tiles of a
-  // tile row are one contiguous range) for the disc queries; 8 padding cells for the vector filter.
-  constexpr int T = 16;
-  const int tx_n = (ww + T - 1) / T, ty_n = (wh + T - 1) / T;
-  ws.tile_start.assign(static_cast<std::size_t>(tx_n) * ty_n + 1, 0);
-  forEachFrontier([&](int c, int r) { ++ws.tile_start[static_cast<std::size_t>(r / T) * tx_n + c / T + 1]; });
-  for (std::size_t t = 1; t < ws.tile_start.size(); ++t) ws.tile_start[t] += ws.tile_start[t - 1];
-  ws.tile_fill.assign(ws.tile_start.begin(), ws.tile_start.end() - 1);
-  ws.frontier.assign(2 * (static_cast<std::size_t>(ws.tile_start.back()) + 8), 0);
-  forEachFrontier([&](int c, int r) {
-    const std::size_t k = static_cast<std::size_t>(ws.tile_fill[static_cast<std::size_t>(r / T) * tx_n + c / T]++);
-    ws.frontier[2 * k] = static_cast<std::int16_t>(c);
-    ws.frontier[2 * k + 1] = static_cast<std::int16_t>(r);
-  });
-  // Far outside any window: touches() is false until a line records a real blocker.
-  ws.last_blocker.assign(static_cast<std::size_t>(ws.tile_start.back()), {std::int16_t{-30000}, std::int16_t{-30000}});
-  const std::int16_t* fxy = ws.frontier.data();
-  const std::int32_t* tile_start = ws.tile_start.data();
 
   const int R = rad.blind;
   buildLineTable(ws, R, rad.blind2);
@@ -719,37 +729,26 @@ void classifyWindow(const Grid2D& grid, CSpace& cs, const CellBox& area) {
   std::array<std::int16_t, 2> blocker{};  // the non-Empty cell the last blocked line met
   auto sees = [&](int c, int r, int ex, int ey) {
     const int ax = ex < 0 ? -ex : ex, ay = ey < 0 ? -ey : ey;
-    const std::uint8_t* bits;
-    std::size_t stride, key;
-    int major, minor, minor_step;
-    bool major_down;
-    if (ay > ax) {
-      bits = col_bits;
-      stride = static_cast<std::size_t>(cstride);
-      key = static_cast<std::size_t>(ax) * side + ay;
-      major = r;
-      minor = c;
-      major_down = ey < 0;
-      minor_step = ex < 0 ? -1 : 1;
-    } else {
-      bits = row_bits;
-      stride = static_cast<std::size_t>(rs);
-      key = static_cast<std::size_t>(ay) * side + ax;
-      major = c;
-      minor = r;
-      major_down = ex < 0;
-      minor_step = ey < 0 ? -1 : 1;
-    }
+    const bool ymajor = ay > ax;
+    const std::ptrdiff_t stride = ymajor ? cstride : rs;
+    const std::size_t key = ymajor ? static_cast<std::size_t>(ax) * side + ay : static_cast<std::size_t>(ay) * side + ax;
+    const int major = ymajor ? r : c, minor = ymajor ? c : r;
+    const bool down = ymajor ? ey < 0 : ex < 0;  // the major coordinate decreases along the line
+    const int minor_step = (ymajor ? ex < 0 : ey < 0) ? -1 : 1;
+    const std::uint8_t* base = (ymajor ? col_bits : row_bits) + static_cast<std::ptrdiff_t>(minor) * stride;
+    const std::ptrdiff_t rstep = minor_step * stride;
+    const int a0 = down ? major + 1 : major;  // first bit: a0 - end going down, a0 + major0 going up
     for (std::int32_t k = line_start[key]; k < line_start[key + 1]; ++k) {
       const LineRun u = line_runs[k];
-      const int row = minor + minor_step * u.minor;
-      const int s0 = major_down ? major - u.major0 - u.len + 1 : major + u.major0;
+      const int s0 = down ? a0 - u.end : a0 + u.major0;
       std::uint64_t word;
-      std::memcpy(&word, bits + static_cast<std::size_t>(row) * stride + static_cast<std::size_t>(s0 >> 3), 8);
-      const std::uint64_t hit = (word >> (s0 & 7)) & (~std::uint64_t{0} >> (64 - u.len));
+      std::memcpy(&word, base + u.minor * rstep + (s0 >> 3), 8);
+      // Bits s0 & 7 .. s0 & 7 + len - 1 of the word, by a table of masks (no variable shifts).
+      const std::uint64_t hit = word & run_masks[(s0 & 7) * (kMaxRun + 1) + u.len];
       if (hit) {
-        const int at = s0 + __builtin_ctzll(hit);  // a non-Empty cell on the line
-        if (ay > ax) blocker = {static_cast<std::int16_t>(row), static_cast<std::int16_t>(at)};
+        const int at = (s0 & ~7) + __builtin_ctzll(hit);  // a non-Empty cell on the line
+        const int row = minor + minor_step * u.minor;
+        if (ymajor) blocker = {static_cast<std::int16_t>(row), static_cast<std::int16_t>(at)};
         else blocker = {static_cast<std::int16_t>(at), static_cast<std::int16_t>(row)};
         return false;
       }
@@ -783,26 +782,35 @@ void classifyWindow(const Grid2D& grid, CSpace& cs, const CellBox& area) {
   constexpr int kBlock = 64;
   std::int32_t picked[kBlock];
   // Is any frontier cell within R_blind of window cell (c, r) directly visible?
-  Eigen::Vector2i last_seen(0, 0);  // window cell a cell of row last_seen_row saw
+  // Frontier cell k from (c, r): first the cell that blocked its last line (neighbouring robot
+  // cells are mostly blocked from a frontier cell by the same cell), then the line itself.
+  auto seesCandidate = [&](int c, int r, std::int32_t k) {
+    const int ex = fxy[2 * k] - c, ey = fxy[2 * k + 1] - r;
+    std::array<std::int16_t, 2>& last = ws.last_blocker[static_cast<std::size_t>(k)];
+    if (touches(last, c, r, ex, ey)) return false;
+    if (sees(c, r, ex, ey)) return true;
+    last = blocker;
+    return false;
+  };
+  std::int32_t last_seen = -1;  // the frontier cell a cell of row last_seen_row saw
   int last_seen_row = -1;
   auto seesFrontier = [&](int c, int r) {
     // The frontier cell the shortest path comes from first: most cells near a frontier see it.
     const std::size_t pi = static_cast<std::size_t>(r + 1) * pw + c + 1;
     const int g0 = ws.geo[pi];
     const std::int32_t nf = ws.geo_src[pi];
-    const int nfr = nf / ww, nfc = nf - nfr * ww;
     {
-      const int ex = nfc - c, ey = nfr - r;
-      if (ex * ex + ey * ey <= b2 && sees(c, r, ex, ey)) {
-        last_seen = Eigen::Vector2i(nfc, nfr);
+      const int ex = fxy[2 * nf] - c, ey = fxy[2 * nf + 1] - r;
+      if (ex * ex + ey * ey <= b2 && seesCandidate(c, r, nf)) {
+        last_seen = nf;
         last_seen_row = r;
         return true;
       }
     }
     // Then the one the previous cell of the row saw.
-    if (last_seen_row == r && (last_seen.x() != nfc || last_seen.y() != nfr)) {
-      const int ex = last_seen.x() - c, ey = last_seen.y() - r;
-      if (ex * ex + ey * ey <= b2 && sees(c, r, ex, ey)) return true;
+    if (last_seen_row == r && last_seen != nf) {
+      const int ex = fxy[2 * last_seen] - c, ey = fxy[2 * last_seen + 1] - r;
+      if (ex * ex + ey * ey <= b2 && seesCandidate(c, r, last_seen)) return true;
     }
     const int ty0 = std::max(0, (r - R) / T), ty1 = std::min(ty_n - 1, (r + R) / T);
     for (int ty = ty0; ty <= ty1; ++ty) {
@@ -818,21 +826,12 @@ void classifyWindow(const Grid2D& grid, CSpace& cs, const CellBox& area) {
       for (int kb = k0; kb < k1; kb += kBlock) {
         // Candidates: |ex| + |ey| >= g0 (nearer ones cannot be seen, see geo above), within R_blind.
         const int n = filter(fxy, kb, std::min(k1, kb + kBlock), c, r, g0, b2, picked);
-        for (int i = 0; i < n; ++i) {
-          const std::int32_t f = picked[i];
-          const int fx = fxy[2 * f], fy = fxy[2 * f + 1];
-          // Neighbouring robot cells are mostly blocked from a frontier cell by the same cell:
-          // try the one that blocked this frontier cell's last line first.
-          std::array<std::int16_t, 2>& last = ws.last_blocker[static_cast<std::size_t>(f)];
-          if (touches(last, c, r, fx - c, fy - r)) continue;
-          if (!sees(c, r, fx - c, fy - r)) {
-            last = blocker;
-          } else {
-            last_seen = Eigen::Vector2i(fx, fy);
+        for (int i = 0; i < n; ++i)
+          if (seesCandidate(c, r, picked[i])) {
+            last_seen = picked[i];
             last_seen_row = r;
             return true;
           }
-        }
       }
     }
     return false;
