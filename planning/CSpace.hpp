@@ -29,6 +29,10 @@
 /// bounds the tests: a visible frontier cell is joined to the centre by an Empty staircase of
 /// |dx| + |dy| steps, so frontier cells nearer (in |dx| + |dy|) than the search distance, and all
 /// frontier cells of centres farther than sqrt(2) R_blind, are skipped without changing the result.
+/// A line test reads the non-Empty cells as bits (row-major and transposed), a run of up to 56
+/// cells along the line's major axis per 64-bit load; each frontier cell remembers the cell that
+/// blocked its last line, and the next robot cell first checks that one (exact square/segment
+/// test). The candidate filter and the clamped transforms have an AVX2 kernel (CSpaceKernel).
 #include <Eigen/Core>
 
 #include <array>
@@ -103,8 +107,8 @@ struct CSpace {
 };
 
 /// Classifies every cell of `grid`. Throws ConfigError on a non-positive radius, cap < radius,
-/// R_blind or the cap wider than 200 cells, or an empty grid. Scratch memory (about 40 bytes per
-/// cell of the largest grid seen) is kept per thread for the next call.
+/// R_blind or the cap wider than 200 cells, an empty grid, or a kernel the CPU lacks. Scratch
+/// memory (about 40 bytes per cell of the largest grid seen) is kept per thread for the next call.
 CSpace classifyCSpace(const Grid2D& grid, const CSpaceConfig& config);
 
 /// Recomputes `cspace` after the cells in `changed` (inclusive box) of `grid` changed; `grid` is
