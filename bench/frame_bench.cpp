@@ -158,7 +158,8 @@ void BM_Frame(benchmark::State& state) {
     return v.empty() ? 0.0 : v[v.size() / 2];
   };
   state.SetLabel(std::string("kernel=") + toString(ins.kernel) +
-                 (opts.mode == InsertMode::Exact ? " exact" : " discretized") + (plan.reachable ? " reachable" : " no-path"));
+                 (opts.mode == InsertMode::Exact ? " exact" : " discretized") + (plan.reachable ? " reachable" : " no-path") +
+                 " cspace=" + toString(cspaceKernelAuto()));
   state.counters["frame_ms"] = median(t_all);
   state.counters["convert_ms"] = median(t_conv);
   state.counters["insert_ms"] = median(t_ins);
