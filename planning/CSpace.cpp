@@ -192,9 +192,10 @@ __attribute__((always_inline)) inline void clampedDistanceTransformBody(Workspac
     const std::int16_t* gr = g.data() + static_cast<std::size_t>(r) * w;
     for (int c = gc0; c <= gc1; ++c) sq[c] = static_cast<std::int16_t>(gr[c] * gr[c]);
     std::int32_t* dr = d2.data() + static_cast<std::size_t>(r) * w;
-    // Blocks of B cells, the running minimum in registers. A block whose window holds no
-    // column distance below G is G^2 throughout (every term is >= G^2).
-    constexpr int B = 32;
+    // Blocks of B cells, the running minimum in registers (B = 128: the fewest instructions of
+    // 16 .. 128 under callgrind, with both kernels). A block whose window holds no column
+    // distance below G is G^2 throughout (every term is >= G^2).
+    constexpr int B = 128;
     int cb = out.col_min;
     for (; cb + B <= out.col_max + 1; cb += B) {
       std::int16_t mn = gg;
