@@ -23,6 +23,7 @@ std::string key(const char* where, const char* name) { return std::string(where)
 
 
 constexpr std::size_t kChunk = 2048;  ///< beams per work item
+constexpr std::size_t kKeyBlock = 1024;  ///< Discretized: beams per block of the grouping pass
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 bool cpuHas(VoxelWalkKernel k) {
@@ -861,38 +862,68 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
     const double res = cfg_.resolution_m;
     const int mx = dims_.x() - 1, my = dims_.y() - 1, mz = dims_.z() - 1;
     const std::size_t sx = static_cast<std::size_t>(dims_.x()), sxy = sx * static_cast<std::size_t>(dims_.y());
-    for (std::size_t b = 0; b < n; ++b) {
-      Eigen::Vector3d p;
-      if (!point_at(b, p)) {
-        ++skipped;
-        continue;
-      }
-      const Eigen::Vector3d q1 = (p - cfg_.origin_m) * inv_res_;
-      const bool inside = q1.x() >= 0.0 && q1.y() >= 0.0 && q1.z() >= 0.0 && q1.x() < dims_d.x() &&
-                          q1.y() < dims_d.y() && q1.z() < dims_d.z();
-      std::size_t i = std::numeric_limits<std::size_t>::max();
-      int vx = 0, vy = 0, vz = 0;
-      if (inside) {
-        vx = std::min(static_cast<int>(q1.x()), mx), vy = std::min(static_cast<int>(q1.y()), my),
-        vz = std::min(static_cast<int>(q1.z()), mz);
-        i = static_cast<std::size_t>(vx) + sx * static_cast<std::size_t>(vy) + sxy * static_cast<std::size_t>(vz);
-        if (marks[i]) {  // this voxel has its ray already (its beam's origin was valid)
-          if (!origin_at(b, p)) ++skipped;
+    // Two passes per block of beams: a tight one computing each point's voxel key (no branches
+    // on the marks, few live values), then one that looks the keys up; the full per-beam work
+    // runs only for the first beam of a voxel and for beams ending outside the box.
+    constexpr std::size_t kNoPoint = std::numeric_limits<std::size_t>::max();  // point not finite
+    constexpr std::size_t kOutside = kNoPoint - 1;                             // point outside the box
+    std::vector<std::size_t>& keys = key_scratch_;
+    keys.resize(kKeyBlock);
+    slow_scratch_.resize(kKeyBlock);
+    const Eigen::Vector3d org = cfg_.origin_m;
+    const double inv = inv_res_;
+    for (std::size_t b0 = 0; b0 < n; b0 += kKeyBlock) {
+      const std::size_t nb = std::min(kKeyBlock, n - b0);
+      std::size_t* const key = keys.data();
+      for (std::size_t j = 0; j < nb; ++j) {
+        Eigen::Vector3d p;
+        if (!point_at(b0 + j, p)) {
+          key[j] = kNoPoint;
           continue;
         }
+        const double qx = (p.x() - org.x()) * inv, qy = (p.y() - org.y()) * inv, qz = (p.z() - org.z()) * inv;
+        const bool in = qx >= 0.0 && qy >= 0.0 && qz >= 0.0 && qx < dims_d.x() && qy < dims_d.y() && qz < dims_d.z();
+        key[j] = in ? static_cast<std::size_t>(std::min(static_cast<int>(qx), mx)) +
+                          sx * static_cast<std::size_t>(std::min(static_cast<int>(qy), my)) +
+                          sxy * static_cast<std::size_t>(std::min(static_cast<int>(qz), mz))
+                    : kOutside;
       }
-      Eigen::Vector3d o;
-      if (!origin_at(b, o)) {
-        ++skipped;
-        continue;
+      // The lookups, with the counter in a register; the beams needing a ray are listed.
+      std::size_t* const slow = slow_scratch_.data();
+      std::size_t n_slow = 0, sk = 0;
+      for (std::size_t j = 0; j < nb; ++j) {
+        const std::size_t kj = key[j];
+        if (kj == kNoPoint) {
+          ++sk;
+        } else {
+          Eigen::Vector3d o;
+          const bool has_ray = kj != kOutside && marks[kj];  // the voxel's ray exists (its beam's origin was valid)
+          if (!origin_at(b0 + j, o)) {
+            ++sk;
+          } else if (!has_ray) {  // the first beam of its voxel with a valid origin, or a point outside the box
+            slow[n_slow++] = j;
+            if (kj != kOutside) marks[kj] = 4;
+          }
+        }
       }
-      ends.push_back(i);
-      ray0.push_back((o - cfg_.origin_m) * inv_res_);
-      if (inside) {
-        marks[i] = 4;
-        ray1.emplace_back(vx + 0.5, vy + 0.5, vz + 0.5);  // the voxel centre
-      } else {
-        ray1.push_back(q1);
+      skipped += sk;
+      for (std::size_t s_i = 0; s_i < n_slow; ++s_i) {
+        const std::size_t j = slow[s_i], b = b0 + j, kj = key[j];
+        Eigen::Vector3d p;
+        point_at(b, p);
+        const Eigen::Vector3d q1 = (p - cfg_.origin_m) * inv_res_;
+        const bool inside = kj != kOutside;
+        Eigen::Vector3d o;
+        origin_at(b, o);
+        ends.push_back(inside ? kj : std::numeric_limits<std::size_t>::max());
+        ray0.push_back((o - cfg_.origin_m) * inv_res_);
+        if (inside) {
+          const std::size_t k = kj / sxy, rest = kj - k * sxy;
+          ray1.emplace_back(static_cast<double>(rest % sx) + 0.5, static_cast<double>(rest / sx) + 0.5,
+                            static_cast<double>(k) + 0.5);  // the voxel centre
+        } else {
+          ray1.push_back(q1);
+        }
       }
     }
     for (std::size_t i : ends)

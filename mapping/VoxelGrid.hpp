@@ -211,6 +211,8 @@ private:
   std::uint32_t scans_ = 0;  ///< scans inserted (stamps run from 1)
   std::vector<Eigen::Vector3d> ray_scratch_[2];  ///< Discretized: ray starts and ends [grid units], kept for the next scan
   std::vector<std::size_t> end_scratch_;         ///< Discretized: end voxel of each ray (max: outside the box)
+  std::vector<std::size_t> key_scratch_;         ///< Discretized: voxel keys of one block of beams
+  std::vector<std::size_t> slow_scratch_;        ///< Discretized: beams of the block that start a ray
 };
 
 // ------------------------------------------------------------------------------------------------
