@@ -394,6 +394,24 @@ __attribute__((target("avx512f"))) void walkChunkAvx512(Scratch& sc, const Eigen
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define RANGENAV_VOXEL_AVX2 1
 
+/// An integer-valued double of magnitude below 2^51 as an int64, per lane (exact).
+__attribute__((target("avx2"), always_inline)) inline __m256i exactToInt64(__m256d x) {
+  const __m256d bias = _mm256_set1_pd(6755399441055744.0);  // 1.5 * 2^52
+  return _mm256_sub_epi64(_mm256_castpd_si256(_mm256_add_pd(x, bias)), _mm256_castpd_si256(bias));
+}
+__attribute__((target("avx2"), always_inline)) inline double hsum4(__m256d x) {
+  const __m128d s = _mm_add_pd(_mm256_castpd256_pd128(x), _mm256_extractf128_pd(x, 1));
+  return _mm_cvtsd_f64(_mm_add_sd(s, _mm_unpackhi_pd(s, s)));
+}
+__attribute__((target("avx2"), always_inline)) inline double hmin4(__m256d x) {
+  const __m128d s = _mm_min_pd(_mm256_castpd256_pd128(x), _mm256_extractf128_pd(x, 1));
+  return _mm_cvtsd_f64(_mm_min_sd(s, _mm_unpackhi_pd(s, s)));
+}
+__attribute__((target("avx2"), always_inline)) inline double hmax4(__m256d x) {
+  const __m128d s = _mm_max_pd(_mm256_castpd256_pd128(x), _mm256_extractf128_pd(x, 1));
+  return _mm_cvtsd_f64(_mm_max_sd(s, _mm_unpackhi_pd(s, s)));
+}
+
 /// GridWalk::init of segments b .. b+3 in AVX2 lanes: the same double operations in the same
 /// order (no FMA: the target has none, so nothing is contracted); appends the walks of the
 /// segments that touch the box to `out` and counts them in `st`.
@@ -453,6 +471,35 @@ __attribute__((target("avx2"))) void prepareLanesAvx2(const Segments& s, std::si
     _mm256_store_pd(td[a], _mm256_blendv_pd(inf, _mm256_div_pd(one, absd), moves));
   }
   const std::int64_t stride1 = dims[0], stride2 = static_cast<std::int64_t>(dims[0]) * dims[1];
+  if (okm == 0xF && stride2 * dims[2] < (std::int64_t{1} << 50)) {
+    // All 4 lanes touch the box (the common case): whole-vector stores; the integers are exact in
+    // doubles here (below 2^50) and converted with the 1.5 * 2^52 bias.
+    const std::size_t n = out.n;
+    const __m256d s1 = _mm256_set1_pd(static_cast<double>(stride1)), s2 = _mm256_set1_pd(static_cast<double>(stride2));
+    __m256d vv[3], sv[3], lv[3];
+    for (int a = 0; a < 3; ++a) {
+      vv[a] = _mm256_load_pd(v[a]), sv[a] = _mm256_load_pd(stp[a]), lv[a] = _mm256_load_pd(left[a]);
+      _mm256_storeu_pd((a == 0 ? out.tx : a == 1 ? out.ty : out.tz).data() + n, _mm256_load_pd(tm[a]));
+      _mm256_storeu_pd((a == 0 ? out.dtx : a == 1 ? out.dty : out.dtz).data() + n, _mm256_load_pd(td[a]));
+    }
+    const __m256d idx = _mm256_add_pd(vv[0], _mm256_add_pd(_mm256_mul_pd(s1, vv[1]), _mm256_mul_pd(s2, vv[2])));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out.idx.data() + n), exactToInt64(idx));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out.ix.data() + n), exactToInt64(sv[0]));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out.iy.data() + n), exactToInt64(_mm256_mul_pd(sv[1], s1)));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out.iz.data() + n), exactToInt64(_mm256_mul_pd(sv[2], s2)));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out.nx.data() + n), exactToInt64(lv[0]));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out.ny.data() + n), exactToInt64(lv[1]));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out.nz.data() + n), exactToInt64(lv[2]));
+    out.n = n + 4;
+    const __m256d steps = _mm256_add_pd(lv[0], _mm256_add_pd(lv[1], lv[2]));
+    st.visits += 4 + static_cast<std::int64_t>(hsum4(steps));
+    for (int a = 0; a < 3; ++a) {
+      const __m256d end = _mm256_add_pd(vv[a], _mm256_mul_pd(sv[a], lv[a]));
+      st.lo[a] = std::min(st.lo[a], static_cast<int>(hmin4(_mm256_min_pd(vv[a], end))));
+      st.hi[a] = std::max(st.hi[a], static_cast<int>(hmax4(_mm256_max_pd(vv[a], end))));
+    }
+    return;
+  }
   for (int l = 0; l < 4; ++l) {
     if (!((okm >> l) & 1)) continue;
     const std::size_t n = out.n;
@@ -475,64 +522,59 @@ __attribute__((target("avx2"))) void prepareLanesAvx2(const Segments& s, std::si
   (void)e;
 }
 
-/// 4 walks in AVX2 lanes: the fields of GridWalk that change per step, in registers; the
-/// constant ones (dt*, i*) are read from LaneMem4 (L1) every step, which keeps two groups of
-/// lanes within the 16 vector registers. A lane whose walk ended holds the index of its last
-/// voxel (already marked), a lane with no walk left the spare slot, so that all 4 lanes can be
-/// stored every step.
+/// 4 walks in AVX2 lanes, the fields of GridWalk that change per step: crossing times, voxel
+/// index, and per axis the steps left minus one (m = n - 1, so that its sign bit says "axis
+/// done" and can drive blendv directly). The constant fields (dt*, i*) are read from the group's
+/// LaneConst4 (L1) every step, which keeps two groups within the 16 vector registers.
 struct Lanes4 {
   __m256d tx, ty, tz;
-  __m256i idx, nx, ny, nz;
+  __m256i idx, mx, my, mz;
 };
 
-/// All fields of the 4 lanes in memory, for refilling single lanes.
-struct alignas(32) LaneMem4 {
-  double tx[4], ty[4], tz[4], dtx[4], dty[4], dtz[4];
-  std::int64_t idx[4], ix[4], iy[4], iz[4], nx[4], ny[4], nz[4];
+struct alignas(32) LaneConst4 {
+  double dtx[4], dty[4], dtz[4];
+  std::int64_t ix[4], iy[4], iz[4];
 };
 
-__attribute__((target("avx2"), always_inline)) inline void loadLanes(Lanes4& g, const LaneMem4& m) {
-  g.tx = _mm256_load_pd(m.tx), g.ty = _mm256_load_pd(m.ty), g.tz = _mm256_load_pd(m.tz);
-  g.idx = _mm256_load_si256(reinterpret_cast<const __m256i*>(m.idx));
-  g.nx = _mm256_load_si256(reinterpret_cast<const __m256i*>(m.nx));
-  g.ny = _mm256_load_si256(reinterpret_cast<const __m256i*>(m.ny));
-  g.nz = _mm256_load_si256(reinterpret_cast<const __m256i*>(m.nz));
+__attribute__((target("avx2"), always_inline)) inline __m256i li(const std::vector<std::int64_t>& v, std::size_t at) {
+  return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(v.data() + at));
 }
 
-__attribute__((target("avx2"), always_inline)) inline void storeLanes(const Lanes4& g, LaneMem4& m) {
-  _mm256_store_pd(m.tx, g.tx), _mm256_store_pd(m.ty, g.ty), _mm256_store_pd(m.tz, g.tz);
-  _mm256_store_si256(reinterpret_cast<__m256i*>(m.idx), g.idx);
-  _mm256_store_si256(reinterpret_cast<__m256i*>(m.nx), g.nx);
-  _mm256_store_si256(reinterpret_cast<__m256i*>(m.ny), g.ny);
-  _mm256_store_si256(reinterpret_cast<__m256i*>(m.nz), g.nz);
-}
-
-/// Puts the next walks of the chunk into the lanes of `lanes_mask` whose walk ended, marking
-/// their first voxel (walks of a single voxel are done at once); lanes for which none is left
-/// get the spare slot and join `dead`.
-inline void refillLanes4(LaneMem4& m, int lanes_mask, const WalkSoA& s, std::size_t& next, std::uint8_t* marks,
-                         std::int64_t sentinel, int& dead) {
-  for (int l = 0; l < 4; ++l) {
-    if (!((lanes_mask >> l) & 1)) continue;
-    bool placed = false;
-    while (next < s.n) {
-      const std::size_t w = next++;
-      markPassed(marks, s.idx[w]);
-      if ((s.nx[w] | s.ny[w] | s.nz[w]) == 0) continue;  // a single voxel
-      m.tx[l] = s.tx[w], m.ty[l] = s.ty[w], m.tz[l] = s.tz[w];
-      m.dtx[l] = s.dtx[w], m.dty[l] = s.dty[w], m.dtz[l] = s.dtz[w];
-      m.idx[l] = s.idx[w], m.ix[l] = s.ix[w], m.iy[l] = s.iy[w], m.iz[l] = s.iz[w];
-      m.nx[l] = s.nx[w], m.ny[l] = s.ny[w], m.nz[l] = s.nz[w];
-      placed = true;
-      break;
-    }
-    if (!placed) {
-      m.tx[l] = m.ty[l] = m.tz[l] = m.dtx[l] = m.dty[l] = m.dtz[l] = kInf;
-      m.idx[l] = sentinel;
-      m.ix[l] = m.iy[l] = m.iz[l] = m.nx[l] = m.ny[l] = m.nz[l] = 0;
-      dead |= 1 << l;
-    }
+/// Loads walks w .. w+3 of `s` (those at or past s.n become lanes with no walk: all crossing
+/// times infinite, the spare slot as index, no increments).
+__attribute__((target("avx2"), always_inline)) inline void loadGroup(const WalkSoA& s, std::size_t w,
+                                                                   std::int64_t sentinel, Lanes4& g, LaneConst4& c) {
+  if (w + 4 <= s.n) {
+    g.tx = _mm256_loadu_pd(s.tx.data() + w), g.ty = _mm256_loadu_pd(s.ty.data() + w);
+    g.tz = _mm256_loadu_pd(s.tz.data() + w);
+    _mm256_store_pd(c.dtx, _mm256_loadu_pd(s.dtx.data() + w));
+    _mm256_store_pd(c.dty, _mm256_loadu_pd(s.dty.data() + w));
+    _mm256_store_pd(c.dtz, _mm256_loadu_pd(s.dtz.data() + w));
+    g.idx = li(s.idx, w);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(c.ix), li(s.ix, w));
+    _mm256_store_si256(reinterpret_cast<__m256i*>(c.iy), li(s.iy, w));
+    _mm256_store_si256(reinterpret_cast<__m256i*>(c.iz), li(s.iz, w));
+    const __m256i one = _mm256_set1_epi64x(1);
+    g.mx = _mm256_sub_epi64(li(s.nx, w), one), g.my = _mm256_sub_epi64(li(s.ny, w), one);
+    g.mz = _mm256_sub_epi64(li(s.nz, w), one);
+    return;
   }
+  alignas(32) double t[3][4];
+  alignas(32) std::int64_t idx[4], m[3][4];
+  for (int l = 0; l < 4; ++l) {
+    const std::size_t i = w + static_cast<std::size_t>(l);
+    const bool ok = i < s.n;
+    t[0][l] = ok ? s.tx[i] : kInf, t[1][l] = ok ? s.ty[i] : kInf, t[2][l] = ok ? s.tz[i] : kInf;
+    c.dtx[l] = ok ? s.dtx[i] : kInf, c.dty[l] = ok ? s.dty[i] : kInf, c.dtz[l] = ok ? s.dtz[i] : kInf;
+    idx[l] = ok ? s.idx[i] : sentinel;
+    c.ix[l] = ok ? s.ix[i] : 0, c.iy[l] = ok ? s.iy[i] : 0, c.iz[l] = ok ? s.iz[i] : 0;
+    m[0][l] = ok ? s.nx[i] - 1 : -1, m[1][l] = ok ? s.ny[i] - 1 : -1, m[2][l] = ok ? s.nz[i] - 1 : -1;
+  }
+  g.tx = _mm256_load_pd(t[0]), g.ty = _mm256_load_pd(t[1]), g.tz = _mm256_load_pd(t[2]);
+  g.idx = _mm256_load_si256(reinterpret_cast<const __m256i*>(idx));
+  g.mx = _mm256_load_si256(reinterpret_cast<const __m256i*>(m[0]));
+  g.my = _mm256_load_si256(reinterpret_cast<const __m256i*>(m[1]));
+  g.mz = _mm256_load_si256(reinterpret_cast<const __m256i*>(m[2]));
 }
 
 __attribute__((target("avx2"), always_inline)) inline void markLanes4(std::uint8_t* marks, __m256i idx) {
@@ -543,33 +585,35 @@ __attribute__((target("avx2"), always_inline)) inline void markLanes4(std::uint8
   markPassed(marks, _mm_extract_epi64(hi, 1));
 }
 
-/// One step in every walking lane with the arithmetic of GridWalk::step (as stepLanes above,
-/// in AVX2 lanes); returns the mask of lanes whose walk has ended.
-__attribute__((target("avx2"), always_inline)) inline int stepLanes4(Lanes4& g, const LaneMem4& c,
+/// One step in every lane with the arithmetic of GridWalk::step: every axis whose crossing time
+/// equals the minimum steps (one axis unless at an edge or corner); a lane that steps up on some
+/// axes and down on others also marks the voxel owning the crossing point (GridWalk::tieStep).
+/// A lane whose walk ended (all crossing times infinite) takes no step and marks its last voxel
+/// again.
+__attribute__((target("avx2"), always_inline)) inline void stepLanes4(Lanes4& g, const LaneConst4& c,
                                                                    std::uint8_t* marks, std::int64_t& extra) {
+  const __m256d inf = _mm256_set1_pd(kInf);
   const __m256i ix = _mm256_load_si256(reinterpret_cast<const __m256i*>(c.ix));
   const __m256i iy = _mm256_load_si256(reinterpret_cast<const __m256i*>(c.iy));
   const __m256i iz = _mm256_load_si256(reinterpret_cast<const __m256i*>(c.iz));
-  const __m256i izero = _mm256_setzero_si256();
-  const __m256i left = _mm256_or_si256(g.nx, _mm256_or_si256(g.ny, g.nz));
-  const __m256d active = _mm256_castsi256_pd(_mm256_xor_si256(_mm256_cmpeq_epi64(left, izero), _mm256_set1_epi64x(-1)));
-  __m256d kx = _mm256_and_pd(_mm256_cmp_pd(g.tx, g.ty, _CMP_LT_OQ), _mm256_cmp_pd(g.tx, g.tz, _CMP_LT_OQ));
-  __m256d ky = _mm256_and_pd(_mm256_cmp_pd(g.ty, g.tx, _CMP_LT_OQ), _mm256_cmp_pd(g.ty, g.tz, _CMP_LT_OQ));
-  __m256d kz = _mm256_and_pd(_mm256_cmp_pd(g.tz, g.tx, _CMP_LT_OQ), _mm256_cmp_pd(g.tz, g.ty, _CMP_LT_OQ));
-  const __m256d tie = _mm256_andnot_pd(_mm256_or_pd(kx, _mm256_or_pd(ky, kz)), active);
-  const int tiem = _mm256_movemask_pd(tie);
+  const __m256d mn = _mm256_min_pd(g.tx, _mm256_min_pd(g.ty, g.tz));
+  const __m256d live = _mm256_cmp_pd(mn, inf, _CMP_LT_OQ);
+  const __m256i kx = _mm256_castpd_si256(_mm256_and_pd(_mm256_cmp_pd(g.tx, mn, _CMP_EQ_OQ), live));
+  const __m256i ky = _mm256_castpd_si256(_mm256_and_pd(_mm256_cmp_pd(g.ty, mn, _CMP_EQ_OQ), live));
+  const __m256i kz = _mm256_castpd_si256(_mm256_and_pd(_mm256_cmp_pd(g.tz, mn, _CMP_EQ_OQ), live));
+  // the masks are -1 where the axis steps: more than one axis (sum < -1) is a tie
+  const __m256i ksum = _mm256_add_epi64(kx, _mm256_add_epi64(ky, kz));
+  const int tiem = _mm256_movemask_pd(_mm256_castsi256_pd(_mm256_cmpgt_epi64(_mm256_set1_epi64x(-1), ksum)));
   if (__builtin_expect(tiem != 0, 0)) {
-    const __m256d m = _mm256_min_pd(g.tx, _mm256_min_pd(g.ty, g.tz));
-    const __m256d bx = _mm256_and_pd(tie, _mm256_cmp_pd(g.tx, m, _CMP_EQ_OQ));
-    const __m256d by = _mm256_and_pd(tie, _mm256_cmp_pd(g.ty, m, _CMP_EQ_OQ));
-    const __m256d bz = _mm256_and_pd(tie, _mm256_cmp_pd(g.tz, m, _CMP_EQ_OQ));
-    const __m256i ux = _mm256_and_si256(_mm256_castpd_si256(bx), _mm256_cmpgt_epi64(ix, izero));
-    const __m256i uy = _mm256_and_si256(_mm256_castpd_si256(by), _mm256_cmpgt_epi64(iy, izero));
-    const __m256i uz = _mm256_and_si256(_mm256_castpd_si256(bz), _mm256_cmpgt_epi64(iz, izero));
+    const __m256i izero = _mm256_setzero_si256();
+    const __m256i tie = _mm256_cmpgt_epi64(_mm256_set1_epi64x(-1), ksum);
+    const __m256i bx = _mm256_and_si256(kx, tie), by = _mm256_and_si256(ky, tie), bz = _mm256_and_si256(kz, tie);
+    const __m256i ux = _mm256_and_si256(bx, _mm256_cmpgt_epi64(ix, izero));
+    const __m256i uy = _mm256_and_si256(by, _mm256_cmpgt_epi64(iy, izero));
+    const __m256i uz = _mm256_and_si256(bz, _mm256_cmpgt_epi64(iz, izero));
     const __m256i up = _mm256_or_si256(ux, _mm256_or_si256(uy, uz));
-    const __m256i down = _mm256_or_si256(_mm256_andnot_si256(ux, _mm256_castpd_si256(bx)),
-                                         _mm256_or_si256(_mm256_andnot_si256(uy, _mm256_castpd_si256(by)),
-                                                         _mm256_andnot_si256(uz, _mm256_castpd_si256(bz))));
+    const __m256i down = _mm256_or_si256(_mm256_andnot_si256(ux, bx),
+                                         _mm256_or_si256(_mm256_andnot_si256(uy, by), _mm256_andnot_si256(uz, bz)));
     const int mixed = _mm256_movemask_pd(_mm256_castsi256_pd(_mm256_and_si256(up, down)));
     if (mixed) {  // the voxel after the up steps, before the down steps
       const __m256i mid = _mm256_add_epi64(
@@ -581,54 +625,49 @@ __attribute__((target("avx2"), always_inline)) inline int stepLanes4(Lanes4& g, 
         if ((mixed >> l) & 1) markPassed(marks, lane[l]);
     }
     extra += __builtin_popcount(static_cast<unsigned>(tiem)) + __builtin_popcount(static_cast<unsigned>(mixed)) -
-             __builtin_popcount(static_cast<unsigned>(_mm256_movemask_pd(bx))) -
-             __builtin_popcount(static_cast<unsigned>(_mm256_movemask_pd(by))) -
-             __builtin_popcount(static_cast<unsigned>(_mm256_movemask_pd(bz)));
-    kx = _mm256_or_pd(kx, bx), ky = _mm256_or_pd(ky, by), kz = _mm256_or_pd(kz, bz);
+             __builtin_popcount(static_cast<unsigned>(_mm256_movemask_pd(_mm256_castsi256_pd(bx)))) -
+             __builtin_popcount(static_cast<unsigned>(_mm256_movemask_pd(_mm256_castsi256_pd(by)))) -
+             __builtin_popcount(static_cast<unsigned>(_mm256_movemask_pd(_mm256_castsi256_pd(bz))));
   }
-  const __m256i one = _mm256_set1_epi64x(1);
-  const __m256d inf = _mm256_set1_pd(kInf);
-  const __m256i kxi = _mm256_castpd_si256(kx), kyi = _mm256_castpd_si256(ky), kzi = _mm256_castpd_si256(kz);
-  // last step on an axis: its crossing time becomes infinity
-  const __m256d lx = _mm256_and_pd(kx, _mm256_castsi256_pd(_mm256_cmpeq_epi64(g.nx, one)));
-  const __m256d ly = _mm256_and_pd(ky, _mm256_castsi256_pd(_mm256_cmpeq_epi64(g.ny, one)));
-  const __m256d lz = _mm256_and_pd(kz, _mm256_castsi256_pd(_mm256_cmpeq_epi64(g.nz, one)));
-  g.idx = _mm256_add_epi64(g.idx, _mm256_add_epi64(_mm256_and_si256(kxi, ix),
-                                                   _mm256_add_epi64(_mm256_and_si256(kyi, iy), _mm256_and_si256(kzi, iz))));
-  g.nx = _mm256_add_epi64(g.nx, kxi);  // the masks are -1 where the axis steps
-  g.ny = _mm256_add_epi64(g.ny, kyi);
-  g.nz = _mm256_add_epi64(g.nz, kzi);
-  g.tx = _mm256_blendv_pd(_mm256_blendv_pd(g.tx, _mm256_add_pd(g.tx, _mm256_load_pd(c.dtx)), kx), inf, lx);
-  g.ty = _mm256_blendv_pd(_mm256_blendv_pd(g.ty, _mm256_add_pd(g.ty, _mm256_load_pd(c.dty)), ky), inf, ly);
-  g.tz = _mm256_blendv_pd(_mm256_blendv_pd(g.tz, _mm256_add_pd(g.tz, _mm256_load_pd(c.dtz)), kz), inf, lz);
+  g.idx = _mm256_add_epi64(g.idx, _mm256_add_epi64(_mm256_and_si256(kx, ix),
+                                                   _mm256_add_epi64(_mm256_and_si256(ky, iy), _mm256_and_si256(kz, iz))));
+  g.mx = _mm256_add_epi64(g.mx, kx);
+  g.my = _mm256_add_epi64(g.my, ky);
+  g.mz = _mm256_add_epi64(g.mz, kz);
+  // the step's new crossing time; infinity once the axis has no step left (m < 0)
+  g.tx = _mm256_blendv_pd(_mm256_blendv_pd(g.tx, _mm256_add_pd(g.tx, _mm256_load_pd(c.dtx)), _mm256_castsi256_pd(kx)),
+                          inf, _mm256_castsi256_pd(g.mx));
+  g.ty = _mm256_blendv_pd(_mm256_blendv_pd(g.ty, _mm256_add_pd(g.ty, _mm256_load_pd(c.dty)), _mm256_castsi256_pd(ky)),
+                          inf, _mm256_castsi256_pd(g.my));
+  g.tz = _mm256_blendv_pd(_mm256_blendv_pd(g.tz, _mm256_add_pd(g.tz, _mm256_load_pd(c.dtz)), _mm256_castsi256_pd(kz)),
+                          inf, _mm256_castsi256_pd(g.mz));
   markLanes4(marks, g.idx);
-  const __m256i left2 = _mm256_or_si256(g.nx, _mm256_or_si256(g.ny, g.nz));
-  return _mm256_movemask_pd(_mm256_castsi256_pd(_mm256_cmpeq_epi64(left2, izero)));
 }
 
-/// 8 walks side by side in two groups of 4 AVX2 lanes (two groups hide the latency of one step),
-/// refilled from the chunk as lanes finish. Returns the visits beyond 1 + remaining of all walks.
+/// The walks of a chunk 8 at a time, in two groups of 4 AVX2 lanes (two groups hide the latency
+/// of one step). Consecutive beams of a scan have similar lengths, so each group of 8 runs for
+/// the most steps any of its walks has left (ties only shorten a walk), with no refill and a
+/// loop count known in advance; walks that end first idle. Returns the visits beyond
+/// 1 + remaining of all walks.
 __attribute__((target("avx2"))) std::int64_t walkLanesAvx2(const WalkSoA& s, std::uint8_t* marks,
                                                           std::int64_t sentinel) {
-  LaneMem4 ma, mb;
-  int dead_a = 0, dead_b = 0;
-  std::size_t next = 0;
-  refillLanes4(ma, 0xF, s, next, marks, sentinel, dead_a);
-  refillLanes4(mb, 0xF, s, next, marks, sentinel, dead_b);
   std::int64_t extra = 0;
+  LaneConst4 ca, cb;
   Lanes4 a, b;
-  while ((dead_a & dead_b) != 0xF) {
-    loadLanes(a, ma);
-    loadLanes(b, mb);
-    int done_a, done_b;
-    do {
-      done_a = stepLanes4(a, ma, marks, extra) & ~dead_a;
-      done_b = stepLanes4(b, mb, marks, extra) & ~dead_b;
-    } while (!(done_a | done_b));
-    storeLanes(a, ma);
-    storeLanes(b, mb);
-    if (done_a) refillLanes4(ma, done_a, s, next, marks, sentinel, dead_a);
-    if (done_b) refillLanes4(mb, done_b, s, next, marks, sentinel, dead_b);
+  for (std::size_t w = 0; w < s.n; w += 8) {
+    const std::size_t w1 = std::min(s.n, w + 8);
+    std::int64_t steps = 0;
+    for (std::size_t i = w; i < w1; ++i) {
+      markPassed(marks, s.idx[i]);  // the first voxel
+      steps = std::max(steps, s.nx[i] + s.ny[i] + s.nz[i]);
+    }
+    if (steps == 0) continue;
+    loadGroup(s, w, sentinel, a, ca);
+    loadGroup(s, w + 4, sentinel, b, cb);
+    for (std::int64_t k = 0; k < steps; ++k) {
+      stepLanes4(a, ca, marks, extra);
+      stepLanes4(b, cb, marks, extra);
+    }
   }
   return extra;
 }
