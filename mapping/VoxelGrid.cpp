@@ -25,6 +25,7 @@ std::string key(const char* where, const char* name) { return std::string(where)
 constexpr std::size_t kChunk = 2048;  ///< beams per work item
 constexpr std::size_t kKeyBlock = 1024;  ///< Discretized: beams per block of the grouping pass
 constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kEnded = std::numeric_limits<double>::max();  ///< AVX2 walk: above every finite crossing time
 
 bool cpuHas(VoxelWalkKernel k) {
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
@@ -596,11 +597,12 @@ __attribute__((target("avx2"), always_inline)) inline void stepLanes4(Lanes4& g,
   const __m256i ix = _mm256_load_si256(reinterpret_cast<const __m256i*>(c.ix));
   const __m256i iy = _mm256_load_si256(reinterpret_cast<const __m256i*>(c.iy));
   const __m256i iz = _mm256_load_si256(reinterpret_cast<const __m256i*>(c.iz));
-  const __m256d mn = _mm256_min_pd(g.tx, _mm256_min_pd(g.ty, g.tz));
-  const __m256d live = _mm256_cmp_pd(mn, inf, _CMP_LT_OQ);
-  const __m256i kx = _mm256_castpd_si256(_mm256_and_pd(_mm256_cmp_pd(g.tx, mn, _CMP_EQ_OQ), live));
-  const __m256i ky = _mm256_castpd_si256(_mm256_and_pd(_mm256_cmp_pd(g.ty, mn, _CMP_EQ_OQ), live));
-  const __m256i kz = _mm256_castpd_si256(_mm256_and_pd(_mm256_cmp_pd(g.tz, mn, _CMP_EQ_OQ), live));
+  // The minimum includes a finite stand-in for "no step left": a lane whose walk ended has all
+  // crossing times infinite, so none of its axes equals the minimum and it does not move.
+  const __m256d mn = _mm256_min_pd(_mm256_min_pd(g.tx, g.ty), _mm256_min_pd(g.tz, _mm256_set1_pd(kEnded)));
+  const __m256i kx = _mm256_castpd_si256(_mm256_cmp_pd(g.tx, mn, _CMP_EQ_OQ));
+  const __m256i ky = _mm256_castpd_si256(_mm256_cmp_pd(g.ty, mn, _CMP_EQ_OQ));
+  const __m256i kz = _mm256_castpd_si256(_mm256_cmp_pd(g.tz, mn, _CMP_EQ_OQ));
   // the masks are -1 where the axis steps: more than one axis (sum < -1) is a tie
   const __m256i ksum = _mm256_add_epi64(kx, _mm256_add_epi64(ky, kz));
   const int tiem = _mm256_movemask_pd(_mm256_castsi256_pd(_mm256_cmpgt_epi64(_mm256_set1_epi64x(-1), ksum)));
