@@ -356,6 +356,70 @@ TEST_P(InsertReference, DiscretizedMatchesTheReferenceOnEndpointVoxelCentres) {
   }
 }
 
+TEST_P(InsertReference, GroupsOfVeryDifferentLengthsMatchTheReference) {
+  // The lane walks take the beams in groups of consecutive ones (8 for AVX2) and step a group
+  // until its longest walk ends, so here every group mixes one long beam with single-voxel
+  // walks, one-step walks, short edge and corner crossings and no-returns; the count leaves a
+  // ragged last group. Walks that end first must neither move nor mark anything more.
+  const Variant var = GetParam();
+  VoxelGridConfig c;
+  c.origin_m = Eigen::Vector3d(-1.0, -0.5, -0.25);
+  c.size_m = Eigen::Vector3d(2.875, 2.125, 1.375);  // 23 x 17 x 11 voxels, binary fractions: exact grid units
+  c.resolution_m = 0.125;
+  VoxelGrid g(c);
+  ReferenceGrid ref(c, g.dims());
+  std::mt19937 rng(99);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::uniform_int_distribution<int> cell(1, 9);
+  const double res = c.resolution_m;
+  Scan s;
+  const std::size_t n = 8 * 173 + 5;
+  for (std::size_t b = 0; b < n; ++b) {
+    const Eigen::Vector3d corner = c.origin_m + res * Eigen::Vector3d(cell(rng), cell(rng), cell(rng));
+    Eigen::Vector3d o = corner + res * Eigen::Vector3d(0.25 + 0.5 * u(rng), 0.25 + 0.5 * u(rng), 0.25 + 0.5 * u(rng));
+    Eigen::Vector3d p;
+    switch ((b * 5 + b / 8) % 8) {  // the slot of the beam in its group changes from group to group
+      case 0:  // long: across the box
+        p = c.origin_m + Eigen::Vector3d(c.size_m.x() * (0.9 + 0.09 * u(rng)), c.size_m.y() * u(rng), c.size_m.z() * u(rng));
+        o = c.origin_m + Eigen::Vector3d(0.05 * c.size_m.x(), c.size_m.y() * u(rng), c.size_m.z() * u(rng));
+        break;
+      case 1:  // one voxel
+      case 2: p = corner + res * Eigen::Vector3d(0.1 + 0.8 * u(rng), 0.1 + 0.8 * u(rng), 0.1 + 0.8 * u(rng)); break;
+      case 3:  // one step
+        p = corner + res * Eigen::Vector3d(1.5, 0.1 + 0.8 * u(rng), 0.1 + 0.8 * u(rng));
+        o.y() = p.y(), o.z() = p.z();
+        break;
+      case 4:  // a face diagonal through voxel edges, up in x and down in y (a mixed tie)
+        o = corner + res * Eigen::Vector3d(0.5, 0.5, 0.5);
+        p = o + res * 2.0 * Eigen::Vector3d(1.0, -1.0, 0.0);
+        break;
+      case 5:  // a space diagonal through voxel corners
+        o = corner + res * Eigen::Vector3d(0.5, 0.5, 0.5);
+        p = o + res * 3.0 * Eigen::Vector3d(-1.0, 1.0, 1.0);
+        break;
+      case 6: p = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN()); break;  // no return
+      default: p = o + res * Eigen::Vector3d(4.0 * u(rng) - 2.0, 4.0 * u(rng) - 2.0, 4.0 * u(rng) - 2.0); break;
+    }
+    const CloudPoint cp{static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()), 0.0f};
+    s.cloud.points.push_back(cp);
+    s.points.emplace_back(cp.x, cp.y, cp.z);
+    s.origins.push_back(o);
+  }
+  s.cloud.rows = 1;
+  s.cloud.cols = static_cast<int>(n);
+  ScanInsertOptions o;
+  o.threads = var.threads;
+  o.kernel = var.kernel;
+  for (int scan = 0; scan < 2; ++scan) {
+    const ScanInsertResult r = g.insertScan(s.cloud, s.origins, o);
+    ref.insert(s.points, s.origins, o.max_range_m);
+    SCOPED_TRACE("scan " + std::to_string(scan));
+    expectSameCounts(r, ref.last);
+    expectSameGrid(g, ref);
+  }
+  EXPECT_GT(ref.last.voxels_traversed, 20 * n / 8);  // the long beams are long
+}
+
 INSTANTIATE_TEST_SUITE_P(Walks, InsertReference,
                          ::testing::Values(Variant{VoxelWalkKernel::Auto, 1}, Variant{VoxelWalkKernel::Scalar, 1},
                                            Variant{VoxelWalkKernel::Avx2, 1}, Variant{VoxelWalkKernel::Avx512, 1},
