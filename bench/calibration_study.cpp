@@ -2,8 +2,9 @@
 //
 // For each camera (the two built-in profiles and one camera unlike them) and each of N seeds it
 // simulates the calibration data set that `rangenav simulate-calibration` writes, runs the three
-// steps as the README chain does (calibrate range alternating with the FOV step, calibrate fov
-// from the range result, calibrate refine from the FOV result with the data set's refine.yaml), and
+// steps as the README chain does (calibrate range alternating with the FOV step, calibrate targets
+// from the intensity image, calibrate fov from the range result with those sub-pixel centres,
+// calibrate refine from the FOV result with the data set's refine.yaml), and
 // compares every estimated parameter with the truth. It prints, per step and parameter, the RMS
 // error, the mean reported sigma and their ratio (1 = honest sigmas; the goal is 0.7-1.4), and the
 // mean error (bias). Not a CTest test: it takes minutes. docs/calibration.md shows its output.
@@ -19,6 +20,8 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -39,6 +42,8 @@
 #include "camera/ModelConfig.hpp"
 #include "calibration/RangeCalibration.hpp"
 #include "calibration/Refinement.hpp"
+#include "calibration/TargetRefinement.hpp"
+#include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
 #include "core/Geometry.hpp"
 #include "io/RangeIO.hpp"
@@ -134,6 +139,14 @@ struct Table {
     if (!samples.count(key)) order.push_back(key);
     samples[key].push_back({error, sigma});
   }
+  /// Refinement observation group -> chi^2 / redundancy of each data set, in first-seen order.
+  std::vector<std::string> group_order;
+  std::map<std::string, std::vector<double>> group_factors;
+  std::vector<double> sigma0;  ///< the refinement's unit-weight s of each data set
+  void addGroup(const std::string& name, double factor) {
+    if (!group_factors.count(name)) group_order.push_back(name);
+    group_factors[name].push_back(factor);
+  }
 };
 
 int run(const std::string& command) {
@@ -194,8 +207,23 @@ void calibrateDataSet(const std::string& set, const Camera& cam, Table& table) {
   table.add("range", "r0", a.params.standoff_units - t.standoff_units, a.range.fit.standoff_sigma_units);
   table.add("range", "delta", a.params.range_unit_m - t.range_unit_m, a.range.fit.range_unit_sigma_m);
 
-  // calibrate fov --model range-model.yaml --targets targets/targets.csv -o fov-model.yaml
-  const FovResult f = runFovStep(rm.targets, rs.params, FovOptions{}).fov;
+  // calibrate targets --image targets/board.range --approx targets/approx.csv
+  //   --survey targets/survey.csv -o targets/refined.csv: sub-pixel centres from the intensity image.
+  const RangeImage board = readRangeImage(set + "/targets/board.range");
+  IntensityImage intensity;
+  intensity.rows = board.rows;
+  intensity.cols = board.cols;
+  intensity.value = board.intensity;
+  const std::string approx_file = set + "/targets/approx.csv", survey_file = set + "/targets/survey.csv";
+  const std::vector<ApproxTarget> approx = parseApproxCsv(readFile(approx_file), approx_file);
+  const TargetRefinementResult located = refineTargets(intensity, approx, TargetRefineOptions{}, approx_file);
+  writeFileAtomically(set + "/targets/refined.csv",
+                      targetsCsvText(joinWithSurvey(located.refined, approx, approx_file,
+                                                    parseSurveyCsv(readFile(survey_file), survey_file), survey_file),
+                                     false));
+
+  // calibrate fov --model range-model.yaml --targets targets/refined.csv -o fov-model.yaml
+  const FovResult f = runFovStep(set + "/targets/refined.csv", rs.params, FovOptions{}).fov;
   saveModelFile(f.params, set + "/fov-model.yaml");
   table.add("fov", "H", f.h_fov_rad - t.h_fov_rad, f.h_fov_sigma);
   table.add("fov", "V", f.v_fov_rad - t.v_fov_rad, f.v_fov_sigma);
@@ -207,6 +235,8 @@ void calibrateDataSet(const std::string& set, const Camera& cam, Table& table) {
   if (!r.converged) throw DegenerateError("refinement did not converge: " + r.status);
   for (const RefinedParameter& p : r.parameters)
     if (p.estimated) table.add("refine", p.name == "delta" ? "delta" : p.name, p.value - getParam(t, p.which), p.sigma);
+  for (const ObservationGroup& g : r.groups) table.addGroup(g.name, g.variance_factor);
+  table.sigma0.push_back(r.sigma0);
 }
 
 /// Display scale and unit of a parameter.
@@ -245,6 +275,24 @@ std::string cameraTable(const Camera& cam, const Table& table, int sets) {
       << fmt("%.4g", mean_sigma * scale) << " | " << fmt("%.2f", rms / mean_sigma) << " | " << fmt("%+.3g", bias * scale)
       << " | " << s.size() << " of " << sets << " |\n";
   }
+  // The refinement's observation groups: chi^2 / redundancy near 1 when the group's sigmas are right.
+  auto stats = [](const std::vector<double>& v) {
+    double mean = 0, lo = v.empty() ? 0 : v.front(), hi = lo;
+    for (const double x : v) mean += x / static_cast<double>(v.size()), lo = std::min(lo, x), hi = std::max(hi, x);
+    return std::array<double, 3>{mean, lo, hi};
+  };
+  o << "\n| refine group | mean chi2 / dof | min | max | data sets |\n|---|---|---|---|---|\n";
+  for (const std::string& g : table.group_order) {
+    const std::vector<double>& v = table.group_factors.at(g);
+    const auto st = stats(v);
+    o << "| " << g << " | " << fmt("%.3f", st[0]) << " | " << fmt("%.3f", st[1]) << " | " << fmt("%.3f", st[2]) << " | "
+      << v.size() << " |\n";
+  }
+  std::vector<double> s2;
+  for (const double s0 : table.sigma0) s2.push_back(s0 * s0);
+  const auto st = stats(s2);
+  o << "| all (s^2) | " << fmt("%.3f", st[0]) << " | " << fmt("%.3f", st[1]) << " | " << fmt("%.3f", st[2]) << " | "
+    << s2.size() << " |\n";
   return o.str();
 }
 

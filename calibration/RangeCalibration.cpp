@@ -9,6 +9,7 @@
 #include "core/Error.hpp"
 #include "calibration/Median.hpp"
 #include "core/Geometry.hpp"
+#include "camera/Equations.hpp"
 
 namespace rangenav {
 
@@ -44,8 +45,18 @@ std::string num(double x) {
 
 }  // namespace
 
-double centreMedian(const RangeImage& image, double row, double col, int window, int min_valid,
-                    const std::string& where) {
+namespace {
+
+/// One valid pixel of a centre window.
+struct WindowPixel {
+  int row, col;
+  double range_units;
+};
+
+/// The valid pixels of the window x window block centred on the nearest integer pixel to
+/// (row, col), with centreMedian's checks and messages.
+std::vector<WindowPixel> windowPixels(const RangeImage& image, double row, double col, int window, int min_valid,
+                                      const std::string& where) {
   image.checkConsistent(where);
   if (window < 1 || window % 2 == 0)
     throw InputError(where + ": median window must be a positive odd number of pixels, got " + std::to_string(window));
@@ -57,22 +68,93 @@ double centreMedian(const RangeImage& image, double row, double col, int window,
                      std::to_string(image.rows) + " x " + std::to_string(image.cols) + " image");
   const int half = window / 2;
   const int need = min_valid > 0 ? min_valid : window * window / 2 + 1;
-  std::vector<double> values;
-  values.reserve(static_cast<std::size_t>(window) * static_cast<std::size_t>(window));
+  std::vector<WindowPixel> pixels;
+  pixels.reserve(static_cast<std::size_t>(window) * static_cast<std::size_t>(window));
   for (long r = r0 - half; r <= r0 + half; ++r) {
     if (r < 0 || r >= image.rows) continue;
     for (long c = c0 - half; c <= c0 + half; ++c) {
       if (c < 0 || c >= image.cols) continue;
       const std::size_t i = image.index(static_cast<int>(r), static_cast<int>(c));
-      if (image.valid[i] && std::isfinite(image.range[i])) values.push_back(image.range[i]);
+      if (image.valid[i] && std::isfinite(image.range[i]))
+        pixels.push_back({static_cast<int>(r), static_cast<int>(c), image.range[i]});
     }
   }
-  if (static_cast<int>(values.size()) < need || values.empty())
-    throw DegenerateError(where + ": only " + std::to_string(values.size()) + " valid pixels in the " +
+  if (static_cast<int>(pixels.size()) < need || pixels.empty())
+    throw DegenerateError(where + ": only " + std::to_string(pixels.size()) + " valid pixels in the " +
                           std::to_string(window) + "x" + std::to_string(window) + " window at (row " +
                           std::to_string(r0) + ", col " + std::to_string(c0) + "), expected at least " +
                           std::to_string(need));
+  return pixels;
+}
+
+double medianOfPixels(const std::vector<WindowPixel>& pixels) {
+  std::vector<double> values;
+  values.reserve(pixels.size());
+  for (const WindowPixel& p : pixels) values.push_back(p.range_units);
   return windowMedian(std::move(values));
+}
+
+}  // namespace
+
+double centreMedian(const RangeImage& image, double row, double col, int window, int min_valid,
+                    const std::string& where) {
+  return medianOfPixels(windowPixels(image, row, col, window, min_valid, where));
+}
+
+double axisExcessUnits(const ScannerModel& model, int row, int col, double range_units) {
+  const ScannerParams& p = model.params();
+  const double z = model.toPoint(row, col, range_units).z();
+  return range_units - eq::rangeUnits(z, p.standoff_units, p.range_unit_m);
+}
+
+namespace {
+
+/// The median of values[i] - shift[i]. For integer values (whole raw ranges) each stands for its
+/// rounding interval [v - 1/2, v + 1/2], moved by its shift, and the median is the x where those
+/// unit intervals put half their mass below: sum_i clamp(x - (v_i - shift_i - 1/2), 0, 1) = n/2.
+/// With every shift 0 that is windowMedian's interpolated median, exactly.
+double shiftedMedian(const std::vector<double>& values, const std::vector<double>& shift) {
+  bool integers = true;
+  for (const double v : values) integers = integers && v == std::floor(v);
+  std::vector<double> lo(values.size());
+  for (std::size_t i = 0; i < values.size(); ++i) lo[i] = values[i] - shift[i];
+  if (!integers) return medianOf(std::move(lo));
+  for (double& x : lo) x -= 0.5;
+  const double half = 0.5 * static_cast<double>(values.size());
+  auto mass = [&](double x) {
+    double m = 0.0;
+    for (const double l : lo) m += std::clamp(x - l, 0.0, 1.0);
+    return m;
+  };
+  // mass() is continuous and non-decreasing, 0 at min(lo) and n at max(lo) + 1: bisect for n/2,
+  // then solve the linear piece that holds it.
+  double a = *std::min_element(lo.begin(), lo.end()), b = *std::max_element(lo.begin(), lo.end()) + 1.0;
+  for (int it = 0; it < 200 && b - a > 1e-13 * std::max(1.0, std::fabs(b)); ++it) {
+    const double mid = 0.5 * (a + b);
+    (mass(mid) < half ? a : b) = mid;
+  }
+  double slope = 0.0;
+  for (const double l : lo) slope += (a >= l && a < l + 1.0) ? 1.0 : 0.0;
+  return slope > 0 ? a + (half - mass(a)) / slope : 0.5 * (a + b);
+}
+
+}  // namespace
+
+AxisMedian centreMedianOnAxis(const RangeImage& image, const ScannerModel& model, double row, double col, int window,
+                              int min_valid, const std::string& where) {
+  const std::vector<WindowPixel> pixels = windowPixels(image, row, col, window, min_valid, where);
+  std::vector<double> values, excess;
+  values.reserve(pixels.size());
+  excess.reserve(pixels.size());
+  for (const WindowPixel& p : pixels) {
+    values.push_back(p.range_units);
+    excess.push_back(axisExcessUnits(model, p.row, p.col, p.range_units));
+  }
+  AxisMedian m;
+  m.raw_median_units = medianOfPixels(pixels);
+  m.range_units = shiftedMedian(values, excess);
+  m.excess_units = m.raw_median_units - m.range_units;
+  return m;
 }
 
 double mostConsistentMedian(std::vector<double> medians) {
@@ -197,8 +279,15 @@ RangeCalibrationResult calibrateRange(const std::vector<RangeImageSet>& sets, co
       checkImageSize(set.images[i].rows, set.images[i].cols, current, where + ": image");
       RangeSample sample;
       sample.distance_m = set.distance_m;
-      sample.range_units = centreMedian(set.images[i], res.centre_row, res.centre_col, options.window,
-                                        options.min_valid, where);
+      if (options.reduce_to_axis) {
+        const AxisMedian m = centreMedianOnAxis(set.images[i], model, res.centre_row, res.centre_col, options.window,
+                                                options.min_valid, where);
+        sample.range_units = m.range_units;
+        sample.axis_correction_units = -m.excess_units;
+      } else {
+        sample.range_units = centreMedian(set.images[i], res.centre_row, res.centre_col, options.window,
+                                          options.min_valid, where);
+      }
       res.samples.push_back(sample);
     }
   }

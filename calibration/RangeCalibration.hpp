@@ -12,7 +12,8 @@
 ///       deterministic) to flag outliers with Rousseeuw's rule, then ordinary least squares
 ///       range = z / delta - r0 on the inliers, with standard errors from the OLS covariance.
 /// calibrateRange runs (a)-(c) at the centre-FOV pixel (alpha = beta = 0 under the current H0,
-/// V0); calibrateAlternating alternates it with the FOV step until r0, delta, H0, V0 settle.
+/// V0), each window's median reduced to the centre ray with the current model (centreMedianOnAxis);
+/// calibrateAlternating alternates it with the FOV step until r0, delta, H0, V0 settle.
 #include <string>
 #include <vector>
 
@@ -36,6 +37,34 @@ namespace rangenav {
 double centreMedian(const RangeImage& image, double row, double col, int window = 7, int min_valid = 0,
                     const std::string& where = "range image");
 
+/// How much longer the raw range of pixel (row, col) reads than the centre ray's would to the
+/// same depth: range - (z / delta - r0), with z the depth of the pixel's point under `model`
+/// [range units]. Zero on the centre ray (alpha = beta = 0); about r (1 - cos theta) for a beam
+/// theta off it, plus the difference of the internal paths.
+double axisExcessUnits(const ScannerModel& model, int row, int col, double range_units);
+
+/// centreMedian reduced to the centre ray.
+struct AxisMedian {
+  double raw_median_units = 0.0;  ///< centreMedian of the window [range units]
+  double range_units = 0.0;       ///< the median reduced to the centre ray [range units]
+  double excess_units = 0.0;      ///< raw_median_units - range_units [range units]
+};
+
+/// The window's median as the centre ray (alpha = beta = 0) would read it. The board of a range
+/// calibration is perpendicular to that ray, so every pixel of the window sees the same depth z,
+/// but the beams off the ray read longer by axisExcessUnits, about r (1/cos theta - 1) (theta up
+/// to 3 pixels off the ray, plus half a pixel when the ray falls between pixels), and the plain
+/// median of the window lies above the centre ray's range by a factor 1 + O(theta^2). That factor
+/// does not vary with distance, so it passes into the slope and biases delta by about
+/// -(mean theta^2 / 2) delta: -8e-5 relative on a 200 x 240 camera with 0.23 deg pixels, several
+/// of its sigmas over many data sets. Here each pixel's range is reduced by its own excess (under
+/// `model`, the current estimate: the excess hardly depends on r0 and delta) before the median;
+/// whole raw ranges keep centreMedian's interpolation, each standing for its rounding interval
+/// moved by its excess (with no excess this is centreMedian exactly). Same checks and errors as
+/// centreMedian.
+AxisMedian centreMedianOnAxis(const RangeImage& image, const ScannerModel& model, double row, double col,
+                              int window = 7, int min_valid = 0, const std::string& where = "range image");
+
 /// Median of the medians (mean of the two middle values for an even count) [range units].
 /// Throws DegenerateError for an empty list.
 double mostConsistentMedian(std::vector<double> medians);
@@ -44,6 +73,7 @@ double mostConsistentMedian(std::vector<double> medians);
 struct RangeSample {
   double distance_m = 0.0;     ///< measured z distance of the plane [m]; equal values = one position
   double range_units = 0.0;    ///< centre median of the image [range units]
+  double axis_correction_units = 0.0;  ///< what reduce_to_axis added to the raw median [range units]
 };
 
 struct RangeFitOptions {
@@ -98,6 +128,9 @@ struct RangeImageSet {
 struct RangeCalibrationOptions {
   int window = 7;       ///< median window [px], odd
   int min_valid = 0;    ///< minimum valid pixels in the window (0: more than half)
+  /// Reduce each window's median to the centre ray (centreMedianOnAxis) with the current model;
+  /// false gives the paper's plain centre median.
+  bool reduce_to_axis = true;
   RangeFitOptions fit;
 };
 

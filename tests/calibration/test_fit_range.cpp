@@ -204,6 +204,88 @@ TEST(CalibrateRange, NoiseFreeImagesAtTheTrueCentrePixelGiveTheTruth) {
   EXPECT_EQ(r.samples.size(), 14u);
 }
 
+TEST(CentreMedianOnAxis, NoiseFreeWindowReducesToTheCentreRayRange) {
+  // A board perpendicular to the centre ray at z: every pixel's point has depth z, so the centre
+  // ray would read z / delta - r0, while each window pixel reads longer.
+  const ScannerParams truth = truthParams();
+  const ScannerModel m(truth);
+  std::mt19937 rng(3);
+  const auto [cr, cc] = centrePixel(truth);
+  for (const double z : {1.7, 5.0, 9.3}) {
+    const double axis = z / truth.range_unit_m - truth.standoff_units;
+    // Centres on the ray's nearest pixel and 40 px off it; windows 1 to 21.
+    for (const double off : {0.0, 40.0}) {
+      const RangeImage img = planeImage(m, perpendicularPlane(z), noNoise(), rng, {{cr + off, cc - off}}, 12);
+      for (const int w : {1, 7, 21}) {
+        const AxisMedian a = centreMedianOnAxis(img, m, cr + off, cc - off, w);
+        EXPECT_NEAR(a.range_units, axis, 1e-8 * axis) << "z " << z << " off " << off << " window " << w;
+        EXPECT_DOUBLE_EQ(a.raw_median_units, centreMedian(img, cr + off, cc - off, w));
+        // Independently: the excess of a pixel theta off the ray is about (r + r0) (1/cos theta - 1).
+        EXPECT_GT(a.raw_median_units, axis);
+        if (off > 0) {
+          const PixelRay ray = m.ray(std::lround(cr + off), std::lround(cc - off));
+          const double expect = (axis + truth.standoff_units) * (1.0 / ray.direction.z() - 1.0);
+          EXPECT_NEAR(a.excess_units, expect, 0.05 * expect + 0.01) << "z " << z << " window " << w;
+        }
+      }
+    }
+  }
+  // Noisy whole-unit ranges (2 mm, about one unit): over 400 images the reduced median is unbiased
+  // (mean error within 3 standard errors of 0), the plain median is high by the window's mean
+  // excess (about 0.08 unit at 9.3 m with 0.12 deg pixels).
+  {
+    const double z = 9.3, axis = z / truth.range_unit_m - truth.standoff_units;
+    double sum_axis = 0, sum2_axis = 0, sum_raw = 0, sum_excess = 0;
+    const int n = 400;
+    for (int k = 0; k < n; ++k) {
+      const RangeImage img = planeImage(m, perpendicularPlane(z), Noise{}, rng, {{cr, cc}}, 3);
+      const AxisMedian a = centreMedianOnAxis(img, m, cr, cc);
+      sum_axis += a.range_units - axis;
+      sum2_axis += (a.range_units - axis) * (a.range_units - axis);
+      sum_raw += a.raw_median_units - axis;
+      double e = 0;
+      for (int dr = -3; dr <= 3; ++dr)
+        for (int dc = -3; dc <= 3; ++dc) {
+          const PixelRay ray = m.ray(std::lround(cr) + dr, std::lround(cc) + dc);
+          e += (axis + truth.standoff_units) * (1.0 / ray.direction.z() - 1.0) / 49.0;
+        }
+      sum_excess += e;
+    }
+    const double mean = sum_axis / n, se = std::sqrt((sum2_axis / n - mean * mean) / (n - 1));
+    EXPECT_LT(std::fabs(mean), 3 * se) << "mean " << mean << " se " << se;
+    EXPECT_GT(sum_excess / n, 6 * se);
+    EXPECT_NEAR(sum_raw / n, sum_excess / n, 3 * se);
+  }
+  // The excess is zero on the centre ray itself (alpha = beta = 0 at an integer pixel).
+  ScannerParams centred = truth;
+  centred.rows = centred.cols = 511;  // odd: the middle pixel is on the ray
+  centred.h_offset_rad = centred.v_offset_rad = 0.0;
+  const ScannerModel mc(centred);
+  EXPECT_NEAR(axisExcessUnits(mc, 255, 255, 2000.0), 0.0, 1e-9);
+  EXPECT_GT(axisExcessUnits(mc, 255, 265, 2000.0), 0.0);
+}
+
+TEST(CalibrateRange, WindowMedianReducedToTheAxisRemovesTheDeltaBias) {
+  // Noise-free, unrounded 7x7 windows around the centre pixel: with the reduction the fit gives
+  // the truth; the paper's plain median reads the oblique beams' longer ranges, a slope too steep
+  // by about the window's mean theta^2 / 2 (a few 1e-5 with 0.12 deg pixels).
+  const ScannerParams truth = truthParams();
+  const Dataset d = makeDataset(truth, truth, noNoise(), 1, 1);
+  const RangeCalibrationResult r = calibrateRange(d.sets, truth);
+  EXPECT_NEAR(r.fit.range_unit_m / truth.range_unit_m - 1.0, 0.0, 1e-9);
+  EXPECT_NEAR(r.fit.standoff_units, truth.standoff_units, 1e-5);
+  for (const RangeSample& s : r.samples) EXPECT_LT(s.axis_correction_units, 0.0);
+  RangeCalibrationOptions plain;
+  plain.reduce_to_axis = false;
+  const RangeCalibrationResult q = calibrateRange(d.sets, truth, plain);
+  const double pitch = truth.h_fov_rad / (truth.cols - 1);
+  // Window offsets -3..3 px plus the centre's fraction: mean theta^2 / 2 >= 8 pitch^2 / 2 in all.
+  const double bias = q.fit.range_unit_m / truth.range_unit_m - 1.0;
+  EXPECT_LT(bias, -0.5 * 4.0 * pitch * pitch);
+  EXPECT_GT(bias, -4.0 * 4.0 * pitch * pitch);
+  for (const RangeSample& s : q.samples) EXPECT_EQ(s.axis_correction_units, 0.0);
+}
+
 TEST(CalibrateAlternating, ConvergesFromWrongOffsetsAndMeetsTheTolerances) {
   const ScannerParams truth = truthParams(), start = startParams();
   const Dataset d = makeDataset(truth, start, Noise{}, 2024);
