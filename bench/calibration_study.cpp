@@ -375,6 +375,11 @@ int main(int argc, char** argv) {
             if (!table.samples.count(key)) table.order.push_back(key);
             table.samples[key].push_back(x);
           }
+      for (const Table& t : tables) {
+        for (const std::string& g : t.group_order)
+          for (const double f : t.group_factors.at(g)) table.addGroup(g, f);
+        table.sigma0.insert(table.sigma0.end(), t.sigma0.begin(), t.sigma0.end());
+      }
       const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       std::fprintf(stderr, " (%.0f s)\n", secs);
       const std::string text = cameraTable(cam, table, sets);

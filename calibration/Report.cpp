@@ -146,11 +146,12 @@ std::string rangeReportJson(const RangeCalibrationResult& range, const std::vect
   for (std::size_t i = 0; i < range.samples.size(); ++i)
     samples.push_back({{"image", i < image_names.size() ? image_names[i] : std::to_string(i)},
                        {"distance_m", range.samples[i].distance_m},
-                       {"centre_median_units", range.samples[i].range_units}});
+                       {"centre_median_units", range.samples[i].range_units},
+                       {"axis_correction_units", range.samples[i].axis_correction_units}});
   json j = {{"step", "range"},
             {"parameters", parametersObject(final_params, sig)},
             {"centre_pixel", {{"row", range.centre_row}, {"col", range.centre_col}}},
-            {"most_consistent_median", "median of the images' 7x7 centre medians at each distance"},
+            {"most_consistent_median", "median of the images' 7x7 centre medians (reduced to the centre ray) at each distance"},
             {"fit", rangeFitObject(range.fit)},
             {"samples", samples}};
   if (alternating) {
