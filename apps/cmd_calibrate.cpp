@@ -329,6 +329,9 @@ void addSimulateCalibration(CLI::App& app) {
   c->add_option("--pixel-noise-px", o->ds.pixel_sigma_px, "Noise of the target pixel positions in targets.csv [px]")
       ->capture_default_str();
   c->add_option("--distances", o->ds.distances, "Plane distances (4 images each), >= 12")->capture_default_str();
+  c->add_option("--board-jitter-m", o->ds.board_jitter_m,
+                "Move the target board by a seeded offset in [-J, J] across the view [m] (0: the built-in pose)")
+      ->capture_default_str();
   c->callback([o]() {
     const ScannerParams truth = loadModel(o->truth);
     std::string start = o->start;
@@ -369,6 +372,7 @@ void addSimulateCalibration(CLI::App& app) {
     j["validation_scenes"] = ds.validation_scenes;
     j["output"] = dir;
     j["target_window_px"] = opts.target_window_px;
+    j["board_offset_m"] = {ds.board_offset_m.x(), ds.board_offset_m.y()};
     j["border_targets"] = ResultJson::array();
     for (const BorderTarget& t : ds.border_targets)
       j["border_targets"].push_back({{"id", t.id}, {"row", t.row}, {"col", t.col}});

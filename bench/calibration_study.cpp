@@ -156,6 +156,12 @@ int run(const std::string& command) {
 
 std::string quote(const std::string& s) { return "'" + s + "'"; }
 
+/// The target board moves by up to this much across the view from seed to seed (a few pixels), so
+/// that the centre-finding errors of each target's sub-pixel phase vary between the data sets as
+/// they do between a user's calibrations; with the board fixed they would repeat in every data set
+/// (a bias the Monte Carlo cannot see, and sigmas that look too large next to the spread) [m].
+constexpr double kBoardJitterM = 0.05;
+
 /// Simulates one data set with `cli simulate-calibration` into dir/set unless it is there already
 /// (dir/set/done marks a complete one); returns the set's folder.
 std::string simulate(const std::string& cli, const Camera& cam, std::uint64_t seed, const std::string& dir) {
@@ -170,7 +176,8 @@ std::string simulate(const std::string& cli, const Camera& cam, std::uint64_t se
     saveModelFile(cam.start, start);
   }
   const std::string cmd = quote(cli) + " simulate-calibration --truth " + quote(dir + "/truth.yaml") + " --start " +
-                          quote(start) + " --seed " + std::to_string(seed) + " -o " + quote(out) + " > /dev/null";
+                          quote(start) + " --seed " + std::to_string(seed) + " --board-jitter-m " +
+                          std::to_string(kBoardJitterM) + " -o " + quote(out) + " > /dev/null";
   if (run(cmd) != 0) throw IoError("simulate-calibration failed: " + cmd);
   std::ofstream(out + "/done") << "complete\n";
   return out;

@@ -28,6 +28,8 @@ double rounded(double v, int prec) { return std::stod(fixed(v, prec)); }
 }  // namespace
 
 void validate(const CalibrationDataSetOptions& o) {
+  if (!(o.board_jitter_m >= 0 && o.board_jitter_m <= 0.5))
+    throw InputError("--board-jitter-m: expected 0 to 0.5 m, got " + std::to_string(o.board_jitter_m));
   if (o.distances < 12 || o.distances > 40)
     throw InputError("--distances: expected 12 to 40, got " + std::to_string(o.distances));
   if (!(o.noise_m >= 0) || !(o.survey_sigma_m >= 0) || !(o.pixel_sigma_px >= 0))
@@ -163,7 +165,13 @@ CalibrationDataSet simulateCalibrationDataSet(const ScannerParams& truth, const 
 
   // 2. Target board: the built-in scene, intensity supersampled; survey, approximate and measured
   //    pixel positions of every disc centre in view.
-  const Scene board = loadScene("target-board");
+  Scene board = loadScene("target-board");
+  if (o.board_jitter_m > 0) {  // drawn only then: without jitter the noise streams stay as they were
+    std::uniform_real_distribution<double> u(-o.board_jitter_m, o.board_jitter_m);
+    const double dx = u(rng), dy = u(rng);
+    board.T_world_sensor.translation() -= board.T_world_sensor.linear() * Eigen::Vector3d(dx, dy, 0.0);
+    out.board_offset_m = Eigen::Vector2d(dx, dy);
+  }
   const SimResult rb = sim.run(board, board.T_world_sensor, simOpts(4));
   emit("targets/board.range", rb.image);
   std::vector<FovTarget> targets;

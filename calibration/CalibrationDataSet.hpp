@@ -41,6 +41,12 @@ struct CalibrationDataSetOptions {
   int distances = 14;               ///< plane distances (4 images each), 12..40
   std::string start_model = "perceptron5000-paper";  ///< the starting model as the manifests name it
   int target_window_px = 21;        ///< window of `calibrate targets` (marks targets it cannot fit) [px]
+  /// The target board is moved by a seeded uniform offset in [-board_jitter_m, board_jitter_m]
+  /// across the view (x and y of the scanner frame) [m]. 0 keeps the built-in pose. A few pixels'
+  /// worth (centimetres) changes every target's sub-pixel phase from seed to seed, as re-placing
+  /// a real board does; with a fixed pose the centre-finding errors of the phases repeat in every
+  /// data set and a Monte Carlo over seeds cannot see them.
+  double board_jitter_m = 0.0;
   int threads = 2;                  ///< ray-casting threads
 };
 
@@ -67,6 +73,7 @@ struct CalibrationDataSet {
   std::size_t targets = 0;                  ///< targets in view (targets.csv)
   std::vector<BorderTarget> border_targets; ///< of those, the ones marked in approx.csv
   std::size_t validation_scenes = 0;
+  Eigen::Vector2d board_offset_m = Eigen::Vector2d::Zero();  ///< the board's x, y offset (board_jitter_m) [m]
   std::vector<DataSetFile> files;           ///< manifests, CSVs, scene copies (not the models)
 };
 

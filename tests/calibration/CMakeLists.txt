@@ -12,3 +12,6 @@ rangenav_add_test(test_calibration_manifest
 rangenav_add_test(test_calibration_report
   SOURCES test_report.cpp
   LIBS rangenav::calibration nlohmann_json::nlohmann_json)
+rangenav_add_test(test_calibration_dataset
+  SOURCES test_dataset.cpp
+  LIBS rangenav::calibration)
