@@ -28,6 +28,12 @@ std::string yamlPlace(const std::string& file, const YAML::Node& node) {
   return file + ":" + std::to_string(m.line + 1);
 }
 
+std::string yamlKey(const std::string& file, const YAML::Node& key) {
+  if (key.IsScalar()) return key.Scalar();
+  if (key.IsNull()) return "null";  // `? ` or `~: 1`, as yaml-cpp reads it
+  throw ConfigError(yamlPlace(file, key) + ": expected a key name, found a " + (key.IsSequence() ? "list" : "map"));
+}
+
 YamlMap::YamlMap(const YAML::Node& node, std::string where) : node_(node), where_(std::move(where)) {
   if (!node_ || !node_.IsMap()) throw ConfigError(yamlPlace(where_, node_) + ": expected a map of keys");
 }
@@ -110,7 +116,7 @@ std::array<double, 2> YamlMap::getVec2(const std::string& key) const {
 
 void YamlMap::finish() const {
   for (const auto& kv : node_) {
-    const std::string key = kv.first.as<std::string>();
+    const std::string key = yamlKey(where_, kv.first);
     if (!used_.count(key))
       throw ConfigError(yamlPlace(where_, kv.first) + ": unknown key '" + key + "'");
   }

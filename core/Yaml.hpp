@@ -19,6 +19,12 @@ YAML::Node loadYamlString(const std::string& text, const std::string& where);
 /// "file:line" of a node (1-based line), or just `file` when the node has no mark.
 std::string yamlPlace(const std::string& file, const YAML::Node& node);
 
+/// The text of a map key: a scalar (a null key, `? ` or `~`, reads as "null", as in yaml-cpp).
+/// A key that is a list or a map (`? [a, b]: 1`, `{a: 1}: 2`) throws ConfigError
+/// "file:line: expected a key name, found a list"; yaml-cpp's own conversion would throw
+/// YAML::TypedBadConversion, which the CLI reports as an internal error.
+std::string yamlKey(const std::string& file, const YAML::Node& key);
+
 class YamlMap {
 public:
   /// `where` names the file (and section) for error messages; the node must be a map.

@@ -111,7 +111,7 @@ Pipeline parsePipeline(const std::string& text, const std::string& file, const s
     StageSpec s;
     s.place = place;
     for (const auto& kv : node) {
-      const std::string key = kv.first.as<std::string>();
+      const std::string key = yamlKey(file, kv.first);
       if (key != "type" && key != "tag" && key != "inputs" && key != "params")
         throw ConfigError(yamlPlace(file, kv.first) + ": stage: unknown key '" + key + "' (known: type, tag, inputs, params)");
     }
@@ -150,7 +150,7 @@ Pipeline parsePipeline(const std::string& text, const std::string& file, const s
       const YAML::Node ps = node["params"];
       if (ps.IsMap()) {
         for (const auto& kv : ps)
-          s.params.push_back(rawParam(kv.first.as<std::string>(), kv.second, yamlPlace(file, kv.first), stageLabel(s)));
+          s.params.push_back(rawParam(yamlKey(file, kv.first), kv.second, yamlPlace(file, kv.first), stageLabel(s)));
       } else if (!ps.IsNull()) {
         throw ConfigError(yamlPlace(file, ps) + ": " + stageLabel(s) + ": key 'params': expected a map of parameters");
       }

@@ -15,6 +15,24 @@ targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
   for t in fuzz/fuzz_*.cpp; do targets+=("$(basename "$t" .cpp)"); done
 fi
+# Per target: -max_len, the largest input libFuzzer makes (the seeds are 23 B - 7.6 KB; a longer
+# input mostly repeats what a shorter one reaches, and every byte costs parser time).
+# -use_value_profile (comparison operands as features) is off: measured on this machine it cost
+# 30-50 % of the executions (libFuzzer's feature bookkeeping, InputCorpus::UpdateFeatureFrequency)
+# for the same edge coverage (cov) in 12-s runs from the seeds; FUZZ_VALUE_PROFILE=1 turns it on for every target.
+# ASAN_OPTIONS malloc_context_size=5 (default 30): ASan unwinds and stores the stack of every
+# malloc, 10-15 % of the time of the YAML targets; a report keeps the full stack of the bad access,
+# and re-running the saved input by hand (ASAN_OPTIONS unset) shows the full allocation stack.
+target_options() {
+  local len
+  case "$1" in
+    fuzz_target_csv|fuzz_model_yaml) len=1024 ;;
+    fuzz_pcd|fuzz_pipeline_yaml) len=4096 ;;
+    fuzz_scene_yaml) len=8192 ;;  # a shipped scene seed is 7.6 KB
+    *) len=2048 ;;
+  esac
+  echo "-max_len=$len -use_value_profile=${FUZZ_VALUE_PROFILE:-0}"
+}
 work="$build/fuzz-work"
 mkdir -p "$work"
 failed=0
@@ -23,9 +41,10 @@ for t in "${targets[@]}"; do
   [ -x "$bin" ] || { echo "run-fuzzers: $bin is not built (make fuzz-build)" >&2; exit 2; }
   mkdir -p "$work/$t"
   log="$work/$t.log"
-  # -use_value_profile adds comparison operands to the features: reaches number checks sooner.
-  if ! "$bin" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=3072 -malloc_limit_mb=2048 \
-        -use_value_profile=1 -print_final_stats=1 -artifact_prefix="$work/$t-" \
+  # shellcheck disable=SC2046
+  if ! env ASAN_OPTIONS="${ASAN_OPTIONS:-malloc_context_size=5}" \
+        "$bin" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=3072 -malloc_limit_mb=2048 \
+        $(target_options "$t") -print_final_stats=1 -artifact_prefix="$work/$t-" \
         "$work/$t" "fuzz/corpus/$t" >"$log" 2>&1; then
     failed=1
     echo "run-fuzzers: $t FAILED, see $log; the input is $(ls "$work/$t"-* 2>/dev/null | grep -v '\.log$' | head -1)" >&2

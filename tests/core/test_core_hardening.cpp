@@ -5,11 +5,13 @@
 
 #include <cmath>
 #include <string>
+#include <tuple>
 
 #include "core/Error.hpp"
 #include "core/Geometry.hpp"
 #include "core/Json.hpp"
 #include "core/Limits.hpp"
+#include "core/Yaml.hpp"
 
 using namespace rangenav;
 
@@ -35,4 +37,28 @@ TEST(ReduceAngle, KeepsAnglesWithinATurnAndReducesFarOnesExactly) {
     EXPECT_EQ(r, std::remainder(a, 2 * kPi)) << a;
   }
   EXPECT_NEAR(reduceAngle(7.0), 7.0 - 2 * kPi, 1e-15);
+}
+
+// The strict YAML map (every scene, model, manifest and world file): a key that is itself a list
+// or a map is a ConfigError naming the line, not yaml-cpp's TypedBadConversion (found by
+// fuzz_pipeline_yaml in the pipeline parser, which iterates keys the same way).
+TEST(YamlMap, FinishRefusesKeysThatAreListsOrMaps) {
+  for (const auto& [text, line, kind] : {std::tuple<std::string, std::string, std::string>{"a: 1\n? [x, y]\n: 2\n", "f.yaml:2", "list"},
+                                         {"a: 1\n? {x: 1}\n: 2\n", "f.yaml:2", "map"},
+                                         {"{a: 1, {b: 2}: 3}\n", "f.yaml:1", "map"}}) {
+    SCOPED_TRACE(text);
+    const YAML::Node root = loadYamlString(text, "f.yaml");
+    const YamlMap m(root, "f.yaml");
+    EXPECT_EQ(m.getInt("a"), 1);
+    try {
+      m.finish();
+      ADD_FAILURE() << "finish() accepted a key that is a " << kind;
+    } catch (const ConfigError& e) {
+      const std::string msg = e.what();
+      EXPECT_EQ(msg.rfind(line + ": expected a key name, found a " + kind, 0), 0u) << msg;
+    }
+  }
+  // Scalar keys read as their text, a null key as "null" (yaml-cpp's reading).
+  EXPECT_EQ(yamlKey("f.yaml", YAML::Load("k")), "k");
+  EXPECT_EQ(yamlKey("f.yaml", YAML::Load("~")), "null");
 }

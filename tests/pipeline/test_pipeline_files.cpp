@@ -66,6 +66,37 @@ TEST(PipelineFiles, BadFilesGiveOneLineErrorsWithFileLineStageAndKey) {
   }
 }
 
+// Found by fuzz_pipeline_yaml (fuzz/corpus/fuzz_pipeline_yaml/crash-stage-key-is-a-map.yaml):
+// a line `?  wrap_fraction: 0.5` in a stage makes the key itself a map; yaml-cpp's as<std::string>
+// threw YAML::TypedBadConversion past every rangenav::Error handler (internal error, exit 1).
+TEST(PipelineFiles, KeysThatAreListsOrMapsAreConfigErrorsNamingTheLine) {
+  const std::string dir = test::tmpDir("files");
+  struct Case {
+    std::string name, text, expect[3];
+  };
+  const std::vector<Case> cases = {
+      {"stage_key_map.yaml",
+       "- type: readers.pcd\n  params:\n    filename: a.pcd\n- type: filters.range_gate\n  tag: gate\n"
+       "  params:\n    wrap_window: 7\n  ?  wrap_fraction: 0.5\n",
+       {"stage_key_map.yaml:8", "expected a key name", "found a map"}},
+      {"stage_key_list.yaml", "- {type: readers.pcd, params: {filename: a.pcd}, [a, b]: 1}\n",
+       {"stage_key_list.yaml:1", "expected a key name", "found a list"}},
+      {"param_key_map.yaml", "- type: readers.pcd\n  params:\n    filename: a.pcd\n    ? {leaf_m: 0.1}\n    : 2\n",
+       {"param_key_map.yaml:4", "expected a key name", "found a map"}},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.name);
+    const std::string msg = loadError(dir, c.name, c.text);
+    ASSERT_FALSE(msg.empty());
+    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+    EXPECT_EQ(msg.rfind(dir + "/" + c.expect[0], 0), 0u) << msg;
+    for (int k = 1; k < 3; ++k) EXPECT_NE(msg.find(c.expect[k]), std::string::npos) << msg << " lacks " << c.expect[k];
+  }
+  // A null key (`? ` alone) stays the key "null", as yaml-cpp reads it: an unknown stage key.
+  const std::string msg = loadError(dir, "null_key.yaml", "- type: readers.pcd\n  ?\n  : 1\n");
+  EXPECT_NE(msg.find("unknown key 'null'"), std::string::npos) << msg;
+}
+
 TEST(PipelineFiles, TheFirstReadersFileMayComeFromTheCommandLine) {
   const Pipeline p = parsePipeline("- {type: readers.pcd}\n- {type: writers.pcd}\n", "in.yaml");
   EXPECT_NO_THROW(validatePipeline(p));  // --validate without INPUT
