@@ -92,8 +92,8 @@ TEST(PipelineFiles, KeysThatAreListsOrMapsAreConfigErrorsNamingTheLine) {
     EXPECT_EQ(msg.rfind(dir + "/" + c.expect[0], 0), 0u) << msg;
     for (int k = 1; k < 3; ++k) EXPECT_NE(msg.find(c.expect[k]), std::string::npos) << msg << " lacks " << c.expect[k];
   }
-  // A null key (`? ` alone) stays the key "null", as yaml-cpp reads it: an unknown stage key.
-  const std::string msg = loadError(dir, "null_key.yaml", "- type: readers.pcd\n  ?\n  : 1\n");
+  // A null key (`~`) stays the key "null", as yaml-cpp reads it: an unknown stage key.
+  const std::string msg = loadError(dir, "null_key.yaml", "- type: readers.pcd\n  ~: 1\n");
   EXPECT_NE(msg.find("unknown key 'null'"), std::string::npos) << msg;
 }
 
