@@ -18,7 +18,7 @@ fi
 # Per target: -max_len, the largest input libFuzzer makes (the seeds are 23 B - 7.6 KB; a longer
 # input mostly repeats what a shorter one reaches, and every byte costs parser time).
 # -use_value_profile (comparison operands as features) is off: measured on this machine it cost
-# 30-50 % of the executions (libFuzzer's feature bookkeeping, InputCorpus::UpdateFeatureFrequency)
+# 10-35 % of the executions (libFuzzer's feature bookkeeping, InputCorpus::UpdateFeatureFrequency)
 # for the same edge coverage (cov) in 12-s runs from the seeds; FUZZ_VALUE_PROFILE=1 turns it on for every target.
 # ASAN_OPTIONS malloc_context_size=5 (default 30): ASan unwinds and stores the stack of every
 # malloc, 10-15 % of the time of the YAML targets; a report keeps the full stack of the bad access,
