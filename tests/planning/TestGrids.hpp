@@ -4,12 +4,15 @@
 #include <Eigen/Core>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdint>
 #include <map>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "mapping/Grid2D.hpp"
+#include "planning/CSpace.hpp"
 
 namespace rangenav::test {
 
@@ -106,6 +109,53 @@ inline bool bruteVisible(const Grid2D& g, Eigen::Vector2i a, Eigen::Vector2i b) 
       if (squareTouchesSegment(a, b, x, y) && g.at(x, y) != Cell::Empty) return false;
     }
   return true;
+}
+
+/// Independent classification by brute force over every cell pair (docs/camera-model.md §6, CSpace.hpp):
+/// distances to every occupied / unknown cell, and the visibility of EVERY unknown cell within
+/// R_blind (not only frontier cells) by the exact square/segment test.
+struct Brute {
+  std::vector<ConfigClass> cls;
+  std::vector<double> clearance_cells;
+  std::vector<std::uint8_t> overlap, plannable;
+};
+
+inline Brute bruteClassify(const Grid2D& g, double rho_cells, double blind_cells, double cap_cells) {
+  Brute b;
+  const std::size_t n = g.cells.size();
+  b.cls.resize(n);
+  b.clearance_cells.resize(n);
+  b.overlap.resize(n);
+  b.plannable.resize(n);
+  const double rho2 = rho_cells * rho_cells - 1e-9, blind2 = blind_cells * blind_cells + 1e-9;
+  for (int y = 0; y < g.height; ++y)
+    for (int x = 0; x < g.width; ++x) {
+      double d_occ2 = 1e18, d_unk2 = 1e18;
+      for (int v = 0; v < g.height; ++v)
+        for (int u = 0; u < g.width; ++u) {
+          const double d2 = double(u - x) * (u - x) + double(v - y) * (v - y);
+          if (g.at(u, v) == Cell::Occupied) d_occ2 = std::min(d_occ2, d2);
+          if (g.at(u, v) == Cell::Unknown) d_unk2 = std::min(d_unk2, d2);
+        }
+      const std::size_t i = g.index(x, y);
+      b.clearance_cells[i] = std::min(std::sqrt(d_occ2), cap_cells);
+      const Cell c = g.at(x, y);
+      b.plannable[i] = c != Cell::Occupied && d_occ2 >= rho2;
+      b.overlap[i] = c == Cell::Unknown || d_unk2 < rho2;
+      if (c == Cell::Unknown) b.cls[i] = ConfigClass::Unknown;
+      else if (!b.plannable[i] || b.overlap[i]) b.cls[i] = ConfigClass::Collision;
+      else {
+        bool sees = false;
+        for (int v = 0; v < g.height && !sees; ++v)
+          for (int u = 0; u < g.width && !sees; ++u) {
+            if (g.at(u, v) != Cell::Unknown) continue;
+            const double d2 = double(u - x) * (u - x) + double(v - y) * (v - y);
+            if (d2 <= blind2 && bruteVisible(g, {x, y}, {u, v})) sees = true;
+          }
+        b.cls[i] = sees ? ConfigClass::PhysicalSafe : ConfigClass::VisionSafe;
+      }
+    }
+  return b;
 }
 
 }  // namespace rangenav::test

@@ -12,7 +12,8 @@
 #include "tests/planning/TestGrids.hpp"
 
 using namespace rangenav;
-using rangenav::test::bruteVisible;
+using rangenav::test::Brute;
+using rangenav::test::bruteClassify;
 using rangenav::test::officeLikeGrid;
 using rangenav::test::randomGrid;
 
@@ -33,46 +34,17 @@ struct Reference {
   std::vector<std::uint8_t> plannable, overlap;
 };
 
+/// The shared brute force (TestGrids.hpp) in CSpace's units: clearance in metres as the float
+/// product CSpace forms (the capped distance in cells, times the resolution).
 Reference reference(const Grid2D& g, const CSpaceConfig& cfg) {
-  const double res = g.resolution_m, rho = cfg.robot_radius_m / res, blind = cfg.blind_radius_m / res;
-  const double cap = cfg.clearance_cap_m / res;
-  const double rho2 = rho * rho - 1e-9, blind2 = blind * blind + 1e-9;
+  const double res = g.resolution_m;
+  const Brute b = bruteClassify(g, cfg.robot_radius_m / res, cfg.blind_radius_m / res, cfg.clearance_cap_m / res);
   Reference out;
-  const std::size_t n = g.cells.size();
-  out.cls.resize(n);
-  out.clearance.resize(n);
-  out.plannable.resize(n);
-  out.overlap.resize(n);
-  for (int y = 0; y < g.height; ++y)
-    for (int x = 0; x < g.width; ++x) {
-      double d_occ2 = 1e18, d_unk2 = 1e18;
-      for (int v = 0; v < g.height; ++v)
-        for (int u = 0; u < g.width; ++u) {
-          const double d2 = double(u - x) * (u - x) + double(v - y) * (v - y);
-          if (g.at(u, v) == Cell::Occupied) d_occ2 = std::min(d_occ2, d2);
-          if (g.at(u, v) == Cell::Unknown) d_unk2 = std::min(d_unk2, d2);
-        }
-      const std::size_t i = g.index(x, y);
-      const Cell c = g.at(x, y);
-      out.clearance[i] = d_occ2 >= cap * cap ? static_cast<float>(cap) * static_cast<float>(res)
-                                             : static_cast<float>(std::sqrt(d_occ2)) * static_cast<float>(res);
-      out.plannable[i] = c != Cell::Occupied && d_occ2 >= rho2;
-      out.overlap[i] = c == Cell::Unknown || d_unk2 < rho2;
-      if (c == Cell::Unknown) {
-        out.cls[i] = ConfigClass::Unknown;
-      } else if (!out.plannable[i] || out.overlap[i]) {
-        out.cls[i] = ConfigClass::Collision;
-      } else {
-        bool sees = false;
-        for (int v = 0; v < g.height && !sees; ++v)
-          for (int u = 0; u < g.width && !sees; ++u) {
-            if (g.at(u, v) != Cell::Unknown) continue;
-            const double d2 = double(u - x) * (u - x) + double(v - y) * (v - y);
-            sees = d2 <= blind2 && bruteVisible(g, {x, y}, {u, v});
-          }
-        out.cls[i] = sees ? ConfigClass::PhysicalSafe : ConfigClass::VisionSafe;
-      }
-    }
+  out.cls = b.cls;
+  out.plannable = b.plannable;
+  out.overlap = b.overlap;
+  out.clearance.reserve(b.clearance_cells.size());
+  for (const double c : b.clearance_cells) out.clearance.push_back(static_cast<float>(c) * static_cast<float>(res));
   return out;
 }
 
