@@ -151,7 +151,7 @@ AxisMedian centreMedianOnAxis(const RangeImage& image, const ScannerModel& model
     excess.push_back(axisExcessUnits(model, p.row, p.col, p.range_units));
   }
   AxisMedian m;
-  m.raw_median_units = medianOfPixels(pixels);
+  m.raw_median_units = windowMedian(values);
   m.range_units = shiftedMedian(values, excess);
   m.excess_units = m.raw_median_units - m.range_units;
   return m;
