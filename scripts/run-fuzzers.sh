@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Runs every libFuzzer target of build-fuzz for a given time each, one after the other:
 #   scripts/run-fuzzers.sh BUILD_DIR SECONDS [TARGET...]
+# FUZZ_RUNS=N also stops each target after N executions (libFuzzer -runs), whichever comes first:
+# a campaign that aims at a number of executions per target gives SECONDS as the upper bound.
 # Each target starts from its committed seeds (fuzz/corpus/<target>, read only) plus the inputs
 # found by earlier runs (BUILD_DIR/fuzz-work/<target>, where new inputs go). A crash, a sanitizer
 # report, a leak, a timeout (> 10 s per input) or an allocation above 2 GiB stops the run: the
@@ -31,7 +33,7 @@ target_options() {
     fuzz_scene_yaml) len=8192 ;;  # a shipped scene seed is 7.6 KB
     *) len=2048 ;;
   esac
-  echo "-max_len=$len -use_value_profile=${FUZZ_VALUE_PROFILE:-0}"
+  echo "-max_len=$len -use_value_profile=${FUZZ_VALUE_PROFILE:-0}${FUZZ_RUNS:+ -runs=$FUZZ_RUNS}"
 }
 work="$build/fuzz-work"
 mkdir -p "$work"
