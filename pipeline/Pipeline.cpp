@@ -320,6 +320,16 @@ void validatePipeline(const Pipeline& p, const RunOptions& o) {
   (void)plannedOutputs(inst, p, o.out_dir, stemOf(inst.input));
 }
 
+namespace {
+/// True when `out` counts the very buffer `in` counts (PipelineData::pointCount: the cloud if
+/// there is one, else the image), so its count is the input's.
+bool sameCountedBuffer(const PipelineData& out, const PipelineData& in) {
+  if (out.cloud || in.cloud) return out.cloud.sharesWith(in.cloud);
+  if (out.image || in.image) return out.image.sharesWith(in.image);
+  return true;
+}
+}  // namespace
+
 RunResult runPipeline(const Pipeline& p, const RunOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   PipelineInstance inst = instantiatePipeline(p, o);
@@ -334,6 +344,7 @@ RunResult runPipeline(const Pipeline& p, const RunOptions& o) {
   ctx.declareOutputs(std::move(declared));
 
   std::vector<DataPtr> data(p.stages.size());
+  std::vector<std::size_t> counts(p.stages.size(), 0);  // each stage's points_out
   std::vector<std::size_t> consumers(p.stages.size(), 0);
   for (const auto& in : p.inputs)
     for (const auto u : in) ++consumers[u];
@@ -342,7 +353,7 @@ RunResult runPipeline(const Pipeline& p, const RunOptions& o) {
     throwIfStopRequested("before " + stageLabel(p.stages[i]) + " of " + p.file + (result.input.empty() ? "" : " on " + result.input));
     std::vector<DataPtr> inputs;
     for (const auto u : p.inputs[i]) inputs.push_back(data[u]);
-    StageTiming t{p.stages[i].tag, p.stages[i].type, 0.0, inputs.empty() ? 0 : inputs.front()->pointCount(), 0};
+    StageTiming t{p.stages[i].tag, p.stages[i].type, 0.0, inputs.empty() ? 0 : counts[p.inputs[i].front()], 0};
     const auto s0 = std::chrono::steady_clock::now();
     try {
       data[i] = inst.stages[i].stage->process(inputs, ctx);
@@ -351,7 +362,11 @@ RunResult runPipeline(const Pipeline& p, const RunOptions& o) {
       rethrowPrefixed(prefix, staged);
     }
     t.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
-    t.points_out = data[i]->pointCount();
+    // A stage that hands its input's cloud (or image) on unchanged has its input's count: the
+    // buffers are immutable, so the same storage means the same points (a 512 x 512 count is a
+    // pass over 4 MB, and most stages pass the buffer on).
+    t.points_out = !inputs.empty() && sameCountedBuffer(*data[i], *inputs.front()) ? t.points_in : data[i]->pointCount();
+    counts[i] = t.points_out;
     ctx.timings.push_back(t);
     // Free data nobody reads any more.
     for (const auto u : p.inputs[i])

@@ -122,5 +122,45 @@ TEST(DataFlow, AModelFileIsParsedOnceAtConfigure) {
   EXPECT_NEAR(cloud->cloud->points[c].z, want.z(), 1e-5);
 }
 
+TEST(DataFlow, StageTimingsCountThePointsOfEachStagesOutput) {
+  // runPipeline reuses a stage's input count when the stage hands the same buffer on; every
+  // count must still be that of the stage's own output, computed here stage by stage.
+  const std::string dir = test::tmpDir("counts");
+  const ScannerParams p = smallCamera();
+  saveModelFile(p, dir + "/cam.yaml");
+  RangeImage img = *imageData(p).image;
+  for (std::size_t i = 0; i < img.size(); i += 7) img.valid[i] = 0;  // holes
+  writeRangeImage(dir + "/scan.range", img);
+  const std::vector<std::pair<std::string, std::string>> stages = {
+      {"readers.range", "{filename: '" + dir + "/scan.range', model: '" + dir + "/cam.yaml'}"},
+      {"filters.range_gate", "{max_range_m: 6.0, wrap_window: 0}"},
+      {"filters.project", "{}"},
+      {"writers.pcd", "{filename: '" + dir + "/ref.pcd'}"},
+      {"filters.crop", "{min_m: [-2, -2, 0], max_m: [2, 2, 4.5]}"},
+      {"writers.pcd", "{filename: '" + dir + "/ref2.pcd'}"}};
+  std::string yaml;
+  for (const auto& [type, params] : stages) yaml += "- {type: " + type + ", params: " + params + "}\n";
+  test::writeText(dir + "/p.yaml", yaml);
+  const RunResult r = runPipeline(loadPipeline(dir + "/p.yaml"), RunOptions{"", dir + "/out"});
+  ASSERT_EQ(r.stages.size(), stages.size());
+
+  PipelineData d;
+  std::size_t previous = 0;
+  for (std::size_t i = 0; i < stages.size(); ++i) {
+    auto stage = test::configuredStage(stages[i].first, stages[i].second);
+    const DataPtr out = test::runStage(*stage, d);
+    const std::size_t want = out->cloud ? out->cloud->validCount() : out->image->validCount();
+    EXPECT_EQ(r.stages[i].points_in, previous) << stages[i].first;
+    EXPECT_EQ(r.stages[i].points_out, want) << stages[i].first;
+    previous = want;
+    d = *out;
+  }
+  // The counts changed where a stage changed the data, so both ways of counting were exercised.
+  EXPECT_LT(r.stages[1].points_out, r.stages[0].points_out);  // the gate dropped pixels
+  EXPECT_LT(r.stages[4].points_out, r.stages[3].points_out);  // the crop dropped points
+  EXPECT_EQ(r.stages[3].points_out, r.stages[2].points_out);  // the writer handed the cloud on
+  EXPECT_GT(r.stages[5].points_out, 0u);
+}
+
 }  // namespace
 }  // namespace rangenav
