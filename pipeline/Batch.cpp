@@ -19,6 +19,9 @@
 #include <mutex>
 #include <set>
 
+#define XXH_INLINE_ALL  // xxHash as inline functions: nothing to link
+#include <xxhash.h>
+
 #include "core/AtomicFile.hpp"
 #include "core/Error.hpp"
 #include "core/Interrupt.hpp"
@@ -89,7 +92,7 @@ nlohmann::json timingsJson(const std::vector<StageTiming>& ts) {
 
 nlohmann::json recordJson(const InputRecord& r) {
   nlohmann::json outs = nlohmann::json::array();
-  for (const auto& o : r.outputs) outs.push_back({{"path", o.path}, {"bytes", o.bytes}, {"fnv1a64", o.fnv1a64}});
+  for (const auto& o : r.outputs) outs.push_back({{"path", o.path}, {"bytes", o.bytes}, {"xxh3_64", o.xxh3_64}});
   nlohmann::json j = {{"input", r.input},   {"status", toString(r.status)}, {"outputs", outs},
                       {"seconds", r.seconds}, {"stages", timingsJson(r.stages)}};
   if (r.status == InputStatus::Failed) j["error"] = r.error;
@@ -99,7 +102,7 @@ nlohmann::json recordJson(const InputRecord& r) {
 OutputRecord outputRecord(const std::string& path) {
   struct stat st {};
   if (::stat(path.c_str(), &st) != 0) throw IoError(path + ": output missing after the run");
-  return {path, static_cast<std::uint64_t>(st.st_size), fnv1a64File(path)};
+  return {path, static_cast<std::uint64_t>(st.st_size), checksumFile(path)};
 }
 
 /// True when the record at `record_path` shows a complete, verified run of `input` by this
@@ -117,13 +120,13 @@ bool verifiedRecord(const std::string& record_path, const std::string& input, co
         j.value("pipeline_fingerprint", "") != fingerprint)
       return false;
     if (::stat(input.c_str(), &st) != 0 || j.at("input_bytes").get<std::uint64_t>() != static_cast<std::uint64_t>(st.st_size) ||
-        j.at("input_fnv1a64").get<std::string>() != fnv1a64File(input))
+        j.at("input_xxh3_64").get<std::string>() != checksumFile(input))
       return false;
     std::vector<OutputRecord> outs;
     for (const auto& o : j.at("outputs")) {
-      OutputRecord rec{o.at("path").get<std::string>(), o.at("bytes").get<std::uint64_t>(), o.at("fnv1a64").get<std::string>()};
+      OutputRecord rec{o.at("path").get<std::string>(), o.at("bytes").get<std::uint64_t>(), o.at("xxh3_64").get<std::string>()};
       if (::stat(rec.path.c_str(), &st) != 0 || static_cast<std::uint64_t>(st.st_size) != rec.bytes ||
-          fnv1a64File(rec.path) != rec.fnv1a64)
+          checksumFile(rec.path) != rec.xxh3_64)
         return false;
       outs.push_back(std::move(rec));
     }
@@ -267,17 +270,20 @@ std::string manifestFileName(const Shard& shard) {
 
 std::string fnv1a64(const std::string& bytes) { return hex64(fnvUpdate(kFnvOffset, bytes.data(), bytes.size())); }
 
-std::string fnv1a64File(const std::string& path) {
+std::string checksum(const std::string& bytes) { return hex64(XXH3_64bits(bytes.data(), bytes.size())); }
+
+std::string checksumFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IoError(path + ": cannot open for reading (checksum)");
-  std::uint64_t h = kFnvOffset;
-  std::vector<char> buf(1 << 16);
+  std::unique_ptr<XXH3_state_t, decltype(&XXH3_freeState)> state(XXH3_createState(), &XXH3_freeState);
+  if (!state || XXH3_64bits_reset(state.get()) != XXH_OK) throw Error(path + ": checksum: out of memory");
+  std::vector<char> buf(1 << 18);
   while (in) {
     in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
-    h = fnvUpdate(h, buf.data(), static_cast<std::size_t>(in.gcount()));
+    XXH3_64bits_update(state.get(), buf.data(), static_cast<std::size_t>(in.gcount()));
   }
   if (in.bad()) throw IoError(path + ": read failed (checksum)");
-  return hex64(h);
+  return hex64(XXH3_64bits_digest(state.get()));
 }
 
 std::string pipelineFingerprint(const Pipeline& p) { return fnv1a64(canonicalPipelineText(p)); }
@@ -384,12 +390,12 @@ BatchResult runBatch(const Pipeline& p, const BatchOptions& o) {
       r.outputs.clear();
       r.stages.clear();
       std::uint64_t input_bytes = 0;
-      std::string input_fnv;
+      std::string input_sum;
       try {
         struct stat st {};
         if (::stat(r.input.c_str(), &st) != 0) throw InputError(r.input + ": no such file");
         input_bytes = static_cast<std::uint64_t>(st.st_size);
-        input_fnv = fnv1a64File(r.input);
+        input_sum = checksumFile(r.input);
         RunOptions ro;
         ro.input = r.input;
         ro.out_dir = o.out_dir;
@@ -421,7 +427,7 @@ BatchResult runBatch(const Pipeline& p, const BatchOptions& o) {
         j["pipeline"] = p.file;
         j["pipeline_fingerprint"] = fingerprint;
         j["input_bytes"] = input_bytes;
-        j["input_fnv1a64"] = input_fnv;
+        j["input_xxh3_64"] = input_sum;
         writeFileAtomically(record_path, dumpJson(j) + "\n");
       } catch (const std::exception& e) {
         if (r.status == InputStatus::Ok) {

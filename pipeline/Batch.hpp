@@ -8,7 +8,7 @@
 /// is S:
 ///   - whatever the pipeline's writers write ({stem} = S);
 ///   - S.batch.json: the input's record (kind "rangenav.batch-input"): status, outputs with their
-///     size and FNV-1a 64 checksum, the input's size and checksum, the pipeline's fingerprint,
+///     size and XXH3-64 checksum, the input's size and checksum, the pipeline's fingerprint,
 ///     per-stage timings, error text. Written atomically after the outputs are in place, so after
 ///     a crash (even SIGKILL) a record always describes outputs that were complete;
 ///   - batch-manifest.json, or batch-manifest.shard-I-of-N.json for shard I of N (kind
@@ -52,9 +52,13 @@ std::vector<std::string> selectShard(const std::vector<std::string>& sorted_inpu
 /// "batch-manifest.json", or "batch-manifest.shard-I-of-N.json" when shard.count > 1.
 std::string manifestFileName(const Shard& shard);
 
-/// FNV-1a 64 of a whole file, as 16 lower-case hex digits. Throws IoError when it cannot be read.
-std::string fnv1a64File(const std::string& path);
-/// FNV-1a 64 of a byte string, as 16 lower-case hex digits.
+/// XXH3-64 (xxHash, 64-bit XXH3 with the default secret and seed 0) of a whole file, as 16
+/// lower-case hex digits: the checksum of the batch records. Throws IoError when it cannot be
+/// read. (It replaced FNV-1a 64, which reads one byte per multiply: 5 ms for a 3 MB cloud.)
+std::string checksumFile(const std::string& path);
+/// XXH3-64 of a byte string, as checksumFile gives it for a file of these bytes.
+std::string checksum(const std::string& bytes);
+/// FNV-1a 64 of a byte string, as 16 lower-case hex digits (the pipeline fingerprint).
 std::string fnv1a64(const std::string& bytes);
 
 /// A stable fingerprint of the pipeline as parsed (stage types, tags, inputs, parameters after
@@ -64,7 +68,7 @@ std::string pipelineFingerprint(const Pipeline& pipeline);
 struct OutputRecord {
   std::string path;        ///< the output file as written (under the output directory)
   std::uint64_t bytes = 0; ///< [bytes] its size
-  std::string fnv1a64;     ///< its FNV-1a 64 checksum (hex)
+  std::string xxh3_64;     ///< its XXH3-64 checksum (hex, checksumFile)
 };
 
 /// Interrupted: not run, or stopped between two stages, because of a stop request (SIGINT,

@@ -5,7 +5,7 @@
 # -fsanitize=fuzzer links; libfuzzer-14-dev is the stand-alone libFuzzer library; llvm-14 has
 # llvm-profdata and llvm-cov for `make fuzz-coverage`).
 set -euo pipefail
-PKGS=(build-essential cmake pkg-config libpcl-dev libyaml-cpp-dev nlohmann-json3-dev libssl-dev libcli11-dev
+PKGS=(build-essential cmake pkg-config libpcl-dev libyaml-cpp-dev nlohmann-json3-dev libssl-dev libxxhash-dev libcli11-dev
       libgtest-dev libbenchmark-dev liboctomap-dev libtbb-dev libspdlog-dev libeigen3-dev
       xvfb xauth parallel ccache)
 if [ "${1:-}" = "--fuzz" ]; then

@@ -39,12 +39,25 @@ TEST(Batch, Fnv1a64MatchesPublishedVectors) {
   EXPECT_EQ(fnv1a64(""), "cbf29ce484222325");
   EXPECT_EQ(fnv1a64("a"), "af63dc4c8601ec8c");
   EXPECT_EQ(fnv1a64("foobar"), "85944171f73967e8");
-  const std::string d = tmpDir("fnv");
-  std::string big(200000, '\0');
+}
+
+TEST(Batch, ChecksumsAreXxh3OfTheWholeFile) {
+  // Values of the reference tool (`xxhsum -H3`, xxHash 0.8.1) for the same bytes.
+  EXPECT_EQ(checksum(""), "2d06800538d394c2");
+  EXPECT_EQ(checksum("a"), "e6c632b61e964e1f");
+  EXPECT_EQ(checksum("foobar"), "d78fda63144c5c84");
+  EXPECT_EQ(checksum(std::string(300000, 'x')), "06fe7c0f19bb18bf");
+  const std::string d = tmpDir("xxh3");
+  std::string big(600000, '\0');
   for (std::size_t i = 0; i < big.size(); ++i) big[i] = static_cast<char>((i * 131) % 251);
-  writeText(d + "/f", big);  // longer than the 64 KiB read buffer
-  EXPECT_EQ(fnv1a64File(d + "/f"), fnv1a64(big));
-  EXPECT_THROW(fnv1a64File(d + "/missing"), IoError);
+  writeText(d + "/f", big);  // longer than the 256 KiB read buffer: the streamed sum is the one-shot sum
+  EXPECT_EQ(checksumFile(d + "/f"), checksum(big));
+  writeText(d + "/x", std::string(300000, 'x'));
+  EXPECT_EQ(checksumFile(d + "/x"), "06fe7c0f19bb18bf");
+  writeText(d + "/e", "");
+  EXPECT_EQ(checksumFile(d + "/e"), "2d06800538d394c2");
+  EXPECT_NE(checksum(big.substr(0, big.size() - 1) + "\x01"), checksum(big));
+  EXPECT_THROW(checksumFile(d + "/missing"), IoError);
 }
 
 TEST(Batch, ParsesShardsFromTheCommandLineAndTheEnvironment) {
@@ -148,7 +161,7 @@ TEST(Batch, ParallelRunEqualsSequentialRun) {
     EXPECT_EQ(m["inputs"][i]["input"], o.inputs[i]);  // sorted order, whatever finished first
     EXPECT_EQ(m["inputs"][i]["status"], "ok");
     ASSERT_EQ(m["inputs"][i]["outputs"].size(), 2u);
-    for (const auto& out : m["inputs"][i]["outputs"]) EXPECT_EQ(out["fnv1a64"], fnv1a64(slurp(out["path"].get<std::string>())));
+    for (const auto& out : m["inputs"][i]["outputs"]) EXPECT_EQ(out["xxh3_64"], checksum(slurp(out["path"].get<std::string>())));
     EXPECT_EQ(m["inputs"][i]["stages"].size(), 4u);
   }
   EXPECT_EQ(m["stage_totals"].size(), 4u);
@@ -370,7 +383,7 @@ TEST(Batch, AStopRequestEndsTheBatchWithAManifestOfWhatIsDone) {
     const std::string stem = "c00" + std::to_string(i);
     if (rec["status"] == "ok") {
       EXPECT_TRUE(exists(d + "/out/" + stem + ".batch.json")) << stem;
-      for (const auto& out : rec["outputs"]) EXPECT_EQ(out["fnv1a64"], fnv1a64File(out["path"].get<std::string>()));
+      for (const auto& out : rec["outputs"]) EXPECT_EQ(out["xxh3_64"], checksumFile(out["path"].get<std::string>()));
     } else {
       EXPECT_EQ(rec["status"], "interrupted") << stem;
       EXPECT_FALSE(exists(d + "/out/" + stem + ".batch.json")) << stem;

@@ -113,7 +113,7 @@ TEST(BatchCli, GnuParallelFourShardsGiveExactlyTheOutputsOfOneRun) {
   for (std::size_t i = 0; i < a["inputs"].size(); ++i) {
     EXPECT_EQ(a["inputs"][i]["input"], b["inputs"][i]["input"]);
     EXPECT_EQ(b["inputs"][i]["status"], "ok");
-    EXPECT_EQ(a["inputs"][i]["outputs"][0]["fnv1a64"], b["inputs"][i]["outputs"][0]["fnv1a64"]);
+    EXPECT_EQ(a["inputs"][i]["outputs"][0]["xxh3_64"], b["inputs"][i]["outputs"][0]["xxh3_64"]);
   }
 }
 
@@ -194,7 +194,7 @@ std::map<std::string, std::map<std::string, std::string>> checksums(const nlohma
   std::map<std::string, std::map<std::string, std::string>> out;
   for (const auto& rec : manifest["inputs"]) {
     auto& m = out[name(rec["input"].get<std::string>())];
-    for (const auto& o : rec["outputs"]) m[name(o["path"].get<std::string>())] = o["fnv1a64"].get<std::string>();
+    for (const auto& o : rec["outputs"]) m[name(o["path"].get<std::string>())] = o["xxh3_64"].get<std::string>();
   }
   return out;
 }
@@ -226,7 +226,7 @@ TEST(BatchCli, SigtermAndSigintStopCleanlyWithAManifestOfWhatIsDone) {
       const std::string stem = stemOf(rec["input"].get<std::string>());
       if (rec["status"] == "ok") {
         EXPECT_EQ(readJson(out + "/" + stem + ".batch.json")["status"], "ok") << stem;
-        for (const auto& o : rec["outputs"]) EXPECT_EQ(fnv1a64File(o["path"].get<std::string>()), o["fnv1a64"]) << stem;
+        for (const auto& o : rec["outputs"]) EXPECT_EQ(checksumFile(o["path"].get<std::string>()), o["xxh3_64"]) << stem;
       } else {
         EXPECT_EQ(rec["status"], "interrupted") << stem;
         EXPECT_FALSE(exists(out + "/" + stem + ".batch.json")) << stem;
@@ -304,7 +304,7 @@ TEST(BatchCli, KilledAfterTheFirstRecordThenResumedEqualsAnUninterruptedRun) {
   for (const auto& [input, outs] : checksums(m)) {
     EXPECT_EQ(outs.size(), 2u) << input;
     for (const auto& [file, sum] : outs) {
-      EXPECT_EQ(fnv1a64File(out + "/" + file), sum) << file;
+      EXPECT_EQ(checksumFile(out + "/" + file), sum) << file;
       EXPECT_EQ(slurp(out + "/" + file), slurp(d + "/ref/" + file)) << file;
     }
   }
