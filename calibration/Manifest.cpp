@@ -42,7 +42,7 @@ public:
       : node_(node), file_(file) {
     if (!node || !node.IsMap()) throw ConfigError(placeOf(file, node) + ": " + what + ": expected a map of keys");
     for (auto it = node.begin(); it != node.end(); ++it) {
-      const std::string key = it->first.Scalar();
+      const std::string key = yamlKey(file, it->first);  // a list or map key: ConfigError naming the line
       if (!known.count(key)) {
         std::string list;
         for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;

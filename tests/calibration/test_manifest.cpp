@@ -84,6 +84,11 @@ TEST(CalibrationManifest, ErrorsNameFileLineAndColumn) {
   expectError<ConfigError>([] { parseCalibrationManifest("model: x\nwindow_px: 4\n", "m.yaml"); }, {"m.yaml:2:12", "odd"});
   expectError<ConfigError>([] { parseCalibrationManifest("model: [x\n", "m.yaml"); }, {"m.yaml:", "YAML syntax error"});
   expectError<ConfigError>([] { parseCalibrationManifest("", "m.yaml"); }, {"m.yaml:1:1", "empty"});
+  // A key that is a list or a map (`? [a, b]`): named as such, not read as the empty key name.
+  expectError<ConfigError>([] { parseCalibrationManifest("model: x\n? [a, b]\n: 1\n", "m.yaml"); },
+                           {"m.yaml:2", "expected a key name, found a list"});
+  expectError<ConfigError>([] { parseCalibrationManifest("model: x\nimages:\n  - {file: a.pcd, {z: 1}: 2}\n", "m.yaml"); },
+                           {"m.yaml:3", "expected a key name, found a map"});
 }
 
 TEST(TargetsCsv, ParsesAnyColumnOrderCommentsAndRanges) {
@@ -258,6 +263,8 @@ TEST(ValidationManifest, ErrorsNameFileLineAndColumn) {
   expectError<ConfigError>([] { parseValidationManifest("images: []\n", "V.yaml"); }, {"V.yaml:1:9", "non-empty"});
   expectError<ConfigError>([] { parseValidationManifest("thresholds: {plane_rms: 1}\nimages: []\n", "V.yaml"); },
                            {"V.yaml:1:14", "unknown key 'plane_rms'"});
+  expectError<ConfigError>([] { parseValidationManifest("thresholds: {? [a]: 1}\nimages: []\n", "V.yaml"); },
+                           {"V.yaml:1", "expected a key name, found a list"});
 }
 
 namespace {
