@@ -23,7 +23,6 @@ std::string key(const char* where, const char* name) { return std::string(where)
 
 
 constexpr std::size_t kChunk = 2048;  ///< beams per work item
-constexpr std::size_t kKeyBlock = 1024;  ///< Discretized: beams per block of the grouping pass
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kEnded = std::numeric_limits<double>::max();  ///< AVX2 walk: above every finite crossing time
 
@@ -684,6 +683,237 @@ __attribute__((target("avx2"))) void walkChunkAvx2(Scratch& sc, const Eigen::Vec
 }
 #endif
 
+// ---- Discretized mode: grouping the beams by endpoint voxel ------------------------------------
+
+/// The grid as the grouping pass sees it.
+struct GroupGrid {
+  double org[3];      ///< [m] grid origin
+  double inv;         ///< [1/m] 1 / resolution
+  double n[3];        ///< voxels per axis
+  int m[3];           ///< voxels per axis - 1
+  std::int64_t sx, sxy;  ///< index strides of j and k
+};
+
+constexpr std::int64_t kNoPoint = -1;  ///< grouping key: point or origin not finite (skipped)
+constexpr std::int64_t kOutside = -2;  ///< grouping key: point outside the box (a ray of its own)
+
+/// What the grouping pass hands on: the beams, in index order, whose key differs from the key
+/// of the beam just before them (kNoPoint counts as a key), or that end outside the box, with
+/// their keys. A beam left out ends in the voxel of the beam before it, whose ray, if it needed
+/// one, has been listed already: that beam is valid and in the box, and either it is listed or,
+/// by the same argument, so is an earlier beam of the same voxel. kNoPoint beams are counted
+/// and never listed.
+struct GroupList {
+  std::size_t* idx = nullptr;    ///< beam indices (room for all beams and 4 more)
+  std::int64_t* key = nullptr;   ///< their keys: linear voxel index, or kOutside (the same room)
+  std::size_t n = 0;             ///< entries
+  std::size_t invalid = 0;       ///< beams with kNoPoint
+  std::int64_t prev = kNoPoint;  ///< key of the last beam seen
+  /// Organized clouds (groupLanesAvx2): row length, 0 for none, and room for cols + beams + 4
+  /// keys; a beam whose key equals the key of the beam one row before it is not listed either.
+  std::size_t cols = 0;
+  std::int32_t* row_keys = nullptr;
+  void see(std::size_t b, std::int64_t k) {
+    if (k == kNoPoint) ++invalid;
+    else if (k != prev || k == kOutside) {
+      idx[n] = b, key[n] = k;
+      ++n;
+    }
+    prev = k;
+  }
+};
+
+/// The key of a point [m]: the linear index of its voxel, or kOutside. The operations of the
+/// lane version (groupLanesAvx2) give the same integers.
+inline std::int64_t voxelKey(const GroupGrid& g, const Eigen::Vector3d& p) {
+  const double qx = (p.x() - g.org[0]) * g.inv, qy = (p.y() - g.org[1]) * g.inv, qz = (p.z() - g.org[2]) * g.inv;
+  if (!(qx >= 0.0 && qy >= 0.0 && qz >= 0.0 && qx < g.n[0] && qy < g.n[1] && qz < g.n[2])) return kOutside;
+  return std::min(static_cast<int>(qx), g.m[0]) + g.sx * std::min(static_cast<int>(qy), g.m[1]) +
+         g.sxy * std::min(static_cast<int>(qz), g.m[2]);
+}
+
+/// Groups beams [b0, b1) one by one: point_at(b, p) as insertImpl's, origin_ok(b) whether the
+/// beam's origin is finite.
+template <class PointAt, class OriginOk>
+void groupScalar(std::size_t b0, std::size_t b1, PointAt&& point_at, OriginOk&& origin_ok, const GroupGrid& g,
+                 GroupList& out) {
+  for (std::size_t b = b0; b < b1; ++b) {
+    Eigen::Vector3d p;
+    out.see(b, point_at(b, p) && origin_ok(b) ? voxelKey(g, p) : kNoPoint);
+  }
+}
+
+#ifdef RANGENAV_VOXEL_AVX2
+/// For each 4-bit lane mask, the byte shuffle (pshufb) that packs the 32-bit lanes of the mask
+/// to the front, in order.
+struct PackLanes {
+  alignas(16) std::int8_t p[16][16];
+  constexpr PackLanes() : p{} {
+    for (int m = 0; m < 16; ++m) {
+      int o = 0;
+      for (int l = 0; l < 4; ++l)
+        if ((m >> l) & 1) {
+          for (int byte = 0; byte < 4; ++byte) p[m][4 * o + byte] = static_cast<std::int8_t>(4 * l + byte);
+          ++o;
+        }
+      for (; o < 4; ++o)
+        for (int byte = 0; byte < 4; ++byte) p[m][4 * o + byte] = static_cast<std::int8_t>(0x80);  // zero
+    }
+  }
+};
+constexpr PackLanes kPackLanes{};
+constexpr std::size_t kGroupPrefetch = 2048;  ///< [bytes] read-ahead of the grouping pass
+
+/// groupScalar of the beams [0, n / 4 * 4) of a cloud in the world frame, 4 per step in AVX2
+/// lanes: `origins` (3 doubles per beam, or null for one finite origin for all). The grid
+/// coordinates are voxelKey's double operations (subtraction, then multiplication); their
+/// floors are converted to int32 (exact), and the box test runs on those (0 <= floor(q) < n
+/// exactly when 0 <= q < n; NaN and out-of-range values convert to INT32_MIN, outside), so the
+/// keys are voxelKey's. Requires voxels + 2 <= INT32_MAX and n <= INT32_MAX (groupInLanes). The
+/// beams to list (key unlike the previous one) come from one comparison of the lanes with the
+/// lanes shifted by one, and are packed with a shuffle and stored without a branch. Returns the
+/// beams done.
+__attribute__((target("avx2"))) std::size_t groupLanesAvx2(const CloudPoint* pts, const double* origins,
+                                                          std::size_t n, const GroupGrid& g, GroupList& out) {
+  const __m256d zero = _mm256_setzero_pd();
+  const __m256d o0 = _mm256_set1_pd(g.org[0]), o1 = _mm256_set1_pd(g.org[1]), o2 = _mm256_set1_pd(g.org[2]);
+  const __m256d inv = _mm256_set1_pd(g.inv);
+  const __m128i m0 = _mm_set1_epi32(g.m[0]), m1 = _mm_set1_epi32(g.m[1]), m2 = _mm_set1_epi32(g.m[2]);
+  const __m128i sx = _mm_set1_epi32(static_cast<int>(g.sx)), sxy = _mm_set1_epi32(static_cast<int>(g.sxy));
+  const __m128i no_point = _mm_set1_epi32(static_cast<int>(kNoPoint));
+  const __m128i outside = _mm_set1_epi32(static_cast<int>(kOutside));
+  const __m128i lane_bit = _mm_setr_epi32(1, 2, 4, 8);
+  const __m128i four = _mm_set1_epi32(4);
+  const __m128 abs_mask = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff));
+  const __m128 flt_max = _mm_set1_ps(std::numeric_limits<float>::max());
+  __m128i beam = _mm_setr_epi32(0, 1, 2, 3);  // the beam index of each lane
+  __m128i prev = _mm_set1_epi32(static_cast<int>(out.prev));
+  std::size_t* const idx = out.idx;
+  std::int64_t* const keys = out.key;
+  std::size_t na = out.n, invalid = out.invalid;
+  const std::size_t n4 = n / 4 * 4;
+  // rk[cols + b] is the key of beam b, rk[b] the key of the beam one row before (kNoPoint for
+  // the first row: a key of the box never equals it, and kNoPoint beams are never listed)
+  std::int32_t* const rk = out.cols > 0 ? out.row_keys : nullptr;
+  if (rk) std::fill(rk, rk + out.cols, static_cast<std::int32_t>(kNoPoint));
+  for (std::size_t b = 0; b < n4; b += 4) {
+    _mm_prefetch(reinterpret_cast<const char*>(pts + b) + kGroupPrefetch, _MM_HINT_T0);  // one line per step
+    if (origins) _mm_prefetch(reinterpret_cast<const char*>(origins + 3 * b) + kGroupPrefetch, _MM_HINT_T0);
+    __m128 r0 = _mm_loadu_ps(&pts[b].x), r1 = _mm_loadu_ps(&pts[b + 1].x);
+    __m128 r2 = _mm_loadu_ps(&pts[b + 2].x), r3 = _mm_loadu_ps(&pts[b + 3].x);
+    _MM_TRANSPOSE4_PS(r0, r1, r2, r3);  // r0: x of the 4 points, r1: y, r2: z
+    const __m256d qx = _mm256_mul_pd(_mm256_sub_pd(_mm256_cvtps_pd(r0), o0), inv);
+    const __m256d qy = _mm256_mul_pd(_mm256_sub_pd(_mm256_cvtps_pd(r1), o1), inv);
+    const __m256d qz = _mm256_mul_pd(_mm256_sub_pd(_mm256_cvtps_pd(r2), o2), inv);
+    const __m128i kx = _mm256_cvttpd_epi32(_mm256_round_pd(qx, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC));
+    const __m128i ky = _mm256_cvttpd_epi32(_mm256_round_pd(qy, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC));
+    const __m128i kz = _mm256_cvttpd_epi32(_mm256_round_pd(qz, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC));
+    // 0 <= k <= n - 1 as unsigned: negative values (INT32_MIN included) are above n - 1
+    const __m128i in = _mm_and_si128(_mm_and_si128(_mm_cmpeq_epi32(_mm_min_epu32(kx, m0), kx),
+                                                   _mm_cmpeq_epi32(_mm_min_epu32(ky, m1), ky)),
+                                     _mm_cmpeq_epi32(_mm_min_epu32(kz, m2), kz));
+    const __m128i lin = _mm_add_epi32(kx, _mm_add_epi32(_mm_mullo_epi32(ky, sx), _mm_mullo_epi32(kz, sxy)));
+    __m128i key = _mm_blendv_epi8(outside, lin, in);
+    // A point inside the box is finite; the others need the finite test, and every beam the
+    // origin's (|v| <= FLT_MAX fails for inf and NaN; v * 0 == 0 for the double origins).
+    if (origins || _mm_movemask_ps(_mm_castsi128_ps(in)) != 0xF) {
+      const __m128 fin = _mm_and_ps(_mm_and_ps(_mm_cmple_ps(_mm_and_ps(r0, abs_mask), flt_max),
+                                               _mm_cmple_ps(_mm_and_ps(r1, abs_mask), flt_max)),
+                                    _mm_cmple_ps(_mm_and_ps(r2, abs_mask), flt_max));  // false for NaN
+      __m128i valid = _mm_castps_si128(fin);
+      if (origins) {
+        const double* o = origins + 3 * b;
+        const unsigned f =
+            static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(_mm256_mul_pd(_mm256_loadu_pd(o), zero), zero, _CMP_EQ_OQ))) |
+            static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(_mm256_mul_pd(_mm256_loadu_pd(o + 4), zero), zero, _CMP_EQ_OQ))) << 4 |
+            static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(_mm256_mul_pd(_mm256_loadu_pd(o + 8), zero), zero, _CMP_EQ_OQ))) << 8;
+        const unsigned t = f & (f >> 1) & (f >> 2);  // bit 3l: all three coordinates of beam l
+        const unsigned lanes = (t & 1u) | ((t >> 2) & 2u) | ((t >> 4) & 4u) | ((t >> 6) & 8u);
+        const __m128i sel = _mm_and_si128(_mm_set1_epi32(static_cast<int>(lanes)), lane_bit);
+        valid = _mm_and_si128(valid, _mm_cmpeq_epi32(sel, lane_bit));
+      }
+      key = _mm_blendv_epi8(no_point, key, valid);
+    }
+    const __m128i before = _mm_alignr_epi8(key, prev, 12);  // prev's last lane, k0, k1, k2
+    prev = key;
+    const __m128i is_no = _mm_cmpeq_epi32(key, no_point);
+    __m128i same = _mm_or_si128(_mm_cmpeq_epi32(key, before), is_no);  // not listed, unless outside
+    if (rk) {
+      same = _mm_or_si128(same, _mm_cmpeq_epi32(key, _mm_loadu_si128(reinterpret_cast<const __m128i*>(rk + b))));
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(rk + out.cols + b), key);
+    }
+    const unsigned att = static_cast<unsigned>(_mm_movemask_ps(
+        _mm_castsi128_ps(_mm_or_si128(_mm_xor_si128(same, _mm_set1_epi32(-1)), _mm_cmpeq_epi32(key, outside)))));
+    invalid += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(_mm_movemask_ps(_mm_castsi128_ps(is_no)))));
+    // The listed lanes packed to the front and stored whole (no branch: about half of the steps
+    // list a beam, at random); the next step overwrites the unlisted rest.
+    const __m128i perm = _mm_load_si128(reinterpret_cast<const __m128i*>(kPackLanes.p[att]));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(keys + na), _mm256_cvtepi32_epi64(_mm_shuffle_epi8(key, perm)));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(idx + na), _mm256_cvtepu32_epi64(_mm_shuffle_epi8(beam, perm)));
+    beam = _mm_add_epi32(beam, four);
+    na += static_cast<std::size_t>(__builtin_popcount(att));
+  }
+  out.n = na;
+  out.invalid = invalid;
+  out.prev = _mm_extract_epi32(prev, 3);
+  return n4;
+}
+#endif
+
+/// Whether the grouping may use groupLanesAvx2: a lane kernel was chosen (the CPU has AVX2), and
+/// keys and beam indices fit its int32 lanes.
+inline bool groupInLanes(VoxelWalkKernel kernel, std::size_t voxels, std::size_t beams) {
+#ifdef RANGENAV_VOXEL_AVX2
+  constexpr std::size_t lim = static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max()) - 2;
+  return kernel != VoxelWalkKernel::Scalar && cpuHas(VoxelWalkKernel::Avx2) && voxels <= lim && beams <= lim;
+#else
+  (void)kernel, (void)voxels, (void)beams;
+  return false;
+#endif
+}
+
+/// Pass 3's update of one scan's marks: log-odds per OctoMap's rule.
+struct UpdateRule {
+  float hit, miss, lo, hi;  ///< [log-odds]
+  std::uint32_t scan;       ///< stamp of this scan
+};
+
+#ifdef RANGENAV_VOXEL_AVX2
+/// Pass 3 on a run of 8 voxels whose 8 marks (`word`, already read, not all 0) are at m: the
+/// scalar update of every marked voxel (log-odds min(l + hit, hi) where the mark has bit 2, else
+/// max(l + miss, lo); the scan stamp), the same float operations, without branches. `vox` points
+/// to the 8 voxels as (float log-odds, uint32 stamp) pairs. Clears the marks and counts the hits
+/// and misses.
+__attribute__((target("avx2"))) inline void updateRun8Avx2(std::uint8_t* m, void* vox, std::uint64_t word,
+                                                           const UpdateRule& u, std::size_t& n_hit,
+                                                           std::size_t& n_miss) {
+  constexpr std::uint64_t k01 = 0x0101010101010101ull, k7f = 0x7f7f7f7f7f7f7f7full, k80 = 0x8080808080808080ull;
+  const std::size_t hits = static_cast<std::size_t>(__builtin_popcountll(word & (2 * k01)));
+  const std::size_t marked = static_cast<std::size_t>(__builtin_popcountll((((word & k7f) + k7f) | word) & k80));
+  n_hit += hits;
+  n_miss += marked - hits;
+  const __m256i zero = _mm256_setzero_si256(), two = _mm256_set1_epi64x(2);
+  const __m256i log_lanes = _mm256_setr_epi32(-1, 0, -1, 0, -1, 0, -1, 0);  // the float of each pair
+  const __m256i stamp = _mm256_set1_epi64x(static_cast<long long>(static_cast<std::uint64_t>(u.scan) << 32));
+  const __m256 hit = _mm256_set1_ps(u.hit), miss = _mm256_set1_ps(u.miss), lo = _mm256_set1_ps(u.lo), hi = _mm256_set1_ps(u.hi);
+  __m256i* const v = static_cast<__m256i*>(vox);
+  for (int half = 0; half < 2; ++half) {
+    const __m256i mk = _mm256_cvtepu8_epi64(_mm_cvtsi32_si128(static_cast<int>(word >> (32 * half))));
+    const __m256i marked_v = _mm256_xor_si256(_mm256_cmpeq_epi64(mk, zero), _mm256_set1_epi64x(-1));
+    const __m256i hit_v = _mm256_cmpeq_epi64(_mm256_and_si256(mk, two), two);
+    const __m256i old = _mm256_loadu_si256(v + half);
+    const __m256 l = _mm256_castsi256_ps(_mm256_and_si256(old, log_lanes));  // stamps zeroed: no float arithmetic on them
+    // std::min(a, b) is a unless b < a: _mm256_min_ps(b, a) returns a unless b < a (no NaN here)
+    const __m256 up = _mm256_min_ps(hi, _mm256_add_ps(l, hit));
+    const __m256 down = _mm256_max_ps(lo, _mm256_add_ps(l, miss));
+    const __m256i nl = _mm256_and_si256(_mm256_castps_si256(_mm256_blendv_ps(down, up, _mm256_castsi256_ps(hit_v))), log_lanes);
+    const __m256i nv = _mm256_or_si256(nl, stamp);
+    _mm256_storeu_si256(v + half, _mm256_blendv_epi8(old, nv, marked_v));
+  }
+  std::memset(m, 0, 8);
+}
+#endif
+
 /// Walks the segments of a chunk with `kernel` (resolved, supported).
 void walkChunk(Scratch& sc, const Eigen::Vector3i& dims, std::uint8_t* marks, VoxelWalkKernel kernel, ChunkStats& st) {
   const std::int64_t sentinel = static_cast<std::int64_t>(dims.x()) * dims.y() * dims.z();  // the spare mark
@@ -859,8 +1089,8 @@ std::uint32_t VoxelGrid::beginScan() {
   return ++scans_;
 }
 
-template <class PointAt, class OriginAt>
-ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, OriginAt&& origin_at,
+template <class PointAt, class OriginAt, class Group>
+ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, OriginAt&& origin_at, Group&& group,
                                        const ScanInsertOptions& opts) {
   if (!(opts.max_range_m > 0.0))
     throw ConfigError("ScanInsertOptions: max_range_m must be > 0 [m] (infinity for no limit)");
@@ -899,72 +1129,61 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
     std::vector<Eigen::Vector3d>& ray1 = ray_scratch_[1];
     std::vector<std::size_t>& ends = end_scratch_;
     ray0.clear(), ray1.clear(), ends.clear();
-    std::size_t skipped = 0;
     const double res = cfg_.resolution_m;
-    const int mx = dims_.x() - 1, my = dims_.y() - 1, mz = dims_.z() - 1;
     const std::size_t sx = static_cast<std::size_t>(dims_.x()), sxy = sx * static_cast<std::size_t>(dims_.y());
-    // Two passes per block of beams: a tight one computing each point's voxel key (no branches
-    // on the marks, few live values), then one that looks the keys up; the full per-beam work
-    // runs only for the first beam of a voxel and for beams ending outside the box.
-    constexpr std::size_t kNoPoint = std::numeric_limits<std::size_t>::max();  // point not finite
-    constexpr std::size_t kOutside = kNoPoint - 1;                             // point outside the box
-    std::vector<std::size_t>& keys = key_scratch_;
-    keys.resize(kKeyBlock);
-    slow_scratch_.resize(kKeyBlock);
-    const Eigen::Vector3d org = cfg_.origin_m;
-    const double inv = inv_res_;
-    for (std::size_t b0 = 0; b0 < n; b0 += kKeyBlock) {
-      const std::size_t nb = std::min(kKeyBlock, n - b0);
-      std::size_t* const key = keys.data();
-      for (std::size_t j = 0; j < nb; ++j) {
-        Eigen::Vector3d p;
-        if (!point_at(b0 + j, p)) {
-          key[j] = kNoPoint;
-          continue;
-        }
-        const double qx = (p.x() - org.x()) * inv, qy = (p.y() - org.y()) * inv, qz = (p.z() - org.z()) * inv;
-        const bool in = qx >= 0.0 && qy >= 0.0 && qz >= 0.0 && qx < dims_d.x() && qy < dims_d.y() && qz < dims_d.z();
-        key[j] = in ? static_cast<std::size_t>(std::min(static_cast<int>(qx), mx)) +
-                          sx * static_cast<std::size_t>(std::min(static_cast<int>(qy), my)) +
-                          sxy * static_cast<std::size_t>(std::min(static_cast<int>(qz), mz))
-                    : kOutside;
-      }
-      // The lookups, with the counter in a register; the beams needing a ray are listed.
-      std::size_t* const slow = slow_scratch_.data();
-      std::size_t n_slow = 0, sk = 0;
-      for (std::size_t j = 0; j < nb; ++j) {
-        const std::size_t kj = key[j];
-        if (kj == kNoPoint) {
-          ++sk;
-        } else {
-          Eigen::Vector3d o;
-          const bool has_ray = kj != kOutside && marks[kj];  // the voxel's ray exists (its beam's origin was valid)
-          if (!origin_at(b0 + j, o)) {
-            ++sk;
-          } else if (!has_ray) {  // the first beam of its voxel with a valid origin, or a point outside the box
-            slow[n_slow++] = j;
-            if (kj != kOutside) marks[kj] = 4;
-          }
-        }
-      }
-      skipped += sk;
-      for (std::size_t s_i = 0; s_i < n_slow; ++s_i) {
-        const std::size_t j = slow[s_i], b = b0 + j, kj = key[j];
-        Eigen::Vector3d p;
-        point_at(b, p);
-        const Eigen::Vector3d q1 = (p - cfg_.origin_m) * inv_res_;
-        const bool inside = kj != kOutside;
-        Eigen::Vector3d o;
-        origin_at(b, o);
-        ends.push_back(inside ? kj : std::numeric_limits<std::size_t>::max());
-        ray0.push_back((o - cfg_.origin_m) * inv_res_);
-        if (inside) {
-          const std::size_t k = kj / sxy, rest = kj - k * sxy;
-          ray1.emplace_back(static_cast<double>(rest % sx) + 0.5, static_cast<double>(rest / sx) + 0.5,
-                            static_cast<double>(k) + 0.5);  // the voxel centre
-        } else {
-          ray1.push_back(q1);
-        }
+    // The grouping pass lists the beams whose voxel differs from the previous beam's (most
+    // consecutive beams of a scan end in the same voxel) with their voxel keys; the look-ups
+    // then run on that list only, against the marks (a voxel's mark is raised when its ray is
+    // made, and dropped again below). The full per-beam work runs only for the first beam of a
+    // voxel and for beams ending outside the box.
+    if (slow_scratch_.size() < n + 4) {  // the lane grouping stores 4 entries at a time
+      slow_scratch_.resize(n + 4);
+      key_scratch_.resize(n + 4);
+    }
+    GroupList list;
+    list.idx = slow_scratch_.data();
+    list.key = key_scratch_.data();
+    GroupGrid gg;
+    for (int a = 0; a < 3; ++a) {
+      gg.org[a] = cfg_.origin_m[a];
+      gg.n[a] = dims_d[a];
+      gg.m[a] = dims_[a] - 1;
+    }
+    gg.inv = inv_res_;
+    gg.sx = static_cast<std::int64_t>(sx), gg.sxy = static_cast<std::int64_t>(sxy);
+    group(groupInLanes(kernel, voxels_.size(), n), gg, list);
+    const std::size_t skipped = list.invalid;
+    // The look-ups, without branches: the listed beams whose voxel has no ray yet (and those
+    // ending outside) are kept, in order, in the front of the list.
+    std::size_t fresh_n = 0;
+    std::uint8_t no_voxel = 0;
+    for (std::size_t a = 0; a < list.n; ++a) {
+      const std::int64_t kj = list.key[a];
+      const bool inside = kj != kOutside;
+      std::uint8_t* const slot = inside ? marks + kj : &no_voxel;
+      const bool fresh = !inside || *slot == 0;
+      *slot = 4;
+      list.idx[fresh_n] = list.idx[a];
+      list.key[fresh_n] = kj;
+      fresh_n += fresh ? 1 : 0;
+    }
+    for (std::size_t a = 0; a < fresh_n; ++a) {
+      const std::int64_t kj = list.key[a];
+      const bool inside = kj != kOutside;
+      const std::size_t b = list.idx[a];
+      Eigen::Vector3d p = Eigen::Vector3d::Zero(), o = Eigen::Vector3d::Zero();
+      point_at(b, p);  // both valid: the beam has a key
+      origin_at(b, o);
+      ray0.push_back((o - cfg_.origin_m) * inv_res_);
+      if (inside) {
+        const std::size_t ku = static_cast<std::size_t>(kj);
+        ends.push_back(ku);
+        const std::size_t k = ku / sxy, rest = ku - k * sxy;
+        ray1.emplace_back(static_cast<double>(rest % sx) + 0.5, static_cast<double>(rest / sx) + 0.5,
+                          static_cast<double>(k) + 0.5);  // the voxel centre
+      } else {
+        ends.push_back(std::numeric_limits<std::size_t>::max());
+        ray1.push_back((p - cfg_.origin_m) * inv_res_);
       }
     }
     for (std::size_t i : ends)
@@ -1071,6 +1290,11 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
     const std::size_t width = static_cast<std::size_t>(all.hi[0] - all.lo[0] + 1);
     const std::size_t slices = static_cast<std::size_t>(all.hi[2] - all.lo[2] + 1);
     std::vector<std::pair<std::size_t, std::size_t>> counts(slices);  // (hit, missed) per slice
+    static_assert(sizeof(Voxel) == 8 && offsetof(Voxel, last_scan) == 4, "pass 3 lanes read voxels as (float, uint32)");
+#ifdef RANGENAV_VOXEL_AVX2
+    const UpdateRule rule{hit, miss, lo, hi, scan};
+    const bool lanes = kernel != VoxelWalkKernel::Scalar && cpuHas(VoxelWalkKernel::Avx2);
+#endif
     forChunks(slices, opts.threads, arena_ptr, [&](std::size_t z) {
       const int k = all.lo[2] + static_cast<int>(z);
       std::size_t n_hit = 0, n_miss = 0;
@@ -1087,6 +1311,13 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
               i += 8;
               continue;
             }
+#ifdef RANGENAV_VOXEL_AVX2
+            if (lanes) {
+              updateRun8Avx2(m + i, vx + i, word, rule, n_hit, n_miss);
+              i += 8;
+              continue;
+            }
+#endif
           }
           const std::uint8_t mk = m[i];
           if (mk != 0) {
@@ -1115,20 +1346,58 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
   return r;
 }
 
+namespace {
+/// The point of beam b of a cloud in the world frame, as insertImpl reads it.
+inline bool cloudPoint(const OrganizedCloud& cloud, std::size_t b, Eigen::Vector3d& p) {
+  const CloudPoint& c = cloud.points[b];
+  if (!isFinite(c)) return false;
+  p = Eigen::Vector3d(c.x, c.y, c.z);
+  return true;
+}
+
+/// The grouping of a cloud in the world frame (origins: 3 doubles per beam, or null for one
+/// finite origin), in AVX2 lanes where allowed, the tail one by one.
+void groupWorldCloud(const OrganizedCloud& cloud, const double* origins, bool lanes, const GroupGrid& g,
+                     std::vector<std::int32_t>& row_keys, GroupList& out) {
+  std::size_t from = 0;
+#ifdef RANGENAV_VOXEL_AVX2
+  if (lanes) {
+    if (cloud.rows > 1 && cloud.cols > 0 &&
+        static_cast<std::size_t>(cloud.rows) * static_cast<std::size_t>(cloud.cols) == cloud.size()) {
+      out.cols = static_cast<std::size_t>(cloud.cols);
+      if (row_keys.size() < out.cols + cloud.size() + 4) row_keys.resize(out.cols + cloud.size() + 4);
+      out.row_keys = row_keys.data();
+    }
+    from = groupLanesAvx2(cloud.points.data(), origins, cloud.size(), g, out);
+  }
+#else
+  (void)row_keys;
+  (void)lanes;
+#endif
+  groupScalar(
+      from, cloud.size(), [&](std::size_t b, Eigen::Vector3d& p) { return cloudPoint(cloud, b, p); },
+      [&](std::size_t b) {
+        return !origins || Eigen::Map<const Eigen::Vector3d>(origins + 3 * b).allFinite();
+      },
+      g, out);
+}
+}  // namespace
+
 ScanInsertResult VoxelGrid::insertScan(const OrganizedCloud& cloud, const Eigen::Vector3d& origin,
                                        const ScanInsertOptions& opts) {
   const bool origin_ok = origin.allFinite();
   return insertImpl(
-      cloud.size(),
-      [&](std::size_t b, Eigen::Vector3d& p) {
-        const CloudPoint& c = cloud.points[b];
-        if (!isFinite(c)) return false;
-        p = Eigen::Vector3d(c.x, c.y, c.z);
-        return true;
-      },
+      cloud.size(), [&](std::size_t b, Eigen::Vector3d& p) { return cloudPoint(cloud, b, p); },
       [&](std::size_t, Eigen::Vector3d& o) {
         o = origin;
         return origin_ok;
+      },
+      [&](bool lanes, const GroupGrid& g, GroupList& out) {
+        if (!origin_ok) {  // every beam is skipped
+          out.invalid = cloud.size();
+          return;
+        }
+        groupWorldCloud(cloud, nullptr, lanes, g, row_scratch_, out);
       },
       opts);
 }
@@ -1138,17 +1407,15 @@ ScanInsertResult VoxelGrid::insertScan(const OrganizedCloud& cloud, const std::v
   if (origins.size() != cloud.size())
     throw InputError("VoxelGrid::insertScan: " + std::to_string(origins.size()) + " beam origins for a cloud of " +
                      std::to_string(cloud.size()) + " points; expected one origin per point");
+  static_assert(sizeof(Eigen::Vector3d) == 3 * sizeof(double), "origins are read as 3 doubles per beam");
   return insertImpl(
-      cloud.size(),
-      [&](std::size_t b, Eigen::Vector3d& p) {
-        const CloudPoint& c = cloud.points[b];
-        if (!isFinite(c)) return false;
-        p = Eigen::Vector3d(c.x, c.y, c.z);
-        return true;
-      },
+      cloud.size(), [&](std::size_t b, Eigen::Vector3d& p) { return cloudPoint(cloud, b, p); },
       [&](std::size_t b, Eigen::Vector3d& o) {
         o = origins[b];
         return o.allFinite();
+      },
+      [&](bool lanes, const GroupGrid& g, GroupList& out) {
+        groupWorldCloud(cloud, origins.empty() ? nullptr : origins.front().data(), lanes, g, row_scratch_, out);
       },
       opts);
 }
@@ -1162,18 +1429,21 @@ ScanInsertResult VoxelGrid::insertScan(const OrganizedCloud& cloud, const std::v
     throw InputError("VoxelGrid::insertScan: T_world_sensor is not finite");
   const Eigen::Matrix3d R = T_world_sensor.linear();
   const Eigen::Vector3d t = T_world_sensor.translation();
+  auto point_at = [&](std::size_t b, Eigen::Vector3d& p) {
+    const CloudPoint& c = cloud.points[b];
+    if (!isFinite(c)) return false;
+    p = R * Eigen::Vector3d(c.x, c.y, c.z) + t;
+    return true;
+  };
   return insertImpl(
-      cloud.size(),
-      [&](std::size_t b, Eigen::Vector3d& p) {
-        const CloudPoint& c = cloud.points[b];
-        if (!isFinite(c)) return false;
-        p = R * Eigen::Vector3d(c.x, c.y, c.z) + t;
-        return true;
-      },
+      cloud.size(), point_at,
       [&](std::size_t b, Eigen::Vector3d& o) {
         if (!origins[b].allFinite()) return false;
         o = R * origins[b] + t;
         return true;
+      },
+      [&](bool, const GroupGrid& g, GroupList& out) {
+        groupScalar(0, cloud.size(), point_at, [&](std::size_t b) { return origins[b].allFinite(); }, g, out);
       },
       opts);
 }

@@ -200,8 +200,9 @@ private:
     return v.log_odds >= cfg_.occupied_threshold_log_odds ? VoxelState::Occupied : VoxelState::Empty;
   }
   std::uint32_t beginScan();
-  template <class PointAt, class OriginAt>
-  ScanInsertResult insertImpl(std::size_t n, PointAt&& point_at, OriginAt&& origin_at, const ScanInsertOptions& opts);
+  template <class PointAt, class OriginAt, class Group>
+  ScanInsertResult insertImpl(std::size_t n, PointAt&& point_at, OriginAt&& origin_at, Group&& group,
+                              const ScanInsertOptions& opts);
 
   VoxelGridConfig cfg_;
   Eigen::Vector3i dims_;
@@ -211,8 +212,9 @@ private:
   std::uint32_t scans_ = 0;  ///< scans inserted (stamps run from 1)
   std::vector<Eigen::Vector3d> ray_scratch_[2];  ///< Discretized: ray starts and ends [grid units], kept for the next scan
   std::vector<std::size_t> end_scratch_;         ///< Discretized: end voxel of each ray (max: outside the box)
-  std::vector<std::size_t> key_scratch_;         ///< Discretized: voxel keys of one block of beams
-  std::vector<std::size_t> slow_scratch_;        ///< Discretized: beams of the block that start a ray
+  std::vector<std::int64_t> key_scratch_;        ///< Discretized: voxel keys of the beams the grouping looks up
+  std::vector<std::size_t> slow_scratch_;        ///< Discretized: those beams (one slot per beam, kept for the next scan)
+  std::vector<std::int32_t> row_scratch_;        ///< Discretized: voxel keys of the beams and the row before (organized clouds)
 };
 
 // ------------------------------------------------------------------------------------------------

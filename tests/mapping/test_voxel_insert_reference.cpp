@@ -420,6 +420,180 @@ TEST_P(InsertReference, GroupsOfVeryDifferentLengthsMatchTheReference) {
   EXPECT_GT(ref.last.voxels_traversed, 20 * n / 8);  // the long beams are long
 }
 
+namespace {
+
+/// An organized scan and, for the insertScan overload with T_world_sensor, its beams in the
+/// sensor frame.
+struct OrganizedScan {
+  Scan world;                                 ///< cloud and origins as the grid reads them (world frame)
+  OrganizedCloud sensor_cloud;                ///< with T: the cloud in the sensor frame
+  std::vector<Eigen::Vector3d> sensor_origins;  ///< with T: the origins in the sensor frame
+};
+
+/// An organized scan (rows x cols, row-major) of a fan from near `o`, with fine angular steps so
+/// that neighbouring beams, along a row and from row to row, mostly end in the same voxel (the
+/// shape the grouping pass of Discretized mode skips through), and with the edge cases that
+/// pass must keep apart: a block and scattered pixels of no return (NaN), infinite coordinates,
+/// beams leaving the box (runs of them where the fan looks out), exact duplicates of the
+/// previous pixel and of the pixel one row up, single-voxel beams, and (bad_origins) beams
+/// whose origin is not finite, some of them the first beam of their voxel. With T, the same
+/// beams are also given in the sensor frame of T, and `world` holds what the grid computes
+/// from those (R * v + t in doubles).
+OrganizedScan organizedScan(std::mt19937& rng, const Eigen::Vector3d& o, int rows, int cols, bool bad_origins,
+                            const Eigen::Isometry3d* T = nullptr) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  OrganizedScan out;
+  Scan& s = out.world;
+  s.cloud.rows = rows;
+  s.cloud.cols = cols;
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) {
+      const double az = -0.8 + 1.6 * c / cols, el = -0.3 + 0.6 * r / rows;
+      const Eigen::Vector3d d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+      // smooth ranges with steps; some long enough to leave the box
+      double range = 0.9 + 0.5 * std::sin(3.0 * az) + 0.3 * std::cos(5.0 * el) + (c % 23 < 4 ? 1.6 : 0.0);
+      const double pick = u(rng);
+      if (pick < 0.02) range = 0.01 + 0.02 * u(rng);  // a single-voxel beam (mostly)
+      const Eigen::Vector3d jitter = 0.002 * Eigen::Vector3d(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5);
+      Eigen::Vector3d origin = o + jitter, p = origin + range * d;
+      if (r >= 5 && r <= 7 && c >= 10 && c <= 20) p = Eigen::Vector3d::Constant(nan);  // a hole
+      else if (pick > 0.98) p.x() = nan;
+      else if (pick > 0.975) p.y() = (pick > 0.9775 ? inf : -inf);
+      if (bad_origins && u(rng) < 0.03) origin.z() = (u(rng) < 0.5 ? nan : inf);
+      CloudPoint cp{static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()), 0.0f};
+      const std::size_t i = s.cloud.points.size();
+      if (c > 0 && pick > 0.9 && pick < 0.94) cp = s.cloud.points[i - 1];  // a duplicate
+      else if (r > 0 && pick > 0.94 && pick < 0.96) cp = s.cloud.points[i - static_cast<std::size_t>(cols)];  // of the row up
+      s.cloud.points.push_back(cp);
+      s.origins.push_back(origin);
+    }
+  if (T) {
+    const Eigen::Isometry3d inv = T->inverse();
+    const Eigen::Matrix3d R = T->linear();
+    const Eigen::Vector3d t = T->translation();
+    out.sensor_cloud = s.cloud;
+    out.sensor_origins = s.origins;
+    for (std::size_t i = 0; i < s.origins.size(); ++i) {
+      CloudPoint& cp = out.sensor_cloud.points[i];
+      if (isFinite(cp)) {
+        const Eigen::Vector3d q = inv * Eigen::Vector3d(cp.x, cp.y, cp.z);
+        cp.x = static_cast<float>(q.x()), cp.y = static_cast<float>(q.y()), cp.z = static_cast<float>(q.z());
+        const Eigen::Vector3d w = R * Eigen::Vector3d(cp.x, cp.y, cp.z) + t;
+        s.points.push_back(w);
+      } else {
+        s.points.emplace_back(cp.x, cp.y, cp.z);
+      }
+      if (s.origins[i].allFinite()) {
+        out.sensor_origins[i] = inv * s.origins[i];
+        s.origins[i] = R * out.sensor_origins[i] + t;
+      }
+    }
+  } else {
+    for (const CloudPoint& cp : s.cloud.points) s.points.emplace_back(cp.x, cp.y, cp.z);
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_P(InsertReference, DiscretizedOrganizedScansMatchTheReference) {
+  // The grouping pass of Discretized mode on organized clouds, through all three insertScan
+  // overloads: it lists only beams whose voxel differs from the previous beam's and from the
+  // beam's one row up, so the cases where that shortcut must not apply are all here (see
+  // organizedScan). Several scans into one grid, more than it takes to clamp the log-odds at
+  // both ends, so that pass 3's update is checked at the clamps too.
+  const Variant var = GetParam();
+  VoxelGridConfig c;
+  c.origin_m = Eigen::Vector3d(-1.0, -0.5, -0.25);
+  c.size_m = Eigen::Vector3d(2.875, 2.125, 1.375);  // 23 x 17 x 11 voxels, binary fractions: exact grid units
+  c.resolution_m = 0.125;
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = (Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitY()))
+                   .toRotationMatrix();
+  T.translation() = Eigen::Vector3d(0.3, -0.2, 0.4);
+  for (int overload = 0; overload < 3; ++overload) {
+    VoxelGrid g(c);
+    ReferenceGrid ref(c, g.dims());
+    std::mt19937 rng(314 + overload);
+    std::size_t clamped_hi = 0, clamped_lo = 0;
+    for (int scan = 0; scan < 7; ++scan) {
+      SCOPED_TRACE("overload " + std::to_string(overload) + ", scan " + std::to_string(scan));
+      // Origin coordinates with unrelated fractions of a voxel: rays from one origin to voxel
+      // centres then pass no voxel edge exactly (an origin like (0.3, 0.55, 0.4) makes some of
+      // them do so, where the result depends on rounding; see VoxelGrid.hpp)
+      const Eigen::Vector3d o(0.2 + 0.1 * std::sqrt(2.0) + 0.05 * (scan % 3), 0.5 + 0.03 * std::sqrt(3.0) - 0.04 * scan,
+                              0.35 + 0.02 * std::sqrt(5.0));
+      // odd row lengths: lane groups straddle rows; a ragged last group
+      const int rows = scan % 2 ? 37 : 41, cols = scan % 2 ? 53 : 47;
+      OrganizedScan os = organizedScan(rng, o, rows, cols, overload > 0, overload == 2 ? &T : nullptr);
+      Scan& s = os.world;
+      if (overload == 0) std::fill(s.origins.begin(), s.origins.end(), o);  // one origin for all beams
+      ScanInsertOptions opt;
+      opt.threads = var.threads;
+      opt.kernel = var.kernel;
+      opt.mode = InsertMode::Discretized;
+      opt.max_range_m = scan == 3 ? 1.2 : std::numeric_limits<double>::infinity();
+      const ScanInsertResult r = overload == 0   ? g.insertScan(s.cloud, o, opt)
+                                 : overload == 1 ? g.insertScan(s.cloud, s.origins, opt)
+                                                 : g.insertScan(os.sensor_cloud, os.sensor_origins, T, opt);
+      std::size_t invalid = 0;
+      const Scan rays = discretizedRays(s, c, g.dims(), invalid);
+      ref.insert(rays.points, rays.origins, opt.max_range_m);
+      EXPECT_EQ(r.beams, s.points.size());
+      EXPECT_EQ(r.skipped_invalid, invalid);
+      EXPECT_EQ(r.rays, rays.points.size());
+      EXPECT_LT(2 * r.rays, s.points.size());  // neighbouring beams share voxels (beams ending outside are rays each)
+      EXPECT_EQ(r.truncated, ref.last.truncated);
+      EXPECT_EQ(r.outside_box, ref.last.outside_box);
+      EXPECT_EQ(r.hits, ref.last.hits);
+      EXPECT_EQ(r.voxels_traversed, ref.last.voxels_traversed);
+      EXPECT_EQ(r.voxels_hit, ref.last.voxels_hit);
+      EXPECT_EQ(r.voxels_missed, ref.last.voxels_missed);
+      expectSameGrid(g, ref);
+      EXPECT_GT(invalid, 40u);  // holes, infinite points (and bad origins)
+      EXPECT_GT(ref.last.outside_box + (rays.points.size() - ref.last.hits), 20u);  // beams ending outside
+    }
+    for (std::size_t i = 0; i < ref.l.size(); ++i) {
+      clamped_hi += ref.seen[i] && ref.l[i] == c.clamp_max_log_odds;
+      clamped_lo += ref.seen[i] && ref.l[i] == c.clamp_min_log_odds;
+    }
+    EXPECT_GT(clamped_hi, 10u);
+    EXPECT_GT(clamped_lo, 100u);
+  }
+}
+
+TEST_P(InsertReference, RepeatedScansClampLikeTheReference) {
+  // Exact mode, the same random scan 8 times: log-odds reach both clamps (pass 3's update at
+  // the clamps, in lanes and one by one).
+  const Variant var = GetParam();
+  VoxelGridConfig c;
+  c.origin_m = Eigen::Vector3d(-1.0, -0.5, -0.25);
+  c.size_m = Eigen::Vector3d(2.875, 2.125, 1.375);
+  c.resolution_m = 0.125;
+  VoxelGrid g(c);
+  ReferenceGrid ref(c, g.dims());
+  std::mt19937 rng(4242);
+  const Scan s = randomScan(rng, c, 3001);
+  ScanInsertOptions o;
+  o.threads = var.threads;
+  o.kernel = var.kernel;
+  for (int scan = 0; scan < 8; ++scan) {
+    const ScanInsertResult r = g.insertScan(s.cloud, s.origins, o);
+    ref.insert(s.points, s.origins, o.max_range_m);
+    SCOPED_TRACE("scan " + std::to_string(scan));
+    expectSameCounts(r, ref.last);
+    expectSameGrid(g, ref);
+  }
+  std::size_t hi = 0, lo = 0;
+  for (std::size_t i = 0; i < ref.l.size(); ++i) {
+    hi += ref.seen[i] && ref.l[i] == c.clamp_max_log_odds;
+    lo += ref.seen[i] && ref.l[i] == c.clamp_min_log_odds;
+  }
+  EXPECT_GT(hi, 100u);
+  EXPECT_GT(lo, 500u);
+}
+
 INSTANTIATE_TEST_SUITE_P(Walks, InsertReference,
                          ::testing::Values(Variant{VoxelWalkKernel::Auto, 1}, Variant{VoxelWalkKernel::Scalar, 1},
                                            Variant{VoxelWalkKernel::Avx2, 1}, Variant{VoxelWalkKernel::Avx512, 1},
