@@ -692,7 +692,31 @@ struct GroupGrid {
   double n[3];        ///< voxels per axis
   int m[3];           ///< voxels per axis - 1
   std::int64_t sx, sxy;  ///< index strides of j and k
+  /// The float shortcut of groupLanesAvx2: origin and 1 / resolution in float, and per axis
+  /// 0.5 - eps, where eps bounds the difference between the float and the double grid
+  /// coordinate of a point in the box (see floatGroupBounds); fast = false: no shortcut.
+  float orgf[3], invf, half_less_eps[3];
+  bool fast = false;
 };
+
+/// Fills the float shortcut of g (org, inv, n set). The float coordinate of axis a,
+/// qf = fl32(fl32(x - fl32(org)) * fl32(inv)) for a float x, differs from voxelKey's double
+/// qd = fl64(fl64(x - org) * inv) by at most u * (S + 2|Q| + |qf|) (1 + O(u)) + 2^-52 |Q|, where
+/// u = 2^-24, S = |org| * inv and Q = (x - org) * inv exactly: the rounding of org (u |org|),
+/// of the subtraction (u |x - org|), of inv (u |Q|) and of the product (u |qf|). For a point
+/// whose float floors lie in the box, |qf|, |Q| <= n + 1, so eps = 2^-21 (S + 3n + 4) has a
+/// margin of 8. If qf lies further than eps from every integer, floor(qd) = floor(qf).
+inline void floatGroupBounds(GroupGrid& g) {
+  g.fast = true;
+  for (int a = 0; a < 3; ++a) {
+    g.orgf[a] = static_cast<float>(g.org[a]);
+    const double eps = std::ldexp(std::abs(g.org[a]) * g.inv + 3.0 * g.n[a] + 4.0, -21);
+    g.half_less_eps[a] = static_cast<float>(0.5 - eps);
+    if (!(eps < 0.25)) g.fast = false;  // huge grids or origins: the exact lanes only
+  }
+  g.invf = static_cast<float>(g.inv);
+  if (!std::isfinite(g.invf) || !(g.invf > 0.0f)) g.fast = false;
+}
 
 constexpr std::int64_t kNoPoint = -1;  ///< grouping key: point or origin not finite (skipped)
 constexpr std::int64_t kOutside = -2;  ///< grouping key: point outside the box (a ray of its own)
@@ -704,12 +728,12 @@ constexpr std::int64_t kOutside = -2;  ///< grouping key: point outside the box 
 /// by the same argument, so is an earlier beam of the same voxel. kNoPoint beams are counted
 /// and never listed.
 struct GroupList {
-  std::size_t* idx = nullptr;    ///< beam indices (room for all beams and 4 more)
+  std::size_t* idx = nullptr;    ///< beam indices (room for all beams and 8 more)
   std::int64_t* key = nullptr;   ///< their keys: linear voxel index, or kOutside (the same room)
   std::size_t n = 0;             ///< entries
   std::size_t invalid = 0;       ///< beams with kNoPoint
   std::int64_t prev = kNoPoint;  ///< key of the last beam seen
-  /// Organized clouds (groupLanesAvx2): row length, 0 for none, and room for cols + beams + 4
+  /// Organized clouds (groupLanesAvx2): row length, 0 for none, and room for cols + beams + 8
   /// keys; a beam whose key equals the key of the beam one row before it is not listed either.
   std::size_t cols = 0;
   std::int32_t* row_keys = nullptr;
@@ -762,6 +786,21 @@ struct PackLanes {
   }
 };
 constexpr PackLanes kPackLanes{};
+
+/// For each 8-bit lane mask, the vpermd indices that pack the 32-bit lanes of the mask to the
+/// front, in order.
+struct PackLanes8 {
+  alignas(32) std::int32_t p[256][8];
+  constexpr PackLanes8() : p{} {
+    for (int m = 0; m < 256; ++m) {
+      int o = 0;
+      for (int l = 0; l < 8; ++l)
+        if ((m >> l) & 1) p[m][o++] = l;
+      for (; o < 8; ++o) p[m][o] = 0;
+    }
+  }
+};
+constexpr PackLanes8 kPackLanes8{};
 constexpr std::size_t kGroupPrefetch = 2048;  ///< [bytes] read-ahead of the grouping pass
 
 /// groupScalar of the beams [0, n / 4 * 4) of a cloud in the world frame, 4 per step in AVX2
@@ -796,8 +835,70 @@ __attribute__((target("avx2"))) std::size_t groupLanesAvx2(const CloudPoint* pts
   // the first row: a key of the box never equals it, and kNoPoint beams are never listed)
   std::int32_t* const rk = out.cols > 0 ? out.row_keys : nullptr;
   if (rk) std::fill(rk, rk + out.cols, static_cast<std::int32_t>(kNoPoint));
+  const bool fast = g.fast && !origins;
+  const __m256 of0 = _mm256_set1_ps(g.orgf[0]), of1 = _mm256_set1_ps(g.orgf[1]), of2 = _mm256_set1_ps(g.orgf[2]);
+  const __m256 invf = _mm256_set1_ps(g.invf), half = _mm256_set1_ps(0.5f);
+  const __m256 h0 = _mm256_set1_ps(g.half_less_eps[0]), h1 = _mm256_set1_ps(g.half_less_eps[1]),
+               h2 = _mm256_set1_ps(g.half_less_eps[2]);
+  const __m256i wm0 = _mm256_set1_epi32(g.m[0]), wm1 = _mm256_set1_epi32(g.m[1]), wm2 = _mm256_set1_epi32(g.m[2]);
+  const __m256i wsx = _mm256_set1_epi32(static_cast<int>(g.sx)), wsxy = _mm256_set1_epi32(static_cast<int>(g.sxy));
+  const __m256i lanes8 = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7), rot8 = _mm256_setr_epi32(7, 0, 1, 2, 3, 4, 5, 6);
+  const __m256 abs8 = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
   for (std::size_t b = 0; b < n4; b += 4) {
     _mm_prefetch(reinterpret_cast<const char*>(pts + b) + kGroupPrefetch, _MM_HINT_T0);  // one line per step
+    if (fast && b % 8 == 0 && b + 8 <= n4) {
+      // The float shortcut for 8 beams: taken when all 8 points lie in the box, each
+      // coordinate further than eps from a voxel face (floatGroupBounds), so that the float
+      // floors are the double ones; otherwise the exact lanes below take the 8 beams.
+      _mm_prefetch(reinterpret_cast<const char*>(pts + b) + kGroupPrefetch + 64, _MM_HINT_T0);
+      const float* f = &pts[b].x;
+      // points l and l + 4 in the two halves
+      const __m256 a0 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(f)), _mm_loadu_ps(f + 16), 1);
+      const __m256 a1 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(f + 4)), _mm_loadu_ps(f + 20), 1);
+      const __m256 a2 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(f + 8)), _mm_loadu_ps(f + 24), 1);
+      const __m256 a3 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(f + 12)), _mm_loadu_ps(f + 28), 1);
+      const __m256 t0 = _mm256_unpacklo_ps(a0, a1), t1 = _mm256_unpacklo_ps(a2, a3);
+      const __m256 t2 = _mm256_unpackhi_ps(a0, a1), t3 = _mm256_unpackhi_ps(a2, a3);
+      const __m256 x = _mm256_castpd_ps(_mm256_unpacklo_pd(_mm256_castps_pd(t0), _mm256_castps_pd(t1)));
+      const __m256 y = _mm256_castpd_ps(_mm256_unpackhi_pd(_mm256_castps_pd(t0), _mm256_castps_pd(t1)));
+      const __m256 z = _mm256_castpd_ps(_mm256_unpacklo_pd(_mm256_castps_pd(t2), _mm256_castps_pd(t3)));
+      const __m256 qx = _mm256_mul_ps(_mm256_sub_ps(x, of0), invf);
+      const __m256 qy = _mm256_mul_ps(_mm256_sub_ps(y, of1), invf);
+      const __m256 qz = _mm256_mul_ps(_mm256_sub_ps(z, of2), invf);
+      const __m256 fx = _mm256_floor_ps(qx), fy = _mm256_floor_ps(qy), fz = _mm256_floor_ps(qz);
+      // |q - floor(q) - 0.5| < 0.5 - eps: further than eps from both faces (false for NaN)
+      const __m256 safe = _mm256_and_ps(
+          _mm256_and_ps(_mm256_cmp_ps(_mm256_and_ps(_mm256_sub_ps(_mm256_sub_ps(qx, fx), half), abs8), h0, _CMP_LT_OQ),
+                        _mm256_cmp_ps(_mm256_and_ps(_mm256_sub_ps(_mm256_sub_ps(qy, fy), half), abs8), h1, _CMP_LT_OQ)),
+          _mm256_cmp_ps(_mm256_and_ps(_mm256_sub_ps(_mm256_sub_ps(qz, fz), half), abs8), h2, _CMP_LT_OQ));
+      const __m256i kx = _mm256_cvttps_epi32(fx), ky = _mm256_cvttps_epi32(fy), kz = _mm256_cvttps_epi32(fz);
+      const __m256i in = _mm256_and_si256(_mm256_and_si256(_mm256_cmpeq_epi32(_mm256_min_epu32(kx, wm0), kx),
+                                                           _mm256_cmpeq_epi32(_mm256_min_epu32(ky, wm1), ky)),
+                                          _mm256_cmpeq_epi32(_mm256_min_epu32(kz, wm2), kz));
+      if (_mm256_movemask_ps(_mm256_and_ps(safe, _mm256_castsi256_ps(in))) == 0xFF) {
+        const __m256i key = _mm256_add_epi32(kx, _mm256_add_epi32(_mm256_mullo_epi32(ky, wsx), _mm256_mullo_epi32(kz, wsxy)));
+        const __m256i last = _mm256_permutevar8x32_epi32(_mm256_castsi128_si256(prev), _mm256_set1_epi32(3));
+        const __m256i before = _mm256_blend_epi32(_mm256_permutevar8x32_epi32(key, rot8), last, 0x01);
+        __m256i same = _mm256_cmpeq_epi32(key, before);
+        if (rk) {
+          same = _mm256_or_si256(same, _mm256_cmpeq_epi32(key, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(rk + b))));
+          _mm256_storeu_si256(reinterpret_cast<__m256i*>(rk + out.cols + b), key);
+        }
+        const unsigned att = static_cast<unsigned>(_mm256_movemask_ps(_mm256_castsi256_ps(same))) ^ 0xFFu;
+        const __m256i perm = _mm256_load_si256(reinterpret_cast<const __m256i*>(kPackLanes8.p[att]));
+        const __m256i pk = _mm256_permutevar8x32_epi32(key, perm);
+        const __m256i pb = _mm256_permutevar8x32_epi32(_mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(b)), lanes8), perm);
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(keys + na), _mm256_cvtepi32_epi64(_mm256_castsi256_si128(pk)));
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(keys + na + 4), _mm256_cvtepi32_epi64(_mm256_extracti128_si256(pk, 1)));
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(idx + na), _mm256_cvtepu32_epi64(_mm256_castsi256_si128(pb)));
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(idx + na + 4), _mm256_cvtepu32_epi64(_mm256_extracti128_si256(pb, 1)));
+        na += static_cast<std::size_t>(__builtin_popcount(att));
+        prev = _mm256_extracti128_si256(key, 1);
+        beam = _mm_add_epi32(beam, _mm_set1_epi32(8));
+        b += 4;  // and 4 more by the loop
+        continue;
+      }
+    }
     if (origins) _mm_prefetch(reinterpret_cast<const char*>(origins + 3 * b) + kGroupPrefetch, _MM_HINT_T0);
     __m128 r0 = _mm_loadu_ps(&pts[b].x), r1 = _mm_loadu_ps(&pts[b + 1].x);
     __m128 r2 = _mm_loadu_ps(&pts[b + 2].x), r3 = _mm_loadu_ps(&pts[b + 3].x);
@@ -1136,9 +1237,9 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
     // then run on that list only, against the marks (a voxel's mark is raised when its ray is
     // made, and dropped again below). The full per-beam work runs only for the first beam of a
     // voxel and for beams ending outside the box.
-    if (slow_scratch_.size() < n + 4) {  // the lane grouping stores 4 entries at a time
-      slow_scratch_.resize(n + 4);
-      key_scratch_.resize(n + 4);
+    if (slow_scratch_.size() < n + 8) {  // the lane grouping stores 8 entries at a time
+      slow_scratch_.resize(n + 8);
+      key_scratch_.resize(n + 8);
     }
     GroupList list;
     list.idx = slow_scratch_.data();
@@ -1151,6 +1252,7 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
     }
     gg.inv = inv_res_;
     gg.sx = static_cast<std::int64_t>(sx), gg.sxy = static_cast<std::int64_t>(sxy);
+    floatGroupBounds(gg);
     group(groupInLanes(kernel, voxels_.size(), n), gg, list);
     const std::size_t skipped = list.invalid;
     // The look-ups, without branches: the listed beams whose voxel has no ray yet (and those
@@ -1365,7 +1467,7 @@ void groupWorldCloud(const OrganizedCloud& cloud, const double* origins, bool la
     if (cloud.rows > 1 && cloud.cols > 0 &&
         static_cast<std::size_t>(cloud.rows) * static_cast<std::size_t>(cloud.cols) == cloud.size()) {
       out.cols = static_cast<std::size_t>(cloud.cols);
-      if (row_keys.size() < out.cols + cloud.size() + 4) row_keys.resize(out.cols + cloud.size() + 4);
+      if (row_keys.size() < out.cols + cloud.size() + 8) row_keys.resize(out.cols + cloud.size() + 8);
       out.row_keys = row_keys.data();
     }
     from = groupLanesAvx2(cloud.points.data(), origins, cloud.size(), g, out);

@@ -594,6 +594,157 @@ TEST_P(InsertReference, RepeatedScansClampLikeTheReference) {
   EXPECT_GT(lo, 500u);
 }
 
+TEST_P(InsertReference, DiscretizedPointsOnVoxelFacesMatchTheReference) {
+  // Points on voxel faces and a few float steps beside them, on every axis, in an organized
+  // scan from one origin. With a binary resolution the grid's double coordinates are exact, so
+  // the voxel of such a point is decided by its last bits; a float computation of the
+  // coordinate (rounding x - origin to 24 bits) puts many of them in the neighbouring voxel.
+  // The grouping pass may take a float shortcut only where it cannot change the voxel.
+  const Variant var = GetParam();
+  VoxelGridConfig c;
+  c.origin_m = Eigen::Vector3d(-1.0, -0.5, -0.25);
+  c.size_m = Eigen::Vector3d(2.875, 2.125, 1.375);  // 23 x 17 x 11 voxels
+  c.resolution_m = 0.125;
+  VoxelGrid g(c);
+  ReferenceGrid ref(c, g.dims());
+  std::mt19937 rng(2718);
+  std::uniform_int_distribution<int> ulps(-3, 3), kind(0, 3);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  // unrelated fractions of a voxel: no ray to a voxel centre passes a voxel edge exactly
+  const Eigen::Vector3d o =
+      c.origin_m + Eigen::Vector3d(11.0 + std::sqrt(0.1), 8.0 + std::sqrt(0.3), 5.0 + std::sqrt(0.7)) * c.resolution_m;
+  for (int scan = 0; scan < 3; ++scan) {
+    Scan s;
+    s.cloud.rows = 24;
+    s.cloud.cols = 64;
+    std::size_t on_face = 0;
+    for (int i = 0; i < s.cloud.rows * s.cloud.cols; ++i) {
+      float q[3];
+      for (int a = 0; a < 3; ++a) {
+        const int n = g.dims()[a];
+        if (kind(rng) == 0) {  // anywhere in the box
+          q[a] = static_cast<float>(c.origin_m[a] + c.size_m[a] * u(rng));
+          continue;
+        }
+        // a face and 0 to 3 float steps to either side; in the last scan also the box's own
+        // faces (points just inside and just outside the box)
+        const int k = std::uniform_int_distribution<int>(scan < 2 ? 1 : 0, scan < 2 ? n - 1 : n)(rng);
+        float x = static_cast<float>(c.origin_m[a] + k * c.resolution_m);
+        const int steps = ulps(rng);
+        for (int t = 0; t < std::abs(steps); ++t)
+          x = std::nextafter(x, steps > 0 ? std::numeric_limits<float>::infinity() : -std::numeric_limits<float>::infinity());
+        q[a] = x;
+        ++on_face;
+      }
+      const CloudPoint cp{q[0], q[1], q[2], 0.0f};
+      s.cloud.points.push_back(cp);
+      s.points.emplace_back(cp.x, cp.y, cp.z);
+      s.origins.push_back(o);
+    }
+    ScanInsertOptions opt;
+    opt.threads = var.threads;
+    opt.kernel = var.kernel;
+    opt.mode = InsertMode::Discretized;
+    const ScanInsertResult r = g.insertScan(s.cloud, o, opt);
+    std::size_t invalid = 0;
+    const Scan rays = discretizedRays(s, c, g.dims(), invalid);
+    ref.insert(rays.points, rays.origins, opt.max_range_m);
+    SCOPED_TRACE("scan " + std::to_string(scan));
+    EXPECT_EQ(r.rays, rays.points.size());
+    EXPECT_EQ(r.outside_box, ref.last.outside_box);
+    EXPECT_EQ(r.hits, ref.last.hits);
+    EXPECT_EQ(r.voxels_hit, ref.last.voxels_hit);
+    EXPECT_GT(on_face, 3000u);
+    if (scan == 2) {
+      // Beams ending exactly on a face of the box itself end where the walk's result depends on
+      // rounding (VoxelGrid.hpp), whatever the grouping; the grouping decides the rays and hits
+      // checked above.
+      EXPECT_GT(r.rays, r.hits + 20);  // points just outside
+      continue;
+    }
+    EXPECT_EQ(r.voxels_traversed, ref.last.voxels_traversed);
+    EXPECT_EQ(r.voxels_missed, ref.last.voxels_missed);
+    expectSameGrid(g, ref);
+  }
+}
+
+TEST_P(InsertReference, DiscretizedGroupingNearFacesAtADecimalResolution) {
+  // The grid's voxel of a point is floor((p - origin) * (1 / resolution)) in doubles. At a
+  // decimal resolution neither 1 / resolution nor the origin is exact in float, so a float
+  // computation of that coordinate lands on either side of a face for points within a few
+  // float steps of it. Here most points are: the endpoint voxels (their count, from a std::set
+  // of the keys computed in doubles, and the hit voxels) and the grid must come out as with
+  // the scalar grouping, which computes every key in doubles.
+  const Variant var = GetParam();
+  VoxelGridConfig c;
+  c.origin_m = Eigen::Vector3d(-3.5, -3.0, -0.5);
+  c.size_m = Eigen::Vector3d(2.0, 1.5, 1.0);  // 20 x 15 x 10 voxels
+  c.resolution_m = 0.1;
+  VoxelGrid g(c), scalar(c);
+  const double inv = 1.0 / c.resolution_m;
+  std::mt19937 rng(1618);
+  std::uniform_int_distribution<int> ulps(-4, 4), kind(0, 4);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const Eigen::Vector3d o = c.origin_m + Eigen::Vector3d(0.9 + 0.01 * std::sqrt(2.0), 0.7 + 0.01 * std::sqrt(3.0), 0.5);
+  for (int scan = 0; scan < 3; ++scan) {
+    OrganizedCloud cloud;
+    cloud.rows = 32;
+    cloud.cols = 64;
+    std::set<std::array<long, 3>> keys;
+    std::size_t outside = 0;
+    for (int i = 0; i < cloud.rows * cloud.cols; ++i) {
+      float q[3];
+      for (int a = 0; a < 3; ++a) {
+        const int n = g.dims()[a];
+        if (kind(rng) == 0) {
+          q[a] = static_cast<float>(c.origin_m[a] + c.size_m[a] * u(rng));
+          continue;
+        }
+        const int k = std::uniform_int_distribution<int>(0, n)(rng);
+        float x = static_cast<float>(c.origin_m[a] + k * c.resolution_m);
+        const int steps = ulps(rng);
+        for (int t = 0; t < std::abs(steps); ++t)
+          x = std::nextafter(x, steps > 0 ? std::numeric_limits<float>::infinity() : -std::numeric_limits<float>::infinity());
+        q[a] = x;
+      }
+      cloud.points.push_back(CloudPoint{q[0], q[1], q[2], 0.0f});
+      std::array<long, 3> key{};
+      bool in = true;
+      for (int a = 0; a < 3; ++a) {
+        const double v = (static_cast<double>(q[a]) - c.origin_m[a]) * inv;
+        in = in && v >= 0.0 && v < g.dims()[a];
+        key[a] = static_cast<long>(std::floor(v));
+      }
+      if (in) keys.insert(key);
+      else ++outside;
+    }
+    ScanInsertOptions opt;
+    opt.threads = var.threads;
+    opt.kernel = var.kernel;
+    opt.mode = InsertMode::Discretized;
+    const ScanInsertResult r = g.insertScan(cloud, o, opt);
+    ScanInsertOptions sopt = opt;
+    sopt.kernel = VoxelWalkKernel::Scalar;
+    sopt.threads = 1;
+    const ScanInsertResult rs = scalar.insertScan(cloud, o, sopt);
+    SCOPED_TRACE("scan " + std::to_string(scan));
+    EXPECT_EQ(r.rays, keys.size() + outside);
+    EXPECT_EQ(r.hits, keys.size());
+    EXPECT_EQ(r.voxels_hit, keys.size());
+    EXPECT_GT(outside, 50u);
+    EXPECT_EQ(r.voxels_traversed, rs.voxels_traversed);
+    EXPECT_EQ(r.voxels_missed, rs.voxels_missed);
+    std::size_t differ = 0;
+    for (int k = 0; k < g.dims().z(); ++k)
+      for (int j = 0; j < g.dims().y(); ++j)
+        for (int i = 0; i < g.dims().x(); ++i) {
+          const Eigen::Vector3i v(i, j, k);
+          differ += g.state(v) != scalar.state(v) || g.logOdds(v) != scalar.logOdds(v);
+        }
+    EXPECT_EQ(differ, 0u);
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Walks, InsertReference,
                          ::testing::Values(Variant{VoxelWalkKernel::Auto, 1}, Variant{VoxelWalkKernel::Scalar, 1},
                                            Variant{VoxelWalkKernel::Avx2, 1}, Variant{VoxelWalkKernel::Avx512, 1},
