@@ -1,7 +1,6 @@
 #include "mapping/VoxelGrid.hpp"
 
 #include <tbb/blocked_range.h>
-#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -77,6 +76,13 @@ struct Scratch {
   Segments segs;
   WalkSoA soa;
 };
+
+/// The chunk scratch of the calling thread, kept from scan to scan (no allocation per scan). A
+/// chunk's work calls nothing that could run another chunk on the same thread meanwhile.
+inline Scratch& threadScratch() {
+  static thread_local Scratch s;
+  return s;
+}
 
 /// Counts of one chunk of beams and the box of voxels its walks and hits touched.
 struct ChunkStats {
@@ -1205,7 +1211,6 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
   const std::size_t chunks = (n + kChunk - 1) / kChunk;
   std::vector<ChunkStats> stats(chunks);
   std::uint8_t* const marks = marks_.data();
-  tbb::enumerable_thread_specific<Scratch> scratch;
   std::optional<tbb::task_arena> arena;  // one for the three passes
   if (opts.threads > 1) arena.emplace(static_cast<int>(opts.threads));
   tbb::task_arena* const arena_ptr = arena ? &*arena : nullptr;
@@ -1296,7 +1301,7 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
     stats.assign(std::max<std::size_t>(ray_chunks, 1), ChunkStats{});
     stats[0].skipped_invalid = skipped;
     forChunks(ray_chunks, opts.threads, arena_ptr, [&](std::size_t c) {
-      Scratch& sc = scratch.local();
+      Scratch& sc = threadScratch();
       sc.segs.reset(kChunk);
       ChunkStats& st = stats[c];
       const std::size_t b0 = c * kChunk, b1 = std::min(rays, (c + 1) * kChunk);
@@ -1318,7 +1323,7 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
       walkChunk(sc, dims_, marks, kernel, st);
     });
   } else forChunks(chunks, opts.threads, arena_ptr, [&](std::size_t c) {
-    Scratch& sc = scratch.local();
+    Scratch& sc = threadScratch();
     sc.segs.reset(kChunk);
     ChunkStats& st = stats[c];
     const std::size_t b0 = c * kChunk, b1 = std::min(n, (c + 1) * kChunk);
