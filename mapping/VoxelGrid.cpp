@@ -743,12 +743,13 @@ struct GroupList {
   /// keys; a beam whose key equals the key of the beam one row before it is not listed either.
   std::size_t cols = 0;
   std::int32_t* row_keys = nullptr;
+  /// Beam b with key k, after beam b - 1 (no branch on the outcome: about half of the beams of
+  /// a scan at 10 cm start a new voxel, at random).
   void see(std::size_t b, std::int64_t k) {
-    if (k == kNoPoint) ++invalid;
-    else if (k != prev || k == kOutside) {
-      idx[n] = b, key[n] = k;
-      ++n;
-    }
+    const bool no = k == kNoPoint;
+    invalid += no ? 1 : 0;
+    idx[n] = b, key[n] = k;  // overwritten by the next listed beam unless listed
+    n += (!no && (k != prev || k == kOutside)) ? 1 : 0;
     prev = k;
   }
 };
