@@ -1470,7 +1470,8 @@ void groupWorldCloud(const OrganizedCloud& cloud, const double* origins, bool la
   std::size_t from = 0;
 #ifdef RANGENAV_VOXEL_AVX2
   if (lanes) {
-    if (cloud.rows > 1 && cloud.cols > 0 &&
+    // rows of at least 8 beams: the beam one row up of every lane is then done before the step
+    if (cloud.rows > 1 && cloud.cols >= 8 &&
         static_cast<std::size_t>(cloud.rows) * static_cast<std::size_t>(cloud.cols) == cloud.size()) {
       out.cols = static_cast<std::size_t>(cloud.cols);
       if (row_keys.size() < out.cols + cloud.size() + 8) row_keys.resize(out.cols + cloud.size() + 8);

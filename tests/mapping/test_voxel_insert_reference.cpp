@@ -524,8 +524,10 @@ TEST_P(InsertReference, DiscretizedOrganizedScansMatchTheReference) {
       // them do so, where the result depends on rounding; see VoxelGrid.hpp)
       const Eigen::Vector3d o(0.2 + 0.1 * std::sqrt(2.0) + 0.05 * (scan % 3), 0.5 + 0.03 * std::sqrt(3.0) - 0.04 * scan,
                               0.35 + 0.02 * std::sqrt(5.0));
-      // odd row lengths: lane groups straddle rows; a ragged last group
-      const int rows = scan % 2 ? 37 : 41, cols = scan % 2 ? 53 : 47;
+      // odd row lengths: lane groups straddle rows; a ragged last group; in the last scans rows
+      // shorter than a lane group (a row up within the same group of 8 beams) and of exactly 8
+      const int rows = scan == 6 ? 301 : scan == 5 ? 240 : scan % 2 ? 37 : 41;
+      const int cols = scan == 6 ? 7 : scan == 5 ? 8 : scan % 2 ? 53 : 47;
       OrganizedScan os = organizedScan(rng, o, rows, cols, overload > 0, overload == 2 ? &T : nullptr);
       Scan& s = os.world;
       if (overload == 0) std::fill(s.origins.begin(), s.origins.end(), o);  // one origin for all beams
@@ -543,7 +545,9 @@ TEST_P(InsertReference, DiscretizedOrganizedScansMatchTheReference) {
       EXPECT_EQ(r.beams, s.points.size());
       EXPECT_EQ(r.skipped_invalid, invalid);
       EXPECT_EQ(r.rays, rays.points.size());
-      EXPECT_LT(2 * r.rays, s.points.size());  // neighbouring beams share voxels (beams ending outside are rays each)
+      if (cols > 40) {
+        EXPECT_LT(2 * r.rays, s.points.size());  // neighbouring beams share voxels (beams ending outside are rays each)
+      }
       EXPECT_EQ(r.truncated, ref.last.truncated);
       EXPECT_EQ(r.outside_box, ref.last.outside_box);
       EXPECT_EQ(r.hits, ref.last.hits);
