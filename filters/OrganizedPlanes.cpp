@@ -21,6 +21,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <string>
 
@@ -51,10 +52,10 @@ constexpr double kMinEigenGap = 0.01;
 inline float dot3(float a0, float a1, float a2, float b0, float b1, float b2) { return a0 * b0 + (a1 * b1 + a2 * b2); }
 
 /// One entry of the integral images: first-order sums x, y, z, second-order sums xx, xy, xz, yy,
-/// yz, zz (PCL's IntegralImage2D<float, 3> layout, in double) and the count of finite points.
-struct IntegralEntry {
-  double s[9];
-  std::uint32_t n;
+/// yz, zz (PCL's IntegralImage2D<float, 3> layout, in double), s[9] the count of finite points (an
+/// integer, exact in double), s[10], s[11] zero: three AVX2 registers.
+struct alignas(32) IntegralEntry {
+  double s[12];
 };
 
 /// A batch of window covariances {a00, a01, a02, a11, a12, a22} (one array per entry) and the
@@ -273,12 +274,17 @@ struct Workspace {
   std::vector<IntegralEntry> ring;  // rolling integral-image rows, ring_rows x (cols + 1)
   std::vector<float> nx, ny, nz, d;  // normal and plane offset per pixel, NaN where none
   std::vector<float> l1;             // |x| + |y| + |z| of the pixels that have a normal
+  std::vector<float> tz;             // distance_threshold z^2 of the pixels that have a normal [m]
+  std::vector<float> cv8;            // AVX2 path: one row's window covariances, 8 floats each
+  std::vector<std::int32_t> retry;   // AVX2 path: batch entries the scalar solver redoes
+  std::vector<std::uint8_t> join;    // AVX2 path: bit 0 joins the left, bit 1 the upper neighbour
   std::vector<std::array<float, 6>> cov;  // window covariance per pixel (PCL's float values)
   std::vector<std::uint8_t> exact;   // 1: the normal is pcl::eigen33's
   std::vector<std::int32_t> batch_pixel;
   std::vector<std::size_t> recheck;
   std::vector<std::uint8_t> near_left, near_up;  // one row's pairs within the rounding margins
   CovBatch batch;
+  float dist_t = 0.0f;               // options.distance_threshold_m as float [m]
   std::vector<std::int32_t> parent;  // union-find over region labels
   std::vector<std::int32_t> label;   // per pixel, -1 where invalid
   std::vector<std::int32_t> root_size, root_start, members;
@@ -317,6 +323,7 @@ inline void setNormal(const OrganizedCloud& cloud, Workspace& ws, std::size_t i,
   const float cos_theta = vx * n0 + vy * n1 + vz * n2;
   const float l1 = std::fabs(p.x) + std::fabs(p.y) + std::fabs(p.z);
   ws.l1[i] = l1;
+  ws.tz[i] = ws.dist_t * (p.z * p.z);
   if (!exact && std::fabs(cos_theta) < kFlipMargin * l1) {
     float e[3];
     pclEigenvector(ws.cov[i].data(), e);
@@ -342,6 +349,356 @@ void setExactNormal(const OrganizedCloud& cloud, Workspace& ws, std::size_t i) {
   setNormal(cloud, ws, i, e[0], e[1], e[2], true);
 }
 
+#if RANGENAV_PLANES_X86
+/// Integral row k from row k - 1 (prev) and pixel row k - 1 (data): the scalar computeRow's
+/// operations on the nine sums and the count, in three AVX2 registers per entry (same order, so
+/// the same rounding).
+__attribute__((target("avx2"))) void integralRowAvx2(IntegralEntry* cur, const IntegralEntry* prev, const CloudPoint* data,
+                                                     int W) {
+  const __m256d zero = _mm256_setzero_pd();
+  const __m256i bidx = _mm256_setr_epi32(0, 1, 2, 0, 1, 2, 1, 2);
+  const __m256i aidx = _mm256_setr_epi32(0, 0, 0, 0, 0, 0, 1, 1);
+  const __m256 ones = _mm256_set1_ps(1.0f);
+  __m256d c0 = zero, c1 = zero, c2 = zero;  // cur[c]
+  _mm256_store_pd(cur[0].s, zero);
+  _mm256_store_pd(cur[0].s + 4, zero);
+  _mm256_store_pd(cur[0].s + 8, zero);
+  __m256d q0 = _mm256_load_pd(prev[0].s), q1 = _mm256_load_pd(prev[0].s + 4), q2 = _mm256_load_pd(prev[0].s + 8);
+  for (int c = 0; c < W; ++c) {
+    const double* pn = prev[c + 1].s;
+    const __m256d p0 = _mm256_load_pd(pn), p1 = _mm256_load_pd(pn + 4), p2 = _mm256_load_pd(pn + 8);
+    // prev[c + 1] + cur[c] - prev[c]
+    c0 = _mm256_sub_pd(_mm256_add_pd(p0, c0), q0);
+    c1 = _mm256_sub_pd(_mm256_add_pd(p1, c1), q1);
+    c2 = _mm256_sub_pd(_mm256_add_pd(p2, c2), q2);
+    const float x = data[c].x, y = data[c].y, z = data[c].z;
+    if (std::isfinite(x + (y + z))) {
+      const __m256 pt = _mm256_broadcast_ps(reinterpret_cast<const __m128*>(&data[c]));
+      // (1, 1, 1, x, x, x, y, y) * (x, y, z, x, y, z, y, z): x, y, z and the float products.
+      const __m256 prod = _mm256_mul_ps(_mm256_blend_ps(ones, _mm256_permutevar8x32_ps(pt, aidx), 0xF8),
+                                        _mm256_permutevar8x32_ps(pt, bidx));
+      c0 = _mm256_add_pd(c0, _mm256_cvtps_pd(_mm256_castps256_ps128(prod)));
+      c1 = _mm256_add_pd(c1, _mm256_cvtps_pd(_mm256_extractf128_ps(prod, 1)));
+      const float zz = z * z;
+      c2 = _mm256_add_pd(c2, _mm256_setr_pd(static_cast<double>(zz), 1.0, 0.0, 0.0));
+    }
+    double* e = cur[c + 1].s;
+    _mm256_store_pd(e, c0);
+    _mm256_store_pd(e + 4, c1);
+    _mm256_store_pd(e + 8, c2);
+    q0 = p0, q1 = p1, q2 = p2;
+  }
+}
+
+/// One row's windows (the scalar loop of step 3, the same operations per pixel): the window sums
+/// in double, converted to float, and PCL's float covariance; stored in ws.cov and, 8 floats per
+/// entry, in ws.cv8 with the pixel in ws.batch_pixel. Returns the entries.
+__attribute__((target("avx2"))) std::size_t windowRowAvx2(const IntegralEntry* const* rows, std::size_t max_half,
+                                                          const CloudPoint* pts, const float* dist, float smoothing, int r,
+                                                          int border, int W, Workspace& ws) {
+  const __m256i ia = _mm256_setr_epi32(0, 0, 0, 1, 1, 2, 0, 0);
+  const __m256i ib = _mm256_setr_epi32(0, 1, 2, 1, 2, 2, 0, 0);
+  const __m256i is = _mm256_setr_epi32(3, 4, 5, 6, 7, 0, 0, 0);
+  float* out = ws.cv8.data();
+  std::int32_t* pix = ws.batch_pixel.data();
+  std::size_t k = 0;
+  for (int c = border; c < W - border; ++c) {
+    const std::size_t i = static_cast<std::size_t>(r) * W + c;
+    if (!std::isfinite(pts[i].z)) continue;
+    const float sm = std::min(dist[i], smoothing);
+    if (!(sm > 2.0f)) continue;
+    const int s = static_cast<int>(sm), h = s / 2;
+    const IntegralEntry* top = rows[max_half - static_cast<std::size_t>(h)];
+    const IntegralEntry* bottom = rows[max_half - static_cast<std::size_t>(h) + static_cast<std::size_t>(s)];
+    const double* t0 = top[c - h].s;
+    const double* t1 = top[c - h + s].s;
+    const double* b0 = bottom[c - h].s;
+    const double* b1 = bottom[c - h + s].s;
+    // bottom[x1] + top[x0] - top[x1] - bottom[x0]
+    const __m256d v2 = _mm256_sub_pd(
+        _mm256_sub_pd(_mm256_add_pd(_mm256_load_pd(b1 + 8), _mm256_load_pd(t0 + 8)), _mm256_load_pd(t1 + 8)),
+        _mm256_load_pd(b0 + 8));
+    const double count = _mm_cvtsd_f64(_mm_unpackhi_pd(_mm256_castpd256_pd128(v2), _mm256_castpd256_pd128(v2)));
+    if (count == 0) continue;
+    const __m256d v0 = _mm256_sub_pd(
+        _mm256_sub_pd(_mm256_add_pd(_mm256_load_pd(b1), _mm256_load_pd(t0)), _mm256_load_pd(t1)), _mm256_load_pd(b0));
+    const __m256d v1 = _mm256_sub_pd(
+        _mm256_sub_pd(_mm256_add_pd(_mm256_load_pd(b1 + 4), _mm256_load_pd(t0 + 4)), _mm256_load_pd(t1 + 4)),
+        _mm256_load_pd(b0 + 4));
+    const __m256 f = _mm256_set_m128(_mm256_cvtpd_ps(v1), _mm256_cvtpd_ps(v0));  // sum[0..7]
+    const __m256 s8 = _mm256_broadcastss_ps(_mm256_cvtpd_ps(v2));                 // sum[8]
+    const __m256 fc = _mm256_set1_ps(static_cast<float>(count));
+    // {sum[3..8]} - ({sum0 sum0, sum0 sum1, sum0 sum2, sum1 sum1, sum1 sum2, sum2 sum2}) / count
+    const __m256 sq = _mm256_blend_ps(_mm256_permutevar8x32_ps(f, is), s8, 0x20);
+    const __m256 cv = _mm256_sub_ps(
+        sq, _mm256_div_ps(_mm256_mul_ps(_mm256_permutevar8x32_ps(f, ia), _mm256_permutevar8x32_ps(f, ib)), fc));
+    float* cov = ws.cov[i].data();
+    _mm_storeu_ps(cov, _mm256_castps256_ps128(cv));
+    _mm_storel_pi(reinterpret_cast<__m64*>(cov + 4), _mm256_extractf128_ps(cv, 1));
+    _mm256_storeu_ps(out + 8 * k, cv);
+    pix[k++] = static_cast<std::int32_t>(i);
+  }
+  return k;
+}
+
+/// solveBatchAvx2's solver on the m entries of ws.cv8 (the same operations per lane), then the
+/// flip towards the sensor and the plane offset of setNormal in four float lanes, stored per
+/// pixel. Lanes the vector solver rejects go to the scalar solver, flips too close to call to
+/// pcl::eigen33, as on the scalar path.
+__attribute__((target("avx2"))) void solveRowAvx2(const OrganizedCloud& cloud, Workspace& ws, std::size_t m) {
+  const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0), two = _mm256_set1_pd(2.0),
+                three = _mm256_set1_pd(3.0), six = _mm256_set1_pd(6.0), third = _mm256_set1_pd(1.0 / 3.0);
+  const __m256d absmask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fffffffffffffffLL));
+  const __m256d fmin = _mm256_set1_pd(static_cast<double>(std::numeric_limits<float>::min()));
+  const __m256d fmax = _mm256_set1_pd(std::numeric_limits<double>::max());
+  const __m256d done_t = _mm256_set1_pd(kStepDone), gap_t = _mm256_set1_pd(kMinEigenGap);
+  const __m128 fzero = _mm_setzero_ps();
+  const __m128 fabsmask = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff));
+  const __m128 fsign = _mm_castsi128_ps(_mm_set1_epi32(static_cast<int>(0x80000000u)));
+  const __m128 flip_m = _mm_set1_ps(kFlipMargin), dist_t = _mm_set1_ps(ws.dist_t);
+  const float* cvs = ws.cv8.data();
+  const std::int32_t* pix = ws.batch_pixel.data();
+  const CloudPoint* pts = cloud.points.data();
+  ws.retry.clear();
+  std::size_t k = 0;
+  for (; k + 4 <= m; k += 4) {
+    // Four entries of 8 floats {a00 a01 a02 a11 a12 a22 - -}: transposed, widened to double.
+    __m128 l0 = _mm_loadu_ps(cvs + 8 * k), l1 = _mm_loadu_ps(cvs + 8 * k + 8), l2 = _mm_loadu_ps(cvs + 8 * k + 16),
+           l3 = _mm_loadu_ps(cvs + 8 * k + 24);
+    _MM_TRANSPOSE4_PS(l0, l1, l2, l3);
+    const __m128 h01 = _mm_unpacklo_ps(_mm_loadl_pi(fzero, reinterpret_cast<const __m64*>(cvs + 8 * k + 4)),
+                                       _mm_loadl_pi(fzero, reinterpret_cast<const __m64*>(cvs + 8 * k + 12)));
+    const __m128 h23 = _mm_unpacklo_ps(_mm_loadl_pi(fzero, reinterpret_cast<const __m64*>(cvs + 8 * k + 20)),
+                                       _mm_loadl_pi(fzero, reinterpret_cast<const __m64*>(cvs + 8 * k + 28)));
+    __m256d a00 = _mm256_cvtps_pd(l0), a01 = _mm256_cvtps_pd(l1), a02 = _mm256_cvtps_pd(l2), a11 = _mm256_cvtps_pd(l3),
+            a12 = _mm256_cvtps_pd(_mm_movelh_ps(h01, h23)), a22 = _mm256_cvtps_pd(_mm_movehl_ps(h23, h01));
+    __m256d scale = _mm256_max_pd(_mm256_max_pd(_mm256_and_pd(a00, absmask), _mm256_and_pd(a01, absmask)),
+                                  _mm256_max_pd(_mm256_and_pd(a02, absmask), _mm256_and_pd(a11, absmask)));
+    scale = _mm256_max_pd(scale, _mm256_max_pd(_mm256_and_pd(a12, absmask), _mm256_and_pd(a22, absmask)));
+    __m256d good = _mm256_and_pd(_mm256_cmp_pd(scale, fmin, _CMP_GT_OQ), _mm256_cmp_pd(scale, fmax, _CMP_LE_OQ));
+    const __m256d inv = _mm256_div_pd(one, _mm256_blendv_pd(one, scale, good));
+    a00 = _mm256_mul_pd(a00, inv), a01 = _mm256_mul_pd(a01, inv), a02 = _mm256_mul_pd(a02, inv);
+    a11 = _mm256_mul_pd(a11, inv), a12 = _mm256_mul_pd(a12, inv), a22 = _mm256_mul_pd(a22, inv);
+    const __m256d c2 = _mm256_add_pd(_mm256_add_pd(a00, a11), a22);
+    __m256d c1 = _mm256_sub_pd(_mm256_mul_pd(a00, a11), _mm256_mul_pd(a01, a01));
+    c1 = _mm256_sub_pd(_mm256_add_pd(c1, _mm256_mul_pd(a00, a22)), _mm256_mul_pd(a02, a02));
+    c1 = _mm256_sub_pd(_mm256_add_pd(c1, _mm256_mul_pd(a11, a22)), _mm256_mul_pd(a12, a12));
+    const __m256d m0 = _mm256_sub_pd(_mm256_mul_pd(a11, a22), _mm256_mul_pd(a12, a12));
+    const __m256d m1 = _mm256_sub_pd(_mm256_mul_pd(a01, a22), _mm256_mul_pd(a12, a02));
+    const __m256d m2 = _mm256_sub_pd(_mm256_mul_pd(a01, a12), _mm256_mul_pd(a11, a02));
+    const __m256d c0 = _mm256_add_pd(_mm256_sub_pd(_mm256_mul_pd(a00, m0), _mm256_mul_pd(a01, m1)), _mm256_mul_pd(a02, m2));
+    const __m256d mean = _mm256_mul_pd(c2, third);
+    __m256d sq = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(a00, a00), _mm256_mul_pd(a11, a11)), _mm256_mul_pd(a22, a22));
+    const __m256d off = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(a01, a01), _mm256_mul_pd(a02, a02)), _mm256_mul_pd(a12, a12));
+    sq = _mm256_add_pd(sq, _mm256_mul_pd(two, off));
+    const __m256d var = _mm256_max_pd(zero, _mm256_sub_pd(_mm256_mul_pd(sq, third), _mm256_mul_pd(mean, mean)));
+    const __m256d lower = _mm256_sub_pd(mean, _mm256_sqrt_pd(_mm256_mul_pd(two, var)));
+    const __m256d positive = _mm256_and_pd(_mm256_cmp_pd(c0, zero, _CMP_GT_OQ), _mm256_cmp_pd(c1, zero, _CMP_GT_OQ));
+    __m256d x = _mm256_blendv_pd(lower, _mm256_max_pd(zero, lower), positive);
+    __m256d step = fmax;
+    __m256d accepted = zero;
+    for (int it = 0; it < kVectorIterations; ++it) {
+      const __m256d p = _mm256_sub_pd(_mm256_mul_pd(_mm256_add_pd(_mm256_mul_pd(_mm256_sub_pd(x, c2), x), c1), x), c0);
+      const __m256d dp = _mm256_add_pd(_mm256_mul_pd(_mm256_sub_pd(_mm256_mul_pd(three, x), _mm256_mul_pd(two, c2)), x), c1);
+      const __m256d ddp = _mm256_sub_pd(_mm256_mul_pd(six, x), _mm256_mul_pd(two, c2));
+      const __m256d den = _mm256_sub_pd(_mm256_mul_pd(two, _mm256_mul_pd(dp, dp)), _mm256_mul_pd(p, ddp));
+      const __m256d live = _mm256_and_pd(_mm256_cmp_pd(dp, zero, _CMP_GT_OQ), _mm256_cmp_pd(den, zero, _CMP_GT_OQ));
+      good = _mm256_and_pd(good, live);
+      step = _mm256_div_pd(_mm256_mul_pd(_mm256_mul_pd(_mm256_set1_pd(-2.0), p), dp), _mm256_blendv_pd(one, den, live));
+      step = _mm256_and_pd(step, live);
+      x = _mm256_add_pd(x, step);
+      if (it == 0) continue;
+      const __m256d s_ = _mm256_sub_pd(c2, x);
+      const __m256d pr = _mm256_sub_pd(c1, _mm256_mul_pd(x, s_));
+      const __m256d di = _mm256_max_pd(zero, _mm256_sub_pd(_mm256_mul_pd(s_, s_), _mm256_mul_pd(_mm256_set1_pd(4.0), pr)));
+      const __m256d gap = _mm256_sub_pd(_mm256_mul_pd(_mm256_set1_pd(0.5), _mm256_sub_pd(s_, _mm256_sqrt_pd(di))), x);
+      const __m256d astep = _mm256_and_pd(step, absmask);
+      accepted = _mm256_or_pd(_mm256_cmp_pd(astep, _mm256_mul_pd(_mm256_set1_pd(2e-3), gap), _CMP_LE_OQ),
+                              _mm256_cmp_pd(astep, done_t, _CMP_LE_OQ));
+      if (_mm256_movemask_pd(_mm256_or_pd(accepted, _mm256_xor_pd(good, _mm256_castsi256_pd(_mm256_set1_epi64x(-1))))) == 0xF) break;
+    }
+    good = _mm256_and_pd(good, accepted);
+    const __m256d sum = _mm256_sub_pd(c2, x);
+    const __m256d prod = _mm256_sub_pd(c1, _mm256_mul_pd(x, sum));
+    const __m256d disc = _mm256_max_pd(zero, _mm256_sub_pd(_mm256_mul_pd(sum, sum), _mm256_mul_pd(_mm256_set1_pd(4.0), prod)));
+    const __m256d mid = _mm256_mul_pd(_mm256_set1_pd(0.5), _mm256_sub_pd(sum, _mm256_sqrt_pd(disc)));
+    good = _mm256_and_pd(good, _mm256_cmp_pd(_mm256_sub_pd(mid, x), gap_t, _CMP_GE_OQ));
+    const __m256d band = _mm256_set1_pd(kPclZeroBand);
+    good = _mm256_and_pd(good, _mm256_cmp_pd(_mm256_and_pd(x, absmask), band, _CMP_GE_OQ));
+    good = _mm256_and_pd(good, _mm256_cmp_pd(_mm256_and_pd(c0, absmask), band, _CMP_GE_OQ));
+    x = _mm256_max_pd(x, zero);
+    const __m256d b00 = _mm256_sub_pd(a00, x), b11 = _mm256_sub_pd(a11, x), b22 = _mm256_sub_pd(a22, x);
+    const __m256d c00 = msub(a01, a12, a02, b11), c01 = msub(a02, a01, b00, a12), c02 = msub(b00, b11, a01, a01);
+    const __m256d c10 = msub(a01, b22, a02, a12), c11 = msub(a02, a02, b00, b22), c12 = msub(b00, a12, a01, a02);
+    const __m256d c20 = msub(b11, b22, a12, a12), c21 = msub(a12, a02, a01, b22), c22 = msub(a01, a12, b11, a02);
+    const __m256d q0 = len2(c00, c01, c02), q1 = len2(c10, c11, c12), q2 = len2(c20, c21, c22);
+    const __m256d take0 = _mm256_and_pd(_mm256_cmp_pd(q0, q1, _CMP_GE_OQ), _mm256_cmp_pd(q0, q2, _CMP_GE_OQ));
+    const __m256d take1 = _mm256_andnot_pd(_mm256_cmp_pd(q0, q1, _CMP_GE_OQ), _mm256_cmp_pd(q1, q2, _CMP_GE_OQ));
+    __m256d v0 = _mm256_blendv_pd(_mm256_blendv_pd(c20, c10, take1), c00, take0);
+    __m256d v1 = _mm256_blendv_pd(_mm256_blendv_pd(c21, c11, take1), c01, take0);
+    __m256d v2 = _mm256_blendv_pd(_mm256_blendv_pd(c22, c12, take1), c02, take0);
+    const __m256d lb = _mm256_blendv_pd(_mm256_blendv_pd(q2, q1, take1), q0, take0);
+    good = _mm256_and_pd(good, _mm256_cmp_pd(lb, zero, _CMP_GT_OQ));
+    const __m256d il = _mm256_div_pd(one, _mm256_sqrt_pd(_mm256_blendv_pd(one, lb, good)));
+    v0 = _mm256_mul_pd(v0, il), v1 = _mm256_mul_pd(v1, il), v2 = _mm256_mul_pd(v2, il);
+    __m128 n0 = _mm256_cvtpd_ps(v0), n1 = _mm256_cvtpd_ps(v1), n2 = _mm256_cvtpd_ps(v2);
+    // setNormal in four lanes: the points, cos_theta = (0 - p) . n, |p|_1, flip, d = p . n.
+    const std::size_t i0 = static_cast<std::size_t>(pix[k]), i1 = static_cast<std::size_t>(pix[k + 1]),
+                      i2 = static_cast<std::size_t>(pix[k + 2]), i3 = static_cast<std::size_t>(pix[k + 3]);
+    __m128 px = _mm_loadu_ps(&pts[i0].x), py = _mm_loadu_ps(&pts[i1].x), pz = _mm_loadu_ps(&pts[i2].x),
+           pw = _mm_loadu_ps(&pts[i3].x);
+    _MM_TRANSPOSE4_PS(px, py, pz, pw);
+    const __m128 cos_theta = _mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_sub_ps(fzero, px), n0), _mm_mul_ps(_mm_sub_ps(fzero, py), n1)),
+                                        _mm_mul_ps(_mm_sub_ps(fzero, pz), n2));
+    const __m128 pl1 = _mm_add_ps(_mm_add_ps(_mm_and_ps(px, fabsmask), _mm_and_ps(py, fabsmask)), _mm_and_ps(pz, fabsmask));
+    const __m128 close = _mm_cmplt_ps(_mm_and_ps(cos_theta, fabsmask), _mm_mul_ps(flip_m, pl1));
+    const __m128 neg = _mm_and_ps(_mm_cmplt_ps(cos_theta, fzero), fsign);
+    n0 = _mm_xor_ps(n0, neg), n1 = _mm_xor_ps(n1, neg), n2 = _mm_xor_ps(n2, neg);
+    const __m128 d = _mm_add_ps(_mm_mul_ps(px, n0), _mm_add_ps(_mm_mul_ps(py, n1), _mm_mul_ps(pz, n2)));
+    const __m128 tz = _mm_mul_ps(dist_t, _mm_mul_ps(pz, pz));
+    const int solved = _mm256_movemask_pd(good), near = _mm_movemask_ps(close);
+    alignas(16) float on0[4], on1[4], on2[4], od[4], ol1[4], otz[4];
+    _mm_store_ps(on0, n0), _mm_store_ps(on1, n1), _mm_store_ps(on2, n2), _mm_store_ps(od, d), _mm_store_ps(ol1, pl1),
+        _mm_store_ps(otz, tz);
+    const std::size_t ix[4] = {i0, i1, i2, i3};
+    for (int j = 0; j < 4; ++j) {
+      const std::size_t i = ix[j];
+      if (!((solved >> j) & 1)) {
+        ws.retry.push_back(static_cast<std::int32_t>(k) + j);
+      } else if ((near >> j) & 1) {
+        setExactNormal(cloud, ws, i);
+      } else {
+        ws.nx[i] = on0[j];
+        ws.ny[i] = on1[j];
+        ws.nz[i] = on2[j];
+        ws.d[i] = od[j];
+        ws.l1[i] = ol1[j];
+        ws.tz[i] = otz[j];
+        ws.exact[i] = 0;
+      }
+    }
+  }
+  for (; k < m; ++k) ws.retry.push_back(static_cast<std::int32_t>(k));
+  for (const std::int32_t q : ws.retry) {
+    const float* a = cvs + 8 * static_cast<std::size_t>(q);
+    const double in[6] = {a[0], a[1], a[2], a[3], a[4], a[5]};
+    float out[3];
+    const std::size_t i = static_cast<std::size_t>(pix[q]);
+    if (smallestEigenvectorScalar(in, out)) setNormal(cloud, ws, i, out[0], out[1], out[2]);
+    else setExactNormal(cloud, ws, i);
+  }
+}
+
+/// checkRow's margin tests on row o .. o + W - 1 in eight float lanes: bit c of left / up (one
+/// byte per 8 pixels) set where the pair (c, c - 1) / (c, c - W) lies within the margins.
+__attribute__((target("avx2"))) void marginRowAvx2(const Workspace& ws, std::size_t o, int W, bool up, float cos_angle,
+                                                   std::uint8_t* left, std::uint8_t* upper) {
+  const float* d = ws.d.data() + o;
+  const float* x0 = ws.nx.data() + o;
+  const float* y0 = ws.ny.data() + o;
+  const float* z0 = ws.nz.data() + o;
+  const float* l0 = ws.l1.data() + o;
+  const float* t0 = ws.tz.data() + o;
+  const __m256 absmask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
+  const __m256 om = _mm256_set1_ps(kOffsetMargin), dm = _mm256_set1_ps(kDotMargin), ca = _mm256_set1_ps(cos_angle);
+// (A lambda in a target("avx2") function is not compiled for AVX2: a macro instead.)
+#define RANGENAV_NEAR8(c, off)                                                                                           \
+  static_cast<std::uint8_t>(_mm256_movemask_ps(_mm256_or_ps(                                                           \
+      _mm256_cmp_ps(_mm256_and_ps(_mm256_sub_ps(_mm256_and_ps(_mm256_sub_ps(_mm256_loadu_ps(d + (c)),                   \
+                                                                            _mm256_loadu_ps(d + (c) + (off))),          \
+                                                              absmask),                                                 \
+                                                _mm256_loadu_ps(t0 + (c))),                                             \
+                                  absmask),                                                                             \
+                    _mm256_mul_ps(om, _mm256_add_ps(_mm256_loadu_ps(l0 + (c)), _mm256_loadu_ps(l0 + (c) + (off)))),     \
+                    _CMP_LT_OQ),                                                                                        \
+      _mm256_cmp_ps(                                                                                                    \
+          _mm256_and_ps(                                                                                                \
+              _mm256_sub_ps(                                                                                            \
+                  _mm256_add_ps(_mm256_mul_ps(_mm256_loadu_ps(x0 + (c)), _mm256_loadu_ps(x0 + (c) + (off))),            \
+                                _mm256_add_ps(_mm256_mul_ps(_mm256_loadu_ps(y0 + (c)), _mm256_loadu_ps(y0 + (c) + (off))), \
+                                              _mm256_mul_ps(_mm256_loadu_ps(z0 + (c)), _mm256_loadu_ps(z0 + (c) + (off))))), \
+                  ca),                                                                                                  \
+              absmask),                                                                                                 \
+          dm, _CMP_LT_OQ))))
+  auto nearScalar = [&](int c, std::ptrdiff_t off) {
+    const std::ptrdiff_t j = c + off;
+    const bool a = std::fabs(std::fabs(d[c] - d[j]) - t0[c]) < kOffsetMargin * (l0[c] + l0[j]);
+    const bool b = std::fabs(dot3(x0[c], y0[c], z0[c], x0[j], y0[j], z0[j]) - cos_angle) < kDotMargin;
+    return a || b;
+  };
+  const int blocks = (W + 7) / 8;
+  std::fill(left, left + blocks, std::uint8_t{0});
+  std::fill(upper, upper + blocks, std::uint8_t{0});
+  int c = 1;
+  // Left pairs: pixels 1 .. W - 1, eight at a time from pixel 1 (bit c % 8 of byte c / 8).
+  for (; c + 8 <= W; c += 8) {
+    const unsigned bits = RANGENAV_NEAR8(c, -1);
+    left[c / 8] |= static_cast<std::uint8_t>(bits << (c % 8));
+    if (c % 8 && c / 8 + 1 < blocks) left[c / 8 + 1] |= static_cast<std::uint8_t>(bits >> (8 - c % 8));
+  }
+  for (; c < W; ++c)
+    if (nearScalar(c, -1)) left[c / 8] |= static_cast<std::uint8_t>(1u << (c % 8));
+  if (!up) return;
+  c = 0;
+  for (; c + 8 <= W; c += 8) upper[c / 8] = RANGENAV_NEAR8(c, -static_cast<std::ptrdiff_t>(W));
+  for (; c < W; ++c)
+    if (nearScalar(c, -static_cast<std::ptrdiff_t>(W))) upper[c / 8] |= static_cast<std::uint8_t>(1u << (c % 8));
+#undef RANGENAV_NEAR8
+}
+
+/// Step 4's neighbour tests over the whole image in eight float lanes: ws.join[i] bit 0 where
+/// pixel i joins its left neighbour, bit 1 its upper one (the same float operations as joins()).
+__attribute__((target("avx2"))) void joinMapAvx2(Workspace& ws, int W, int H, float cos_angle) {
+  const std::size_t n = static_cast<std::size_t>(W) * H;
+  ws.join.resize(n);
+  const float* d = ws.d.data();
+  const float* x0 = ws.nx.data();
+  const float* y0 = ws.ny.data();
+  const float* z0 = ws.nz.data();
+  const float* t0 = ws.tz.data();
+  std::uint8_t* out = ws.join.data();
+  const __m256 absmask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
+  const __m256 ca = _mm256_set1_ps(cos_angle);
+#define RANGENAV_JOINS8(i, off)                                                                                              \
+  _mm256_and_ps(                                                                                                           \
+      _mm256_cmp_ps(_mm256_and_ps(_mm256_sub_ps(_mm256_loadu_ps(d + (i)), _mm256_loadu_ps(d + (i) + (off))), absmask),      \
+                    _mm256_loadu_ps(t0 + (i)), _CMP_LT_OQ),                                                                \
+      _mm256_cmp_ps(                                                                                                       \
+          _mm256_add_ps(_mm256_mul_ps(_mm256_loadu_ps(x0 + (i)), _mm256_loadu_ps(x0 + (i) + (off))),                       \
+                        _mm256_add_ps(_mm256_mul_ps(_mm256_loadu_ps(y0 + (i)), _mm256_loadu_ps(y0 + (i) + (off))),         \
+                                      _mm256_mul_ps(_mm256_loadu_ps(z0 + (i)), _mm256_loadu_ps(z0 + (i) + (off))))),       \
+          ca, _CMP_GT_OQ))
+  auto joinsScalar = [&](std::size_t i, std::ptrdiff_t off) {
+    const std::size_t j = static_cast<std::size_t>(static_cast<std::ptrdiff_t>(i) + off);
+    return std::fabs(d[i] - d[j]) < t0[i] && dot3(x0[i], y0[i], z0[i], x0[j], y0[j], z0[j]) > cos_angle;
+  };
+  const __m256i bit0 = _mm256_set1_epi32(1), bit1 = _mm256_set1_epi32(2);
+  const __m256i pack = _mm256_setr_epi8(0, 4, 8, 12, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, 0, 4, 8, 12, -1, -1, -1, -1,
+                                        -1, -1, -1, -1, -1, -1, -1, -1);
+  for (int r = 0; r < H; ++r) {
+    const std::size_t o = static_cast<std::size_t>(r) * W;
+    const std::ptrdiff_t upoff = -static_cast<std::ptrdiff_t>(W);
+    out[o] = r > 0 && joinsScalar(o, upoff) ? 2 : 0;
+    int c = 1;
+    for (; c + 8 <= W; c += 8) {
+      const std::size_t i = o + static_cast<std::size_t>(c);
+      __m256i code = _mm256_and_si256(_mm256_castps_si256(RANGENAV_JOINS8(i, -1)), bit0);
+      if (r > 0) code = _mm256_or_si256(code, _mm256_and_si256(_mm256_castps_si256(RANGENAV_JOINS8(i, upoff)), bit1));
+      const __m256i b = _mm256_shuffle_epi8(code, pack);  // bytes 0-3 and 16-19
+      const std::uint32_t lo = static_cast<std::uint32_t>(_mm256_extract_epi32(b, 0)),
+                          hi = static_cast<std::uint32_t>(_mm256_extract_epi32(b, 4));
+      const std::uint64_t v = lo | (static_cast<std::uint64_t>(hi) << 32);
+      std::memcpy(out + i, &v, 8);
+    }
+    for (; c < W; ++c) {
+      const std::size_t i = o + static_cast<std::size_t>(c);
+      out[i] = static_cast<std::uint8_t>((joinsScalar(i, -1) ? 1 : 0) | (r > 0 && joinsScalar(i, upoff) ? 2 : 0));
+    }
+  }
+#undef RANGENAV_JOINS8
+}
+#endif
+
 /// Steps 1-3: normals and plane offsets of every pixel (NaN where PCL gives none).
 void computeNormals(const OrganizedCloud& cloud, const OrganizedPlaneOptions& o, FilterKernel kernel, Workspace& ws) {
   const int W = cloud.cols, H = cloud.rows;
@@ -352,6 +709,13 @@ void computeNormals(const OrganizedCloud& cloud, const OrganizedPlaneOptions& o,
   ws.nz.assign(n, kNaN);
   ws.d.assign(n, kNaN);
   ws.l1.resize(n);
+  ws.tz.resize(n);
+  ws.dist_t = static_cast<float>(o.distance_threshold_m);
+#if RANGENAV_PLANES_X86
+  const bool avx2 = kernel == FilterKernel::Avx2;
+#else
+  const bool avx2 = false;
+#endif
 
   // 1. Depth-change map: a pixel next to a depth step (or an invalid pixel) is an edge (0).
   const float max_change = static_cast<float>(o.max_depth_change_m);
@@ -401,14 +765,19 @@ void computeNormals(const OrganizedCloud& cloud, const OrganizedPlaneOptions& o,
   int computed = 0;  // integral rows 0 .. computed - 1 are in the ring
   auto computeRow = [&](int k) {
     IntegralEntry* cur = row(k);
+#if RANGENAV_PLANES_X86
+    if (avx2 && k > 0) {
+      integralRowAvx2(cur, row(k - 1), pts + static_cast<std::size_t>(k - 1) * W, W);
+      return;
+    }
+#endif
     std::fill(cur, cur + stride, IntegralEntry{});
     if (k == 0) return;
     const IntegralEntry* prev = row(k - 1);
     const CloudPoint* data = pts + static_cast<std::size_t>(k - 1) * W;
     for (int c = 0; c < W; ++c) {
       IntegralEntry& e = cur[c + 1];
-      for (int j = 0; j < 9; ++j) e.s[j] = prev[c + 1].s[j] + cur[c].s[j] - prev[c].s[j];
-      e.n = prev[c + 1].n + cur[c].n - prev[c].n;
+      for (int j = 0; j < 10; ++j) e.s[j] = prev[c + 1].s[j] + cur[c].s[j] - prev[c].s[j];
       const float x = data[c].x, y = data[c].y, z = data[c].z;
       if (std::isfinite(x + (y + z))) {  // Eigen's sum() of three
         e.s[0] += static_cast<double>(x);
@@ -420,7 +789,7 @@ void computeNormals(const OrganizedCloud& cloud, const OrganizedPlaneOptions& o,
         e.s[6] += static_cast<double>(y * y);
         e.s[7] += static_cast<double>(y * z);
         e.s[8] += static_cast<double>(z * z);
-        ++e.n;
+        e.s[9] += 1.0;
       }
     }
   };
@@ -462,6 +831,23 @@ void computeNormals(const OrganizedCloud& cloud, const OrganizedPlaneOptions& o,
     const float* l0 = ws.l1.data() + o;
     std::uint8_t* nl = ws.near_left.data();
     std::uint8_t* nu = ws.near_up.data();
+#if RANGENAV_PLANES_X86
+    if (avx2) {
+      // Bit masks, eight pixels a byte; the flagged pairs in the scalar loop's order.
+      marginRowAvx2(ws, o, W, r > 0, cos_angle, nl, nu);
+      for (int b = 0; b < (W + 7) / 8; ++b) {
+        unsigned m = static_cast<unsigned>(nl[b] | nu[b]);
+        while (m) {
+          const int j = __builtin_ctz(m);
+          m &= m - 1;
+          const std::size_t i = o + static_cast<std::size_t>(b * 8 + j);
+          if ((nl[b] >> j) & 1) check(i, i - 1);
+          if ((nu[b] >> j) & 1) check(i, i - W);
+        }
+      }
+    } else
+#endif
+    {
     auto nearPair = [&](std::size_t c, std::ptrdiff_t off) {
       const std::ptrdiff_t j = static_cast<std::ptrdiff_t>(c) + off;
       const float z = pts[o + c].z;
@@ -478,6 +864,7 @@ void computeNormals(const OrganizedCloud& cloud, const OrganizedPlaneOptions& o,
       const std::size_t i = o + static_cast<std::size_t>(c);
       if (nl[c]) check(i, i - 1);
       if (r > 0 && nu[c]) check(i, i - W);
+    }
     }
     while (!ws.recheck.empty()) {
       const std::size_t q = ws.recheck.back();
@@ -501,6 +888,15 @@ void computeNormals(const OrganizedCloud& cloud, const OrganizedPlaneOptions& o,
     while (computed <= std::min(H, r + (max_rect + 1) / 2 + 1)) computeRow(computed++);
     // rows[j] = integral row r - max_half + j
     for (std::size_t j = 0; j < rows.size(); ++j) rows[j] = row(r - static_cast<int>(max_half) + static_cast<int>(j));
+#if RANGENAV_PLANES_X86
+    if (avx2) {
+      ws.cv8.resize(8 * static_cast<std::size_t>(W));
+      const std::size_t m = windowRowAvx2(rows.data(), max_half, pts, dist.data(), smoothing, r, border, W, ws);
+      solveRowAvx2(cloud, ws, m);
+      checkRow(r);
+      continue;
+    }
+#endif
     batch.reset(static_cast<std::size_t>(W));
     for (int c = border; c < W - border; ++c) {
       const std::size_t i = static_cast<std::size_t>(r) * W + c;
@@ -511,7 +907,7 @@ void computeNormals(const OrganizedCloud& cloud, const OrganizedPlaneOptions& o,
       const IntegralEntry* top = rows[max_half - static_cast<std::size_t>(h)];
       const IntegralEntry* bottom = rows[max_half - static_cast<std::size_t>(h) + static_cast<std::size_t>(s)];
       const int x0 = c - h, x1 = x0 + s;
-      const std::uint32_t count = bottom[x1].n + top[x0].n - top[x1].n - bottom[x0].n;
+      const double count = bottom[x1].s[9] + top[x0].s[9] - top[x1].s[9] - bottom[x0].s[9];
       if (count == 0) continue;
       float sum[9];
       for (int j = 0; j < 9; ++j)
@@ -662,13 +1058,20 @@ std::vector<ExtractedPlane> extractPlanesOrganized(const OrganizedCloud& cloud, 
   ws.label.assign(n, -1);
   ws.parent.clear();
   std::int32_t* label = ws.label.data();
+#if RANGENAV_PLANES_X86
+  const bool avx2 = kernel == FilterKernel::Avx2;
+  if (avx2) joinMapAvx2(ws, W, H, cos_angle);
+#else
+  const bool avx2 = false;
+#endif
+  const std::uint8_t* join = ws.join.data();
   for (int r = 0; r < H; ++r)
     for (int c = 0; c < W; ++c) {
       const std::size_t i = static_cast<std::size_t>(r) * W + c;
       if (!std::isfinite(pts[i].x)) continue;
       std::int32_t l = -1;
-      if (c > 0 && joins(i, i - 1)) l = label[i - 1];
-      if (r > 0 && joins(i, i - W)) {
+      if (c > 0 && (avx2 ? (join[i] & 1) != 0 : joins(i, i - 1))) l = label[i - 1];
+      if (r > 0 && (avx2 ? (join[i] & 2) != 0 : joins(i, i - W))) {
         const std::int32_t u = label[i - W];
         if (l < 0) {
           l = u;
