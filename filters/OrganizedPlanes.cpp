@@ -441,6 +441,15 @@ __attribute__((target("avx2"))) std::size_t windowRowAvx2(const IntegralEntry* c
   return k;
 }
 
+/// Lanes where y <= mid, the smaller root of q(t) = t^2 - s t + pr with s = c2 - x and
+/// pr = c1 - x s (the other two eigenvalues when x is the smallest): y <= s / 2 and q(y) >= 0.
+__attribute__((target("avx2"))) inline __m256d belowMid(__m256d c1, __m256d c2, __m256d x, __m256d y) {
+  const __m256d s = _mm256_sub_pd(c2, x);
+  const __m256d pr = _mm256_sub_pd(c1, _mm256_mul_pd(x, s));
+  const __m256d q = _mm256_add_pd(_mm256_mul_pd(_mm256_sub_pd(y, s), y), pr);
+  return _mm256_and_pd(_mm256_cmp_pd(_mm256_add_pd(y, y), s, _CMP_LE_OQ), _mm256_cmp_pd(q, _mm256_setzero_pd(), _CMP_GE_OQ));
+}
+
 /// solveBatchAvx2's solver on the m entries of ws.cv8 (the same operations per lane), then the
 /// flip towards the sensor and the plane offset of setNormal in four float lanes, stored per
 /// pixel. Lanes the vector solver rejects go to the scalar solver, flips too close to call to
@@ -508,21 +517,25 @@ __attribute__((target("avx2"))) void solveRowAvx2(const OrganizedCloud& cloud, W
       step = _mm256_and_pd(step, live);
       x = _mm256_add_pd(x, step);
       if (it == 0) continue;
-      const __m256d s_ = _mm256_sub_pd(c2, x);
-      const __m256d pr = _mm256_sub_pd(c1, _mm256_mul_pd(x, s_));
-      const __m256d di = _mm256_max_pd(zero, _mm256_sub_pd(_mm256_mul_pd(s_, s_), _mm256_mul_pd(_mm256_set1_pd(4.0), pr)));
-      const __m256d gap = _mm256_sub_pd(_mm256_mul_pd(_mm256_set1_pd(0.5), _mm256_sub_pd(s_, _mm256_sqrt_pd(di))), x);
+      // Accept once |step| <= 2e-3 gap, i.e. y = x + 500 |step| <= mid, the smaller root of
+      // q(t) = t^2 - s t + pr (s, pr: sum and product of the two other eigenvalues): y <= s / 2
+      // and q(y) >= 0, no square root (or the plain kStepDone).
       const __m256d astep = _mm256_and_pd(step, absmask);
-      accepted = _mm256_or_pd(_mm256_cmp_pd(astep, _mm256_mul_pd(_mm256_set1_pd(2e-3), gap), _CMP_LE_OQ),
+      accepted = _mm256_or_pd(belowMid(c1, c2, x, _mm256_add_pd(x, _mm256_mul_pd(_mm256_set1_pd(500.0), astep))),
                               _mm256_cmp_pd(astep, done_t, _CMP_LE_OQ));
+      // Left of the smallest root mid(x) - x overestimates the gap (the other roots of
+      // p(t) = p(x) lie between the two larger eigenvalues): below kMinEigenGap now, the window
+      // goes to pcl::eigen33 anyway, and iterating on would not change that.
+      good = _mm256_and_pd(good, belowMid(c1, c2, x, _mm256_add_pd(x, gap_t)));
       if (_mm256_movemask_pd(_mm256_or_pd(accepted, _mm256_xor_pd(good, _mm256_castsi256_pd(_mm256_set1_epi64x(-1))))) == 0xF) break;
     }
+    // Lanes not accepted in the fixed steps go to the scalar solver, which iterates on; lanes
+    // rejected (no real step, gap, PCL's zero band) to pcl::eigen33 directly, as the scalar
+    // solver would send them.
+    const int unconverged = _mm256_movemask_pd(_mm256_andnot_pd(accepted, good));
     good = _mm256_and_pd(good, accepted);
-    const __m256d sum = _mm256_sub_pd(c2, x);
-    const __m256d prod = _mm256_sub_pd(c1, _mm256_mul_pd(x, sum));
-    const __m256d disc = _mm256_max_pd(zero, _mm256_sub_pd(_mm256_mul_pd(sum, sum), _mm256_mul_pd(_mm256_set1_pd(4.0), prod)));
-    const __m256d mid = _mm256_mul_pd(_mm256_set1_pd(0.5), _mm256_sub_pd(sum, _mm256_sqrt_pd(disc)));
-    good = _mm256_and_pd(good, _mm256_cmp_pd(_mm256_sub_pd(mid, x), gap_t, _CMP_GE_OQ));
+    // The gap to the middle eigenvalue at least kMinEigenGap: x + kMinEigenGap <= mid.
+    good = _mm256_and_pd(good, belowMid(c1, c2, x, _mm256_add_pd(x, gap_t)));
     const __m256d band = _mm256_set1_pd(kPclZeroBand);
     good = _mm256_and_pd(good, _mm256_cmp_pd(_mm256_and_pd(x, absmask), band, _CMP_GE_OQ));
     good = _mm256_and_pd(good, _mm256_cmp_pd(_mm256_and_pd(c0, absmask), band, _CMP_GE_OQ));
@@ -563,9 +576,9 @@ __attribute__((target("avx2"))) void solveRowAvx2(const OrganizedCloud& cloud, W
     const std::size_t ix[4] = {i0, i1, i2, i3};
     for (int j = 0; j < 4; ++j) {
       const std::size_t i = ix[j];
-      if (!((solved >> j) & 1)) {
+      if ((unconverged >> j) & 1) {
         ws.retry.push_back(static_cast<std::int32_t>(k) + j);
-      } else if ((near >> j) & 1) {
+      } else if (!((solved >> j) & 1) || ((near >> j) & 1)) {
         setExactNormal(cloud, ws, i);
       } else {
         ws.nx[i] = on0[j];
