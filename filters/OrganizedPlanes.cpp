@@ -450,146 +450,188 @@ __attribute__((target("avx2"))) inline __m256d belowMid(__m256d c1, __m256d c2, 
   return _mm256_and_pd(_mm256_cmp_pd(_mm256_add_pd(y, y), s, _CMP_LE_OQ), _mm256_cmp_pd(q, _mm256_setzero_pd(), _CMP_GE_OQ));
 }
 
-/// solveBatchAvx2's solver on the m entries of ws.cv8 (the same operations per lane), then the
-/// flip towards the sensor and the plane offset of setNormal in four float lanes, stored per
-/// pixel. Lanes the vector solver rejects go to the scalar solver, flips too close to call to
-/// pcl::eigen33, as on the scalar path.
-__attribute__((target("avx2"))) void solveRowAvx2(const OrganizedCloud& cloud, Workspace& ws, std::size_t m) {
+/// Four windows in the AVX2 solver: the scaled matrix, its characteristic cubic, the iterate.
+struct SolveLanes {
+  __m256d a00, a01, a02, a11, a12, a22, c0, c1, c2, x;
+  __m256d good;      ///< not rejected (scale, real steps, gap)
+  __m256d accepted;  ///< converged
+};
+
+/// Loads entries k .. k + 3 of cv8 ({a00 a01 a02 a11 a12 a22 - -} floats, transposed, widened),
+/// scales, forms the cubic and the start point (solveBatchAvx2's operations per lane).
+__attribute__((target("avx2"), always_inline)) inline void solveStart(SolveLanes& L, const float* e) {
   const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0), two = _mm256_set1_pd(2.0),
-                three = _mm256_set1_pd(3.0), six = _mm256_set1_pd(6.0), third = _mm256_set1_pd(1.0 / 3.0);
+                third = _mm256_set1_pd(1.0 / 3.0);
   const __m256d absmask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fffffffffffffffLL));
   const __m256d fmin = _mm256_set1_pd(static_cast<double>(std::numeric_limits<float>::min()));
   const __m256d fmax = _mm256_set1_pd(std::numeric_limits<double>::max());
-  const __m256d done_t = _mm256_set1_pd(kStepDone), gap_t = _mm256_set1_pd(kMinEigenGap);
+  const __m128 fzero = _mm_setzero_ps();
+  __m128 l0 = _mm_loadu_ps(e), l1 = _mm_loadu_ps(e + 8), l2 = _mm_loadu_ps(e + 16), l3 = _mm_loadu_ps(e + 24);
+  _MM_TRANSPOSE4_PS(l0, l1, l2, l3);
+  const __m128 h01 = _mm_unpacklo_ps(_mm_loadl_pi(fzero, reinterpret_cast<const __m64*>(e + 4)),
+                                     _mm_loadl_pi(fzero, reinterpret_cast<const __m64*>(e + 12)));
+  const __m128 h23 = _mm_unpacklo_ps(_mm_loadl_pi(fzero, reinterpret_cast<const __m64*>(e + 20)),
+                                     _mm_loadl_pi(fzero, reinterpret_cast<const __m64*>(e + 28)));
+  __m256d a00 = _mm256_cvtps_pd(l0), a01 = _mm256_cvtps_pd(l1), a02 = _mm256_cvtps_pd(l2), a11 = _mm256_cvtps_pd(l3),
+          a12 = _mm256_cvtps_pd(_mm_movelh_ps(h01, h23)), a22 = _mm256_cvtps_pd(_mm_movehl_ps(h23, h01));
+  __m256d scale = _mm256_max_pd(_mm256_max_pd(_mm256_and_pd(a00, absmask), _mm256_and_pd(a01, absmask)),
+                                _mm256_max_pd(_mm256_and_pd(a02, absmask), _mm256_and_pd(a11, absmask)));
+  scale = _mm256_max_pd(scale, _mm256_max_pd(_mm256_and_pd(a12, absmask), _mm256_and_pd(a22, absmask)));
+  L.good = _mm256_and_pd(_mm256_cmp_pd(scale, fmin, _CMP_GT_OQ), _mm256_cmp_pd(scale, fmax, _CMP_LE_OQ));
+  const __m256d inv = _mm256_div_pd(one, _mm256_blendv_pd(one, scale, L.good));
+  a00 = _mm256_mul_pd(a00, inv), a01 = _mm256_mul_pd(a01, inv), a02 = _mm256_mul_pd(a02, inv);
+  a11 = _mm256_mul_pd(a11, inv), a12 = _mm256_mul_pd(a12, inv), a22 = _mm256_mul_pd(a22, inv);
+  const __m256d c2 = _mm256_add_pd(_mm256_add_pd(a00, a11), a22);
+  __m256d c1 = _mm256_sub_pd(_mm256_mul_pd(a00, a11), _mm256_mul_pd(a01, a01));
+  c1 = _mm256_sub_pd(_mm256_add_pd(c1, _mm256_mul_pd(a00, a22)), _mm256_mul_pd(a02, a02));
+  c1 = _mm256_sub_pd(_mm256_add_pd(c1, _mm256_mul_pd(a11, a22)), _mm256_mul_pd(a12, a12));
+  const __m256d m0 = _mm256_sub_pd(_mm256_mul_pd(a11, a22), _mm256_mul_pd(a12, a12));
+  const __m256d m1 = _mm256_sub_pd(_mm256_mul_pd(a01, a22), _mm256_mul_pd(a12, a02));
+  const __m256d m2 = _mm256_sub_pd(_mm256_mul_pd(a01, a12), _mm256_mul_pd(a11, a02));
+  const __m256d c0 = _mm256_add_pd(_mm256_sub_pd(_mm256_mul_pd(a00, m0), _mm256_mul_pd(a01, m1)), _mm256_mul_pd(a02, m2));
+  const __m256d mean = _mm256_mul_pd(c2, third);
+  __m256d sq = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(a00, a00), _mm256_mul_pd(a11, a11)), _mm256_mul_pd(a22, a22));
+  const __m256d off = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(a01, a01), _mm256_mul_pd(a02, a02)), _mm256_mul_pd(a12, a12));
+  sq = _mm256_add_pd(sq, _mm256_mul_pd(two, off));
+  const __m256d var = _mm256_max_pd(zero, _mm256_sub_pd(_mm256_mul_pd(sq, third), _mm256_mul_pd(mean, mean)));
+  const __m256d lower = _mm256_sub_pd(mean, _mm256_sqrt_pd(_mm256_mul_pd(two, var)));
+  const __m256d positive = _mm256_and_pd(_mm256_cmp_pd(c0, zero, _CMP_GT_OQ), _mm256_cmp_pd(c1, zero, _CMP_GT_OQ));
+  L.x = _mm256_blendv_pd(lower, _mm256_max_pd(zero, lower), positive);
+  L.a00 = a00, L.a01 = a01, L.a02 = a02, L.a11 = a11, L.a12 = a12, L.a22 = a22;
+  L.c0 = c0, L.c1 = c1, L.c2 = c2;
+  L.accepted = zero;
+}
+
+/// One Halley step; from the second on (check) the acceptance and gap tests. Returns the lanes
+/// finished (accepted or rejected) as a 4-bit mask.
+__attribute__((target("avx2"), always_inline)) inline int solveStep(SolveLanes& L, bool check) {
+  const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0), two = _mm256_set1_pd(2.0),
+                three = _mm256_set1_pd(3.0), six = _mm256_set1_pd(6.0);
+  const __m256d absmask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fffffffffffffffLL));
+  const __m256d x = L.x, c0 = L.c0, c1 = L.c1, c2 = L.c2;
+  const __m256d p = _mm256_sub_pd(_mm256_mul_pd(_mm256_add_pd(_mm256_mul_pd(_mm256_sub_pd(x, c2), x), c1), x), c0);
+  const __m256d dp = _mm256_add_pd(_mm256_mul_pd(_mm256_sub_pd(_mm256_mul_pd(three, x), _mm256_mul_pd(two, c2)), x), c1);
+  const __m256d ddp = _mm256_sub_pd(_mm256_mul_pd(six, x), _mm256_mul_pd(two, c2));
+  const __m256d den = _mm256_sub_pd(_mm256_mul_pd(two, _mm256_mul_pd(dp, dp)), _mm256_mul_pd(p, ddp));
+  const __m256d live = _mm256_and_pd(_mm256_cmp_pd(dp, zero, _CMP_GT_OQ), _mm256_cmp_pd(den, zero, _CMP_GT_OQ));
+  L.good = _mm256_and_pd(L.good, live);
+  __m256d step = _mm256_div_pd(_mm256_mul_pd(_mm256_mul_pd(_mm256_set1_pd(-2.0), p), dp), _mm256_blendv_pd(one, den, live));
+  step = _mm256_and_pd(step, live);
+  L.x = _mm256_add_pd(x, step);
+  if (!check) return 0;
+  // Accept once |step| <= 2e-3 gap, i.e. y = x + 500 |step| <= mid (belowMid, no square root),
+  // or |step| <= kStepDone.
+  const __m256d astep = _mm256_and_pd(step, absmask);
+  L.accepted = _mm256_or_pd(belowMid(c1, c2, L.x, _mm256_add_pd(L.x, _mm256_mul_pd(_mm256_set1_pd(500.0), astep))),
+                            _mm256_cmp_pd(astep, _mm256_set1_pd(kStepDone), _CMP_LE_OQ));
+  // Left of the smallest root mid(x) - x overestimates the gap (the other roots of
+  // p(t) = p(x) lie between the two larger eigenvalues): below kMinEigenGap now, the window
+  // goes to pcl::eigen33 anyway, and iterating on would not change that.
+  L.good = _mm256_and_pd(L.good, belowMid(c1, c2, L.x, _mm256_add_pd(L.x, _mm256_set1_pd(kMinEigenGap))));
+  return _mm256_movemask_pd(_mm256_or_pd(L.accepted, _mm256_xor_pd(L.good, _mm256_castsi256_pd(_mm256_set1_epi64x(-1)))));
+}
+
+/// The eigenvector of the four lanes (solveBatchAvx2's last steps), then setNormal's flip and
+/// offset in four float lanes, stored for the pixels pix[0..3]; lanes not converged are queued
+/// (entry k0 + lane) for the scalar solver, rejected ones and close flips get pcl::eigen33.
+__attribute__((target("avx2"), always_inline)) inline void solveFinish(SolveLanes& L, const OrganizedCloud& cloud, Workspace& ws,
+                                                                       const std::int32_t* pix, std::size_t k0) {
+  const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0);
+  const __m256d absmask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fffffffffffffffLL));
   const __m128 fzero = _mm_setzero_ps();
   const __m128 fabsmask = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff));
   const __m128 fsign = _mm_castsi128_ps(_mm_set1_epi32(static_cast<int>(0x80000000u)));
-  const __m128 flip_m = _mm_set1_ps(kFlipMargin), dist_t = _mm_set1_ps(ws.dist_t);
+  // Lanes not accepted in the fixed steps go to the scalar solver, which iterates on; lanes
+  // rejected (no real step, gap, PCL's zero band) to pcl::eigen33 directly, as the scalar
+  // solver would send them.
+  const int unconverged = _mm256_movemask_pd(_mm256_andnot_pd(L.accepted, L.good));
+  __m256d good = _mm256_and_pd(L.good, L.accepted);
+  __m256d x = L.x;
+  const __m256d a00 = L.a00, a01 = L.a01, a02 = L.a02, a11 = L.a11, a12 = L.a12, a22 = L.a22;
+  // The gap to the middle eigenvalue at least kMinEigenGap: x + kMinEigenGap <= mid.
+  good = _mm256_and_pd(good, belowMid(L.c1, L.c2, x, _mm256_add_pd(x, _mm256_set1_pd(kMinEigenGap))));
+  const __m256d band = _mm256_set1_pd(kPclZeroBand);
+  good = _mm256_and_pd(good, _mm256_cmp_pd(_mm256_and_pd(x, absmask), band, _CMP_GE_OQ));
+  good = _mm256_and_pd(good, _mm256_cmp_pd(_mm256_and_pd(L.c0, absmask), band, _CMP_GE_OQ));
+  x = _mm256_max_pd(x, zero);
+  const __m256d b00 = _mm256_sub_pd(a00, x), b11 = _mm256_sub_pd(a11, x), b22 = _mm256_sub_pd(a22, x);
+  const __m256d c00 = msub(a01, a12, a02, b11), c01 = msub(a02, a01, b00, a12), c02 = msub(b00, b11, a01, a01);
+  const __m256d c10 = msub(a01, b22, a02, a12), c11 = msub(a02, a02, b00, b22), c12 = msub(b00, a12, a01, a02);
+  const __m256d c20 = msub(b11, b22, a12, a12), c21 = msub(a12, a02, a01, b22), c22 = msub(a01, a12, b11, a02);
+  const __m256d q0 = len2(c00, c01, c02), q1 = len2(c10, c11, c12), q2 = len2(c20, c21, c22);
+  const __m256d take0 = _mm256_and_pd(_mm256_cmp_pd(q0, q1, _CMP_GE_OQ), _mm256_cmp_pd(q0, q2, _CMP_GE_OQ));
+  const __m256d take1 = _mm256_andnot_pd(_mm256_cmp_pd(q0, q1, _CMP_GE_OQ), _mm256_cmp_pd(q1, q2, _CMP_GE_OQ));
+  __m256d v0 = _mm256_blendv_pd(_mm256_blendv_pd(c20, c10, take1), c00, take0);
+  __m256d v1 = _mm256_blendv_pd(_mm256_blendv_pd(c21, c11, take1), c01, take0);
+  __m256d v2 = _mm256_blendv_pd(_mm256_blendv_pd(c22, c12, take1), c02, take0);
+  const __m256d lb = _mm256_blendv_pd(_mm256_blendv_pd(q2, q1, take1), q0, take0);
+  good = _mm256_and_pd(good, _mm256_cmp_pd(lb, zero, _CMP_GT_OQ));
+  const __m256d il = _mm256_div_pd(one, _mm256_sqrt_pd(_mm256_blendv_pd(one, lb, good)));
+  v0 = _mm256_mul_pd(v0, il), v1 = _mm256_mul_pd(v1, il), v2 = _mm256_mul_pd(v2, il);
+  __m128 n0 = _mm256_cvtpd_ps(v0), n1 = _mm256_cvtpd_ps(v1), n2 = _mm256_cvtpd_ps(v2);
+  // setNormal in four lanes: the points, cos_theta = (0 - p) . n, |p|_1, flip, d = p . n.
+  const CloudPoint* pts = cloud.points.data();
+  const std::size_t ix[4] = {static_cast<std::size_t>(pix[0]), static_cast<std::size_t>(pix[1]),
+                             static_cast<std::size_t>(pix[2]), static_cast<std::size_t>(pix[3])};
+  __m128 px = _mm_loadu_ps(&pts[ix[0]].x), py = _mm_loadu_ps(&pts[ix[1]].x), pz = _mm_loadu_ps(&pts[ix[2]].x),
+         pw = _mm_loadu_ps(&pts[ix[3]].x);
+  _MM_TRANSPOSE4_PS(px, py, pz, pw);
+  const __m128 cos_theta = _mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_sub_ps(fzero, px), n0), _mm_mul_ps(_mm_sub_ps(fzero, py), n1)),
+                                      _mm_mul_ps(_mm_sub_ps(fzero, pz), n2));
+  const __m128 pl1 = _mm_add_ps(_mm_add_ps(_mm_and_ps(px, fabsmask), _mm_and_ps(py, fabsmask)), _mm_and_ps(pz, fabsmask));
+  const __m128 close = _mm_cmplt_ps(_mm_and_ps(cos_theta, fabsmask), _mm_mul_ps(_mm_set1_ps(kFlipMargin), pl1));
+  const __m128 neg = _mm_and_ps(_mm_cmplt_ps(cos_theta, fzero), fsign);
+  n0 = _mm_xor_ps(n0, neg), n1 = _mm_xor_ps(n1, neg), n2 = _mm_xor_ps(n2, neg);
+  const __m128 d = _mm_add_ps(_mm_mul_ps(px, n0), _mm_add_ps(_mm_mul_ps(py, n1), _mm_mul_ps(pz, n2)));
+  const __m128 tz = _mm_mul_ps(_mm_set1_ps(ws.dist_t), _mm_mul_ps(pz, pz));
+  const int solved = _mm256_movemask_pd(good), near = _mm_movemask_ps(close);
+  alignas(16) float on0[4], on1[4], on2[4], od[4], ol1[4], otz[4];
+  _mm_store_ps(on0, n0), _mm_store_ps(on1, n1), _mm_store_ps(on2, n2), _mm_store_ps(od, d), _mm_store_ps(ol1, pl1),
+      _mm_store_ps(otz, tz);
+  for (int j = 0; j < 4; ++j) {
+    const std::size_t i = ix[j];
+    if ((unconverged >> j) & 1) {
+      ws.retry.push_back(static_cast<std::int32_t>(k0) + j);
+    } else if (!((solved >> j) & 1) || ((near >> j) & 1)) {
+      setExactNormal(cloud, ws, i);
+    } else {
+      ws.nx[i] = on0[j];
+      ws.ny[i] = on1[j];
+      ws.nz[i] = on2[j];
+      ws.d[i] = od[j];
+      ws.l1[i] = ol1[j];
+      ws.tz[i] = otz[j];
+      ws.exact[i] = 0;
+    }
+  }
+}
+
+/// solveBatchAvx2's solver on the m entries of ws.cv8 (the same operations per lane; eight
+/// windows in two independent groups, so that one group's divisions overlap the other's), then
+/// the flip towards the sensor and the plane offset of setNormal, stored per pixel. Lanes the
+/// vector solver does not finish go to the scalar solver, rejected ones and flips too close to
+/// call to pcl::eigen33, as on the scalar path.
+__attribute__((target("avx2"))) void solveRowAvx2(const OrganizedCloud& cloud, Workspace& ws, std::size_t m) {
   const float* cvs = ws.cv8.data();
   const std::int32_t* pix = ws.batch_pixel.data();
-  const CloudPoint* pts = cloud.points.data();
   ws.retry.clear();
   std::size_t k = 0;
-  for (; k + 4 <= m; k += 4) {
-    // Four entries of 8 floats {a00 a01 a02 a11 a12 a22 - -}: transposed, widened to double.
-    __m128 l0 = _mm_loadu_ps(cvs + 8 * k), l1 = _mm_loadu_ps(cvs + 8 * k + 8), l2 = _mm_loadu_ps(cvs + 8 * k + 16),
-           l3 = _mm_loadu_ps(cvs + 8 * k + 24);
-    _MM_TRANSPOSE4_PS(l0, l1, l2, l3);
-    const __m128 h01 = _mm_unpacklo_ps(_mm_loadl_pi(fzero, reinterpret_cast<const __m64*>(cvs + 8 * k + 4)),
-                                       _mm_loadl_pi(fzero, reinterpret_cast<const __m64*>(cvs + 8 * k + 12)));
-    const __m128 h23 = _mm_unpacklo_ps(_mm_loadl_pi(fzero, reinterpret_cast<const __m64*>(cvs + 8 * k + 20)),
-                                       _mm_loadl_pi(fzero, reinterpret_cast<const __m64*>(cvs + 8 * k + 28)));
-    __m256d a00 = _mm256_cvtps_pd(l0), a01 = _mm256_cvtps_pd(l1), a02 = _mm256_cvtps_pd(l2), a11 = _mm256_cvtps_pd(l3),
-            a12 = _mm256_cvtps_pd(_mm_movelh_ps(h01, h23)), a22 = _mm256_cvtps_pd(_mm_movehl_ps(h23, h01));
-    __m256d scale = _mm256_max_pd(_mm256_max_pd(_mm256_and_pd(a00, absmask), _mm256_and_pd(a01, absmask)),
-                                  _mm256_max_pd(_mm256_and_pd(a02, absmask), _mm256_and_pd(a11, absmask)));
-    scale = _mm256_max_pd(scale, _mm256_max_pd(_mm256_and_pd(a12, absmask), _mm256_and_pd(a22, absmask)));
-    __m256d good = _mm256_and_pd(_mm256_cmp_pd(scale, fmin, _CMP_GT_OQ), _mm256_cmp_pd(scale, fmax, _CMP_LE_OQ));
-    const __m256d inv = _mm256_div_pd(one, _mm256_blendv_pd(one, scale, good));
-    a00 = _mm256_mul_pd(a00, inv), a01 = _mm256_mul_pd(a01, inv), a02 = _mm256_mul_pd(a02, inv);
-    a11 = _mm256_mul_pd(a11, inv), a12 = _mm256_mul_pd(a12, inv), a22 = _mm256_mul_pd(a22, inv);
-    const __m256d c2 = _mm256_add_pd(_mm256_add_pd(a00, a11), a22);
-    __m256d c1 = _mm256_sub_pd(_mm256_mul_pd(a00, a11), _mm256_mul_pd(a01, a01));
-    c1 = _mm256_sub_pd(_mm256_add_pd(c1, _mm256_mul_pd(a00, a22)), _mm256_mul_pd(a02, a02));
-    c1 = _mm256_sub_pd(_mm256_add_pd(c1, _mm256_mul_pd(a11, a22)), _mm256_mul_pd(a12, a12));
-    const __m256d m0 = _mm256_sub_pd(_mm256_mul_pd(a11, a22), _mm256_mul_pd(a12, a12));
-    const __m256d m1 = _mm256_sub_pd(_mm256_mul_pd(a01, a22), _mm256_mul_pd(a12, a02));
-    const __m256d m2 = _mm256_sub_pd(_mm256_mul_pd(a01, a12), _mm256_mul_pd(a11, a02));
-    const __m256d c0 = _mm256_add_pd(_mm256_sub_pd(_mm256_mul_pd(a00, m0), _mm256_mul_pd(a01, m1)), _mm256_mul_pd(a02, m2));
-    const __m256d mean = _mm256_mul_pd(c2, third);
-    __m256d sq = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(a00, a00), _mm256_mul_pd(a11, a11)), _mm256_mul_pd(a22, a22));
-    const __m256d off = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(a01, a01), _mm256_mul_pd(a02, a02)), _mm256_mul_pd(a12, a12));
-    sq = _mm256_add_pd(sq, _mm256_mul_pd(two, off));
-    const __m256d var = _mm256_max_pd(zero, _mm256_sub_pd(_mm256_mul_pd(sq, third), _mm256_mul_pd(mean, mean)));
-    const __m256d lower = _mm256_sub_pd(mean, _mm256_sqrt_pd(_mm256_mul_pd(two, var)));
-    const __m256d positive = _mm256_and_pd(_mm256_cmp_pd(c0, zero, _CMP_GT_OQ), _mm256_cmp_pd(c1, zero, _CMP_GT_OQ));
-    __m256d x = _mm256_blendv_pd(lower, _mm256_max_pd(zero, lower), positive);
-    __m256d step = fmax;
-    __m256d accepted = zero;
+  SolveLanes A, B;
+  for (; k + 8 <= m; k += 8) {
+    solveStart(A, cvs + 8 * k);
+    solveStart(B, cvs + 8 * k + 32);
     for (int it = 0; it < kVectorIterations; ++it) {
-      const __m256d p = _mm256_sub_pd(_mm256_mul_pd(_mm256_add_pd(_mm256_mul_pd(_mm256_sub_pd(x, c2), x), c1), x), c0);
-      const __m256d dp = _mm256_add_pd(_mm256_mul_pd(_mm256_sub_pd(_mm256_mul_pd(three, x), _mm256_mul_pd(two, c2)), x), c1);
-      const __m256d ddp = _mm256_sub_pd(_mm256_mul_pd(six, x), _mm256_mul_pd(two, c2));
-      const __m256d den = _mm256_sub_pd(_mm256_mul_pd(two, _mm256_mul_pd(dp, dp)), _mm256_mul_pd(p, ddp));
-      const __m256d live = _mm256_and_pd(_mm256_cmp_pd(dp, zero, _CMP_GT_OQ), _mm256_cmp_pd(den, zero, _CMP_GT_OQ));
-      good = _mm256_and_pd(good, live);
-      step = _mm256_div_pd(_mm256_mul_pd(_mm256_mul_pd(_mm256_set1_pd(-2.0), p), dp), _mm256_blendv_pd(one, den, live));
-      step = _mm256_and_pd(step, live);
-      x = _mm256_add_pd(x, step);
-      if (it == 0) continue;
-      // Accept once |step| <= 2e-3 gap, i.e. y = x + 500 |step| <= mid, the smaller root of
-      // q(t) = t^2 - s t + pr (s, pr: sum and product of the two other eigenvalues): y <= s / 2
-      // and q(y) >= 0, no square root (or the plain kStepDone).
-      const __m256d astep = _mm256_and_pd(step, absmask);
-      accepted = _mm256_or_pd(belowMid(c1, c2, x, _mm256_add_pd(x, _mm256_mul_pd(_mm256_set1_pd(500.0), astep))),
-                              _mm256_cmp_pd(astep, done_t, _CMP_LE_OQ));
-      // Left of the smallest root mid(x) - x overestimates the gap (the other roots of
-      // p(t) = p(x) lie between the two larger eigenvalues): below kMinEigenGap now, the window
-      // goes to pcl::eigen33 anyway, and iterating on would not change that.
-      good = _mm256_and_pd(good, belowMid(c1, c2, x, _mm256_add_pd(x, gap_t)));
-      if (_mm256_movemask_pd(_mm256_or_pd(accepted, _mm256_xor_pd(good, _mm256_castsi256_pd(_mm256_set1_epi64x(-1))))) == 0xF) break;
+      const int da = solveStep(A, it > 0), db = solveStep(B, it > 0);
+      if ((da & db) == 0xF) break;
     }
-    // Lanes not accepted in the fixed steps go to the scalar solver, which iterates on; lanes
-    // rejected (no real step, gap, PCL's zero band) to pcl::eigen33 directly, as the scalar
-    // solver would send them.
-    const int unconverged = _mm256_movemask_pd(_mm256_andnot_pd(accepted, good));
-    good = _mm256_and_pd(good, accepted);
-    // The gap to the middle eigenvalue at least kMinEigenGap: x + kMinEigenGap <= mid.
-    good = _mm256_and_pd(good, belowMid(c1, c2, x, _mm256_add_pd(x, gap_t)));
-    const __m256d band = _mm256_set1_pd(kPclZeroBand);
-    good = _mm256_and_pd(good, _mm256_cmp_pd(_mm256_and_pd(x, absmask), band, _CMP_GE_OQ));
-    good = _mm256_and_pd(good, _mm256_cmp_pd(_mm256_and_pd(c0, absmask), band, _CMP_GE_OQ));
-    x = _mm256_max_pd(x, zero);
-    const __m256d b00 = _mm256_sub_pd(a00, x), b11 = _mm256_sub_pd(a11, x), b22 = _mm256_sub_pd(a22, x);
-    const __m256d c00 = msub(a01, a12, a02, b11), c01 = msub(a02, a01, b00, a12), c02 = msub(b00, b11, a01, a01);
-    const __m256d c10 = msub(a01, b22, a02, a12), c11 = msub(a02, a02, b00, b22), c12 = msub(b00, a12, a01, a02);
-    const __m256d c20 = msub(b11, b22, a12, a12), c21 = msub(a12, a02, a01, b22), c22 = msub(a01, a12, b11, a02);
-    const __m256d q0 = len2(c00, c01, c02), q1 = len2(c10, c11, c12), q2 = len2(c20, c21, c22);
-    const __m256d take0 = _mm256_and_pd(_mm256_cmp_pd(q0, q1, _CMP_GE_OQ), _mm256_cmp_pd(q0, q2, _CMP_GE_OQ));
-    const __m256d take1 = _mm256_andnot_pd(_mm256_cmp_pd(q0, q1, _CMP_GE_OQ), _mm256_cmp_pd(q1, q2, _CMP_GE_OQ));
-    __m256d v0 = _mm256_blendv_pd(_mm256_blendv_pd(c20, c10, take1), c00, take0);
-    __m256d v1 = _mm256_blendv_pd(_mm256_blendv_pd(c21, c11, take1), c01, take0);
-    __m256d v2 = _mm256_blendv_pd(_mm256_blendv_pd(c22, c12, take1), c02, take0);
-    const __m256d lb = _mm256_blendv_pd(_mm256_blendv_pd(q2, q1, take1), q0, take0);
-    good = _mm256_and_pd(good, _mm256_cmp_pd(lb, zero, _CMP_GT_OQ));
-    const __m256d il = _mm256_div_pd(one, _mm256_sqrt_pd(_mm256_blendv_pd(one, lb, good)));
-    v0 = _mm256_mul_pd(v0, il), v1 = _mm256_mul_pd(v1, il), v2 = _mm256_mul_pd(v2, il);
-    __m128 n0 = _mm256_cvtpd_ps(v0), n1 = _mm256_cvtpd_ps(v1), n2 = _mm256_cvtpd_ps(v2);
-    // setNormal in four lanes: the points, cos_theta = (0 - p) . n, |p|_1, flip, d = p . n.
-    const std::size_t i0 = static_cast<std::size_t>(pix[k]), i1 = static_cast<std::size_t>(pix[k + 1]),
-                      i2 = static_cast<std::size_t>(pix[k + 2]), i3 = static_cast<std::size_t>(pix[k + 3]);
-    __m128 px = _mm_loadu_ps(&pts[i0].x), py = _mm_loadu_ps(&pts[i1].x), pz = _mm_loadu_ps(&pts[i2].x),
-           pw = _mm_loadu_ps(&pts[i3].x);
-    _MM_TRANSPOSE4_PS(px, py, pz, pw);
-    const __m128 cos_theta = _mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_sub_ps(fzero, px), n0), _mm_mul_ps(_mm_sub_ps(fzero, py), n1)),
-                                        _mm_mul_ps(_mm_sub_ps(fzero, pz), n2));
-    const __m128 pl1 = _mm_add_ps(_mm_add_ps(_mm_and_ps(px, fabsmask), _mm_and_ps(py, fabsmask)), _mm_and_ps(pz, fabsmask));
-    const __m128 close = _mm_cmplt_ps(_mm_and_ps(cos_theta, fabsmask), _mm_mul_ps(flip_m, pl1));
-    const __m128 neg = _mm_and_ps(_mm_cmplt_ps(cos_theta, fzero), fsign);
-    n0 = _mm_xor_ps(n0, neg), n1 = _mm_xor_ps(n1, neg), n2 = _mm_xor_ps(n2, neg);
-    const __m128 d = _mm_add_ps(_mm_mul_ps(px, n0), _mm_add_ps(_mm_mul_ps(py, n1), _mm_mul_ps(pz, n2)));
-    const __m128 tz = _mm_mul_ps(dist_t, _mm_mul_ps(pz, pz));
-    const int solved = _mm256_movemask_pd(good), near = _mm_movemask_ps(close);
-    alignas(16) float on0[4], on1[4], on2[4], od[4], ol1[4], otz[4];
-    _mm_store_ps(on0, n0), _mm_store_ps(on1, n1), _mm_store_ps(on2, n2), _mm_store_ps(od, d), _mm_store_ps(ol1, pl1),
-        _mm_store_ps(otz, tz);
-    const std::size_t ix[4] = {i0, i1, i2, i3};
-    for (int j = 0; j < 4; ++j) {
-      const std::size_t i = ix[j];
-      if ((unconverged >> j) & 1) {
-        ws.retry.push_back(static_cast<std::int32_t>(k) + j);
-      } else if (!((solved >> j) & 1) || ((near >> j) & 1)) {
-        setExactNormal(cloud, ws, i);
-      } else {
-        ws.nx[i] = on0[j];
-        ws.ny[i] = on1[j];
-        ws.nz[i] = on2[j];
-        ws.d[i] = od[j];
-        ws.l1[i] = ol1[j];
-        ws.tz[i] = otz[j];
-        ws.exact[i] = 0;
-      }
-    }
+    solveFinish(A, cloud, ws, pix + k, k);
+    solveFinish(B, cloud, ws, pix + k + 4, k + 4);
+  }
+  for (; k + 4 <= m; k += 4) {
+    solveStart(A, cvs + 8 * k);
+    for (int it = 0; it < kVectorIterations; ++it)
+      if (solveStep(A, it > 0) == 0xF) break;
+    solveFinish(A, cloud, ws, pix + k, k);
   }
   for (; k < m; ++k) ws.retry.push_back(static_cast<std::int32_t>(k));
   for (const std::int32_t q : ws.retry) {
