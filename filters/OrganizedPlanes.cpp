@@ -754,6 +754,80 @@ __attribute__((target("avx2"))) void joinMapAvx2(Workspace& ws, int W, int H, fl
 }
 #endif
 
+#if RANGENAV_PLANES_X86
+/// 0xFF in byte j where bit j of the index is set.
+struct ByteExpand {
+  std::uint64_t v[256];
+  ByteExpand() {
+    for (unsigned b = 0; b < 256; ++b) {
+      v[b] = 0;
+      for (unsigned j = 0; j < 8; ++j)
+        if ((b >> j) & 1) v[b] |= std::uint64_t{0xFF} << (8 * j);
+    }
+  }
+};
+const ByteExpand kByteExpand;
+
+/// Step 1's depth-change map (edge 0, else 255) and the distance map's start (0 on edges, W + H
+/// elsewhere), eight pixels at a time with the scalar loop's float operations.
+__attribute__((target("avx2"))) void edgeMapAvx2(const CloudPoint* pts, int W, int H, float max_change, std::uint8_t* edge,
+                                                 float* dist) {
+  const std::size_t n = static_cast<std::size_t>(W) * H;
+  std::memset(edge, 255, n);
+  const __m256i zidx = _mm256_setr_epi32(2, 6, 10, 14, 18, 22, 26, 30);  // z of 8 consecutive points
+  const __m256 absmask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
+  const __m256 inf = _mm256_set1_ps(std::numeric_limits<float>::infinity());
+  const __m256 one = _mm256_set1_ps(1.0f), two = _mm256_set1_ps(2.0f), mc = _mm256_set1_ps(max_change);
+  auto clear = [&](std::size_t at, unsigned bits) {
+    std::uint64_t e;
+    std::memcpy(&e, edge + at, 8);
+    e &= ~kByteExpand.v[bits];
+    std::memcpy(edge + at, &e, 8);
+  };
+  for (int r = 0; r + 1 < H; ++r) {
+    const float* z0 = &pts[static_cast<std::size_t>(r) * W].x;
+    int c = 0;
+    for (; c + 9 <= W; c += 8) {
+      const std::size_t i = static_cast<std::size_t>(r) * W + c;
+      const __m256 depth = _mm256_i32gather_ps(z0 + 4 * c, zidx, 4);
+      const __m256 right = _mm256_i32gather_ps(z0 + 4 * (c + 1), zidx, 4);
+      const __m256 down = _mm256_i32gather_ps(z0 + 4 * (c + W), zidx, 4);
+      const __m256 change = _mm256_mul_ps(_mm256_mul_ps(mc, _mm256_add_ps(_mm256_and_ps(depth, absmask), one)), two);
+      const __m256 fd = _mm256_cmp_ps(_mm256_and_ps(depth, absmask), inf, _CMP_LT_OQ);
+      const __m256 fr = _mm256_cmp_ps(_mm256_and_ps(right, absmask), inf, _CMP_LT_OQ);
+      const __m256 fw = _mm256_cmp_ps(_mm256_and_ps(down, absmask), inf, _CMP_LT_OQ);
+      // Bad pairs: step above change or a non-finite end.
+      const unsigned br = static_cast<unsigned>(_mm256_movemask_ps(_mm256_or_ps(
+          _mm256_cmp_ps(_mm256_and_ps(_mm256_sub_ps(depth, right), absmask), change, _CMP_GT_OQ),
+          _mm256_xor_ps(_mm256_and_ps(fd, fr), _mm256_castsi256_ps(_mm256_set1_epi32(-1))))));
+      const unsigned bd = static_cast<unsigned>(_mm256_movemask_ps(_mm256_or_ps(
+          _mm256_cmp_ps(_mm256_and_ps(_mm256_sub_ps(depth, down), absmask), change, _CMP_GT_OQ),
+          _mm256_xor_ps(_mm256_and_ps(fd, fw), _mm256_castsi256_ps(_mm256_set1_epi32(-1))))));
+      if (br | bd) {
+        clear(i, br | bd);
+        if (br) clear(i + 1, br);
+        if (bd) clear(i + static_cast<std::size_t>(W), bd);
+      }
+    }
+    for (; c + 1 < W; ++c) {
+      const std::size_t i = static_cast<std::size_t>(r) * W + c;
+      const float depth = pts[i].z, right = pts[i + 1].z, down = pts[i + W].z;
+      const float change = max_change * (std::fabs(depth) + 1.0f) * 2.0f;
+      if (std::fabs(depth - right) > change || !std::isfinite(depth) || !std::isfinite(right)) edge[i] = edge[i + 1] = 0;
+      if (std::fabs(depth - down) > change || !std::isfinite(depth) || !std::isfinite(down)) edge[i] = edge[i + W] = 0;
+    }
+  }
+  const __m256 far = _mm256_set1_ps(static_cast<float>(W + H));
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    const __m128i e = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(edge + i));
+    const __m256 is_edge = _mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_cvtepu8_epi32(e), _mm256_setzero_si256()));
+    _mm256_storeu_ps(dist + i, _mm256_andnot_ps(is_edge, far));
+  }
+  for (; i < n; ++i) dist[i] = edge[i] == 0 ? 0.0f : static_cast<float>(W + H);
+}
+#endif
+
 /// Steps 1-3: normals and plane offsets of every pixel (NaN where PCL gives none).
 void computeNormals(const OrganizedCloud& cloud, const OrganizedPlaneOptions& o, FilterKernel kernel, Workspace& ws) {
   const int W = cloud.cols, H = cloud.rows;
@@ -775,6 +849,15 @@ void computeNormals(const OrganizedCloud& cloud, const OrganizedPlaneOptions& o,
   // 1. Depth-change map: a pixel next to a depth step (or an invalid pixel) is an edge (0).
   const float max_change = static_cast<float>(o.max_depth_change_m);
   std::vector<std::uint8_t>& edge = ws.depth_change;
+  std::vector<float>& dist = ws.distance;
+  dist.resize(n);
+#if RANGENAV_PLANES_X86
+  if (avx2) {
+    edge.resize(n);
+    edgeMapAvx2(pts, W, H, max_change, edge.data(), dist.data());
+  } else
+#endif
+  {
   edge.assign(n, 255);
   for (int r = 0; r + 1 < H; ++r)
     for (int c = 0; c + 1 < W; ++c) {
@@ -786,9 +869,8 @@ void computeNormals(const OrganizedCloud& cloud, const OrganizedPlaneOptions& o,
     }
   // Chamfer distance to the nearest edge pixel (1 and 1.4 steps), two sweeps over the flat array
   // (at the row ends the sweeps read the neighbouring row's first or last element, as PCL's do).
-  std::vector<float>& dist = ws.distance;
-  dist.resize(n);
   for (std::size_t i = 0; i < n; ++i) dist[i] = edge[i] == 0 ? 0.0f : static_cast<float>(W + H);
+  }
   for (int r = 1; r < H; ++r) {
     const float* prev = dist.data() + static_cast<std::size_t>(r - 1) * W;
     float* cur = dist.data() + static_cast<std::size_t>(r) * W;
@@ -1143,11 +1225,14 @@ std::vector<ExtractedPlane> extractPlanesOrganized(const OrganizedCloud& cloud, 
       label[i] = l;
     }
   // Region sizes, then the members of the large ones in pixel order (counting sort by root).
+  // Every label's parent is a smaller label (or itself): one ascending pass leaves roots.
   const std::size_t nl = ws.parent.size();
+  std::int32_t* parent = ws.parent.data();
+  for (std::size_t l = 0; l < nl; ++l) parent[l] = parent[parent[l]];
   ws.root_size.assign(nl, 0);
   for (std::size_t i = 0; i < n; ++i)
     if (label[i] >= 0) {
-      label[i] = findRoot(ws.parent, label[i]);
+      label[i] = parent[label[i]];
       ++ws.root_size[static_cast<std::size_t>(label[i])];
     }
   ws.root_start.assign(nl + 1, 0);
