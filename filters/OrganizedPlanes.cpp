@@ -1163,7 +1163,10 @@ void validateOrganizedPlaneOptions(const OrganizedPlaneOptions& o) {
   if (o.max_planes < 1) throw ConfigError("organized planes: max_planes must be >= 1");
 }
 
-std::vector<ExtractedPlane> extractPlanesOrganized(const OrganizedCloud& cloud, const OrganizedPlaneOptions& o) {
+namespace {
+
+/// Validates, and returns the kernel extractPlanesOrganized runs: Avx2 or Scalar.
+FilterKernel organizedKernel(const OrganizedCloud& cloud, const OrganizedPlaneOptions& o) {
   validateOrganizedPlaneOptions(o);
   if (!isOrganized(cloud))
     throw InputError("organized planes: the cloud is not organized (" + std::to_string(cloud.rows) + " x " +
@@ -1173,6 +1176,52 @@ std::vector<ExtractedPlane> extractPlanesOrganized(const OrganizedCloud& cloud, 
                                   ? resolveFilterKernel(FilterKernel::Avx2)
                                   : FilterKernel::Scalar;
   if (o.kernel == FilterKernel::Sse2) resolveFilterKernel(FilterKernel::Sse2);  // throws where unsupported
+  return kernel;
+}
+
+}  // namespace
+
+detail::OrganizedPlanesTrace detail::traceOrganizedPlanes(const OrganizedCloud& cloud, const OrganizedPlaneOptions& o) {
+  const FilterKernel kernel = organizedKernel(cloud, o);
+  Workspace& ws = workspace();
+  computeNormals(cloud, o, kernel, ws);
+  const std::size_t n = cloud.points.size();
+  const int W = cloud.cols, H = cloud.rows;
+  OrganizedPlanesTrace t;
+  t.kernel = kernel;
+  t.distance = ws.distance;
+  t.nx = ws.nx, t.ny = ws.ny, t.nz = ws.nz, t.d = ws.d;
+  t.exact = ws.exact;
+  t.exact.resize(n, 0);
+  t.cov.assign(n, {kNaN, kNaN, kNaN, kNaN, kNaN, kNaN});
+  for (std::size_t i = 0; i < n && i < ws.cov.size(); ++i)
+    if (std::isfinite(ws.d[i])) t.cov[i] = ws.cov[i];
+  const float cos_angle = std::cos(static_cast<float>(deg2rad(o.angular_threshold_deg)));
+#if RANGENAV_PLANES_X86
+  if (kernel == FilterKernel::Avx2) {
+    joinMapAvx2(ws, W, H, cos_angle);
+    t.join = ws.join;
+    return t;
+  }
+#endif
+  // The scalar path's tests (extractPlanesOrganized's joins()), as a map.
+  t.join.assign(n, 0);
+  const float dist_t = static_cast<float>(o.distance_threshold_m);
+  auto joins = [&](std::size_t i, std::size_t j) {
+    const float z = cloud.points[i].z;
+    return std::fabs(ws.d[i] - ws.d[j]) < dist_t * (z * z) &&
+           dot3(ws.nx[i], ws.ny[i], ws.nz[i], ws.nx[j], ws.ny[j], ws.nz[j]) > cos_angle;
+  };
+  for (int r = 0; r < H; ++r)
+    for (int c = 0; c < W; ++c) {
+      const std::size_t i = static_cast<std::size_t>(r) * W + c;
+      t.join[i] = static_cast<std::uint8_t>((c > 0 && joins(i, i - 1) ? 1 : 0) | (r > 0 && joins(i, i - W) ? 2 : 0));
+    }
+  return t;
+}
+
+std::vector<ExtractedPlane> extractPlanesOrganized(const OrganizedCloud& cloud, const OrganizedPlaneOptions& o) {
+  const FilterKernel kernel = organizedKernel(cloud, o);
   Workspace& ws = workspace();
   computeNormals(cloud, o, kernel, ws);
 

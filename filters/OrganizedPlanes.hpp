@@ -15,7 +15,10 @@
 /// therefore equal PCL's except where a neighbour test lies within that rounding of its threshold
 /// (docs/benchmarks.md gives the measured agreement). extractPlanesOrganizedPcl runs PCL's classes,
 /// the reference that tests and benchmarks compare with.
+#include <array>
 #include <cstddef>
+#include <cstdint>
+#include <vector>
 
 #include "core/Cloud.hpp"
 #include "filters/PlaneExtraction.hpp"
@@ -46,5 +49,22 @@ std::vector<ExtractedPlane> extractPlanesOrganizedPcl(const OrganizedCloud& clou
 
 /// Throws ConfigError naming the first bad option.
 void validateOrganizedPlaneOptions(const OrganizedPlaneOptions& options);
+
+namespace detail {
+
+/// extractPlanesOrganized's per-pixel intermediate results (steps 1-4), for the tests that
+/// compare its kernels with each other and with an independent computation.
+struct OrganizedPlanesTrace {
+  FilterKernel kernel = FilterKernel::Scalar;  ///< the kernel that ran (Avx2 or Scalar)
+  std::vector<float> distance;                 ///< chamfer distance to the nearest depth edge [px]
+  std::vector<std::array<float, 6>> cov;       ///< window covariance {a00 a01 a02 a11 a12 a22} [m^2], NaN where no normal
+  std::vector<float> nx, ny, nz, d;            ///< normal and plane offset [m], NaN where none
+  std::vector<std::uint8_t> exact;             ///< 1 where the normal is pcl::eigen33's
+  std::vector<std::uint8_t> join;              ///< bit 0: joins the left neighbour, bit 1: the upper one
+};
+
+OrganizedPlanesTrace traceOrganizedPlanes(const OrganizedCloud& cloud, const OrganizedPlaneOptions& options);
+
+}  // namespace detail
 
 }  // namespace rangenav

@@ -1,5 +1,5 @@
 rangenav_add_test(test_filters
-  SOURCES test_plane_extraction.cpp test_plane_accuracy.cpp test_organized_planes.cpp
+  SOURCES test_plane_extraction.cpp test_plane_accuracy.cpp test_organized_planes.cpp test_organized_planes_kernels.cpp
   LIBS rangenav::filters rangenav::sim rangenav::camera)
 rangenav_add_test(test_cloud_filters
   SOURCES test_cloud_filters.cpp
