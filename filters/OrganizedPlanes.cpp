@@ -11,7 +11,11 @@
 ///   5. regions larger than min_points whose curvature is below PCL's 0.001, refit by least squares
 ///      (one pass of shifted double sums; the planes agree with refitPlane's to rounding).
 /// Compiled without floating-point contraction (CMakeLists.txt) so that the float steps PCL takes
-/// round the same way here.
+/// round the same way here. The AVX2 kernel (function target attributes, chosen at run time) runs
+/// steps 1-4 in vector lanes, across the nine sums of an integral entry or across pixels, with the
+/// scalar code's operations in the scalar code's order per pixel (so the same rounding); only the
+/// solver's stopping rule differs (tests/filters/test_organized_planes_kernels.cpp compares the
+/// two pixel by pixel).
 #include "filters/OrganizedPlanes.hpp"
 
 #include <pcl/common/eigen.h>

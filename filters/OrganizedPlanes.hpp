@@ -33,8 +33,10 @@ struct OrganizedPlaneOptions {
   double normal_smoothing_px = 5.0;      ///< [px] normal estimation window
   std::size_t min_points = 1500;         ///< smallest plane reported [points]
   int max_planes = 12;                   ///< keep the largest this many
-  /// Eigenvector solver of extractPlanesOrganized: Avx2 (four windows at once) or Scalar (Sse2 runs
-  /// the scalar code); Auto = Avx2 where the CPU has it. The planes are the same for every kernel.
+  /// Kernel of extractPlanesOrganized: Avx2 (depth-change map, integral rows, window sums,
+  /// eigenvector solve of eight windows at once, flip and offsets, margin tests and region tests in
+  /// AVX2 lanes, the scalar code's float operations per pixel) or Scalar (Sse2 runs the scalar
+  /// code); Auto = Avx2 where the CPU has it. The planes are the same for every kernel.
   FilterKernel kernel = FilterKernel::Auto;
 };
 
