@@ -1084,13 +1084,60 @@ void computeNormals(const OrganizedCloud& cloud, const OrganizedPlaneOptions& o,
 /// the total-least-squares plane (as core/Geometry's fitPlaneLeastSquares: smallest eigenvector of
 /// the scatter, here from double sums shifted by the first point, one pass) and its residuals.
 /// False if the region is not flat or its points are collinear.
-bool fitRegion(const CloudPoint* pts, const std::int32_t* idx, std::size_t m, ExtractedPlane& out) {
+#if RANGENAV_PLANES_X86
+/// fitRegion's sums in AVX2 lanes across the sums (each sum the same operations in the same
+/// order as the scalar loop): accu = PCL's float sums {xx xy xz yy yz zz x y z} of the points
+/// shifted by the first, q = the double sums {x y z xx xy xz yy yz zz}.
+__attribute__((target("avx2"))) void regionSumsAvx2(const CloudPoint* pts, const std::int32_t* idx, std::size_t m, float accu[9],
+                                                    double q[9]) {
+  const CloudPoint& k0 = pts[static_cast<std::size_t>(idx[0])];
+  const __m128 K = _mm_setr_ps(k0.x, k0.y, k0.z, 0.0f);
+  const __m256d DK = _mm256_cvtps_pd(K);
+  const __m128 ones = _mm_set1_ps(1.0f);
+  const __m256i ia = _mm256_setr_epi32(0, 0, 0, 1, 1, 2, 0, 1);
+  const __m256i ib = _mm256_setr_epi32(0, 1, 2, 1, 2, 2, 3, 3);  // lane 3 holds 1
+  __m256 acc = _mm256_setzero_ps();
+  float acc8 = 0.0f;
+  const float kz = k0.z;
+  __m256d s0 = _mm256_setzero_pd(), s1 = _mm256_setzero_pd(), s2 = _mm256_setzero_pd();
+  for (std::size_t k = 0; k < m; ++k) {
+    const CloudPoint& p = pts[static_cast<std::size_t>(idx[k])];
+    const __m128 P = _mm_loadu_ps(&p.x);
+    const __m128 D = _mm_blend_ps(_mm_sub_ps(P, K), ones, 0x8);  // x y z 1
+    const __m256 Db = _mm256_insertf128_ps(_mm256_castps128_ps256(D), D, 1);
+    acc = _mm256_add_ps(acc, _mm256_mul_ps(_mm256_permutevar8x32_ps(Db, ia), _mm256_permutevar8x32_ps(Db, ib)));
+    acc8 += p.z - kz;
+    const __m256d Q = _mm256_sub_pd(_mm256_cvtps_pd(P), DK);  // qx qy qz (intensity)
+    s0 = _mm256_add_pd(s0, Q);
+    s1 = _mm256_add_pd(s1, _mm256_mul_pd(_mm256_permute4x64_pd(Q, _MM_SHUFFLE(1, 0, 0, 0)),
+                                         _mm256_permute4x64_pd(Q, _MM_SHUFFLE(1, 2, 1, 0))));
+    s2 = _mm256_add_pd(s2, _mm256_mul_pd(_mm256_permute4x64_pd(Q, _MM_SHUFFLE(0, 0, 2, 1)),
+                                         _mm256_permute4x64_pd(Q, _MM_SHUFFLE(0, 0, 2, 2))));
+  }
+  _mm256_storeu_ps(accu, acc);
+  accu[8] = acc8;
+  alignas(32) double t0[4], t1[4], t2[4];
+  _mm256_store_pd(t0, s0), _mm256_store_pd(t1, s1), _mm256_store_pd(t2, s2);
+  q[0] = t0[0], q[1] = t0[1], q[2] = t0[2];
+  q[3] = t1[0], q[4] = t1[1], q[5] = t1[2], q[6] = t1[3];
+  q[7] = t2[0], q[8] = t2[1];
+}
+#endif
+
+bool fitRegion(const CloudPoint* pts, const std::int32_t* idx, std::size_t m, bool avx2, ExtractedPlane& out) {
   const CloudPoint& k0 = pts[static_cast<std::size_t>(idx[0])];
   const float kx = k0.x, ky = k0.y, kz = k0.z;
   float accu[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
   double sx = 0, sy = 0, sz = 0, sxx = 0, sxy = 0, sxz = 0, syy = 0, syz = 0, szz = 0;
   const double dkx = kx, dky = ky, dkz = kz;
-  for (std::size_t k = 0; k < m; ++k) {
+#if RANGENAV_PLANES_X86
+  if (avx2) {
+    double q[9];
+    regionSumsAvx2(pts, idx, m, accu, q);
+    sx = q[0], sy = q[1], sz = q[2], sxx = q[3], sxy = q[4], sxz = q[5], syy = q[6], syz = q[7], szz = q[8];
+  }
+#endif
+  for (std::size_t k = 0; k < m && !avx2; ++k) {
     const CloudPoint& p = pts[static_cast<std::size_t>(idx[k])];
     const float x = p.x - kx, y = p.y - ky, z = p.z - kz;
     accu[0] += x * x;
@@ -1303,7 +1350,7 @@ std::vector<ExtractedPlane> extractPlanesOrganized(const OrganizedCloud& cloud, 
     const std::int32_t b = ws.root_start[l], e = ws.root_start[l + 1];
     if (b == e) continue;
     ExtractedPlane p;
-    if (fitRegion(pts, ws.members.data() + b, static_cast<std::size_t>(e - b), p)) planes.push_back(std::move(p));
+    if (fitRegion(pts, ws.members.data() + b, static_cast<std::size_t>(e - b), avx2, p)) planes.push_back(std::move(p));
   }
   std::stable_sort(planes.begin(), planes.end(), [](const ExtractedPlane& a, const ExtractedPlane& b) {
     return a.indices.size() != b.indices.size() ? a.indices.size() > b.indices.size() : a.indices.front() < b.indices.front();
