@@ -34,8 +34,8 @@ struct OrganizedPlaneOptions {
   std::size_t min_points = 1500;         ///< smallest plane reported [points]
   int max_planes = 12;                   ///< keep the largest this many
   /// Kernel of extractPlanesOrganized: Avx2 (depth-change map, integral rows, window sums,
-  /// eigenvector solve of eight windows at once, flip and offsets, margin tests and region tests in
-  /// AVX2 lanes, the scalar code's float operations per pixel) or Scalar (Sse2 runs the scalar
+  /// eigenvector solve of eight windows at once, flip and offsets, margin tests, region tests and
+  /// the region fits' sums in AVX2 lanes, the scalar code's float operations per pixel) or Scalar (Sse2 runs the scalar
   /// code); Auto = Avx2 where the CPU has it. The planes are the same for every kernel.
   FilterKernel kernel = FilterKernel::Auto;
 };
