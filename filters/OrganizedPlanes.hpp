@@ -15,7 +15,10 @@
 /// therefore equal PCL's except where a neighbour test lies within that rounding of its threshold
 /// (docs/benchmarks.md gives the measured agreement). extractPlanesOrganizedPcl runs PCL's classes,
 /// the reference that tests and benchmarks compare with.
+#include <array>
 #include <cstddef>
+#include <cstdint>
+#include <vector>
 
 #include "core/Cloud.hpp"
 #include "filters/PlaneExtraction.hpp"
@@ -30,8 +33,10 @@ struct OrganizedPlaneOptions {
   double normal_smoothing_px = 5.0;      ///< [px] normal estimation window
   std::size_t min_points = 1500;         ///< smallest plane reported [points]
   int max_planes = 12;                   ///< keep the largest this many
-  /// Eigenvector solver of extractPlanesOrganized: Avx2 (four windows at once) or Scalar (Sse2 runs
-  /// the scalar code); Auto = Avx2 where the CPU has it. The planes are the same for every kernel.
+  /// Kernel of extractPlanesOrganized: Avx2 (depth-change map, integral rows, window sums,
+  /// eigenvector solve of eight windows at once, flip and offsets, margin tests, region tests and
+  /// the region fits' sums in AVX2 lanes, the scalar code's float operations per pixel) or Scalar (Sse2 runs the scalar
+  /// code); Auto = Avx2 where the CPU has it. The planes are the same for every kernel.
   FilterKernel kernel = FilterKernel::Auto;
 };
 
@@ -46,5 +51,22 @@ std::vector<ExtractedPlane> extractPlanesOrganizedPcl(const OrganizedCloud& clou
 
 /// Throws ConfigError naming the first bad option.
 void validateOrganizedPlaneOptions(const OrganizedPlaneOptions& options);
+
+namespace detail {
+
+/// extractPlanesOrganized's per-pixel intermediate results (steps 1-4), for the tests that
+/// compare its kernels with each other and with an independent computation.
+struct OrganizedPlanesTrace {
+  FilterKernel kernel = FilterKernel::Scalar;  ///< the kernel that ran (Avx2 or Scalar)
+  std::vector<float> distance;                 ///< chamfer distance to the nearest depth edge [px]
+  std::vector<std::array<float, 6>> cov;       ///< window covariance {a00 a01 a02 a11 a12 a22} [m^2], NaN where no normal
+  std::vector<float> nx, ny, nz, d;            ///< normal and plane offset [m], NaN where none
+  std::vector<std::uint8_t> exact;             ///< 1 where the normal is pcl::eigen33's
+  std::vector<std::uint8_t> join;              ///< bit 0: joins the left neighbour, bit 1: the upper one
+};
+
+OrganizedPlanesTrace traceOrganizedPlanes(const OrganizedCloud& cloud, const OrganizedPlaneOptions& options);
+
+}  // namespace detail
 
 }  // namespace rangenav
