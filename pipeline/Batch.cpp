@@ -19,7 +19,6 @@
 #include <mutex>
 #include <set>
 
-#define XXH_INLINE_ALL  // xxHash as inline functions: nothing to link
 #include <xxhash.h>
 
 #include "core/AtomicFile.hpp"

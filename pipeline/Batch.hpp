@@ -52,7 +52,7 @@ std::vector<std::string> selectShard(const std::vector<std::string>& sorted_inpu
 /// "batch-manifest.json", or "batch-manifest.shard-I-of-N.json" when shard.count > 1.
 std::string manifestFileName(const Shard& shard);
 
-/// XXH3-64 (xxHash, 64-bit XXH3 with the default secret and seed 0) of a whole file, as 16
+/// XXH3-64 (xxHash, 64-bit XXH3 with the default secret and seed 0; libxxhash) of a whole file, as 16
 /// lower-case hex digits: the checksum of the batch records. Throws IoError when it cannot be
 /// read. (It replaced FNV-1a 64, which reads one byte per multiply: 5 ms for a 3 MB cloud.)
 std::string checksumFile(const std::string& path);

@@ -8,7 +8,10 @@ target_link_libraries(rangenav_pipeline
   PUBLIC rangenav::core rangenav::camera rangenav::filters rangenav::mapping nlohmann_json::nlohmann_json
   PRIVATE rangenav::io rangenav::sim rangenav::planning rangenav::viz rangenav_warnings)
 find_package(TBB REQUIRED)
-# xxHash (Debian libxxhash-dev): the batch records' checksums, used header-only (XXH_INLINE_ALL).
+# xxHash (Debian libxxhash-dev): the batch records' checksums. Linked, not inlined
+# (XXH_INLINE_ALL): inlined, XXH3 took minutes to compile under the sanitizers.
 find_path(XXHASH_INCLUDE_DIR xxhash.h REQUIRED)
+find_library(XXHASH_LIBRARY xxhash REQUIRED)
 target_include_directories(rangenav_pipeline PRIVATE ${XXHASH_INCLUDE_DIR})
+target_link_libraries(rangenav_pipeline PRIVATE ${XXHASH_LIBRARY})
 target_link_libraries(rangenav_pipeline PRIVATE TBB::tbb)
