@@ -156,42 +156,67 @@ __attribute__((target("avx2"))) inline __m256d len2(__m256d u, __m256d v, __m256
   return _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(u, u), _mm256_mul_pd(v, v)), _mm256_mul_pd(w, w));
 }
 
+/// Four windows in the AVX2 solver: the scaled matrix, its characteristic cubic, the iterate.
+struct SolveLanes {
+  __m256d a00, a01, a02, a11, a12, a22, c0, c1, c2, x;
+  __m256d good;      ///< not rejected (scale, real steps, gap)
+  __m256d accepted;  ///< converged
+};
+
+/// Scales the four windows' entries, forms the characteristic cubic and the start point of the
+/// iteration (the set-up both AVX2 solvers share, the same operations per lane as the scalar one).
+__attribute__((target("avx2"), always_inline)) inline void cubicStart(SolveLanes& L, __m256d a00, __m256d a01, __m256d a02,
+                                                                      __m256d a11, __m256d a12, __m256d a22) {
+  const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0), two = _mm256_set1_pd(2.0),
+                third = _mm256_set1_pd(1.0 / 3.0);
+  const __m256d absmask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fffffffffffffffLL));
+  const __m256d fmin = _mm256_set1_pd(static_cast<double>(std::numeric_limits<float>::min()));
+  const __m256d fmax = _mm256_set1_pd(std::numeric_limits<double>::max());
+  __m256d scale = _mm256_max_pd(_mm256_max_pd(_mm256_and_pd(a00, absmask), _mm256_and_pd(a01, absmask)),
+                                _mm256_max_pd(_mm256_and_pd(a02, absmask), _mm256_and_pd(a11, absmask)));
+  scale = _mm256_max_pd(scale, _mm256_max_pd(_mm256_and_pd(a12, absmask), _mm256_and_pd(a22, absmask)));
+  L.good = _mm256_and_pd(_mm256_cmp_pd(scale, fmin, _CMP_GT_OQ), _mm256_cmp_pd(scale, fmax, _CMP_LE_OQ));
+  const __m256d inv = _mm256_div_pd(one, _mm256_blendv_pd(one, scale, L.good));
+  a00 = _mm256_mul_pd(a00, inv), a01 = _mm256_mul_pd(a01, inv), a02 = _mm256_mul_pd(a02, inv);
+  a11 = _mm256_mul_pd(a11, inv), a12 = _mm256_mul_pd(a12, inv), a22 = _mm256_mul_pd(a22, inv);
+  const __m256d c2 = _mm256_add_pd(_mm256_add_pd(a00, a11), a22);
+  __m256d c1 = _mm256_sub_pd(_mm256_mul_pd(a00, a11), _mm256_mul_pd(a01, a01));
+  c1 = _mm256_sub_pd(_mm256_add_pd(c1, _mm256_mul_pd(a00, a22)), _mm256_mul_pd(a02, a02));
+  c1 = _mm256_sub_pd(_mm256_add_pd(c1, _mm256_mul_pd(a11, a22)), _mm256_mul_pd(a12, a12));
+  const __m256d m0 = _mm256_sub_pd(_mm256_mul_pd(a11, a22), _mm256_mul_pd(a12, a12));
+  const __m256d m1 = _mm256_sub_pd(_mm256_mul_pd(a01, a22), _mm256_mul_pd(a12, a02));
+  const __m256d m2 = _mm256_sub_pd(_mm256_mul_pd(a01, a12), _mm256_mul_pd(a11, a02));
+  const __m256d c0 = _mm256_add_pd(_mm256_sub_pd(_mm256_mul_pd(a00, m0), _mm256_mul_pd(a01, m1)), _mm256_mul_pd(a02, m2));
+  const __m256d mean = _mm256_mul_pd(c2, third);
+  __m256d sq = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(a00, a00), _mm256_mul_pd(a11, a11)), _mm256_mul_pd(a22, a22));
+  const __m256d off = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(a01, a01), _mm256_mul_pd(a02, a02)), _mm256_mul_pd(a12, a12));
+  sq = _mm256_add_pd(sq, _mm256_mul_pd(two, off));
+  const __m256d var = _mm256_max_pd(zero, _mm256_sub_pd(_mm256_mul_pd(sq, third), _mm256_mul_pd(mean, mean)));
+  const __m256d lower = _mm256_sub_pd(mean, _mm256_sqrt_pd(_mm256_mul_pd(two, var)));
+  const __m256d positive = _mm256_and_pd(_mm256_cmp_pd(c0, zero, _CMP_GT_OQ), _mm256_cmp_pd(c1, zero, _CMP_GT_OQ));
+  L.x = _mm256_blendv_pd(lower, _mm256_max_pd(zero, lower), positive);
+  L.a00 = a00, L.a01 = a01, L.a02 = a02, L.a11 = a11, L.a12 = a12, L.a22 = a22;
+  L.c0 = c0, L.c1 = c1, L.c2 = c2;
+  L.accepted = zero;
+}
+
 /// The same in four double lanes: kVectorIterations Halley steps from the same start; lanes that
 /// have not converged by then, or are ill-conditioned, are redone by the scalar solver.
 __attribute__((target("avx2"))) void solveBatchAvx2(CovBatch& b) {
   const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0), two = _mm256_set1_pd(2.0),
-                three = _mm256_set1_pd(3.0), six = _mm256_set1_pd(6.0), third = _mm256_set1_pd(1.0 / 3.0);
+                three = _mm256_set1_pd(3.0), six = _mm256_set1_pd(6.0);
   const __m256d absmask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fffffffffffffffLL));
-  const __m256d fmin = _mm256_set1_pd(static_cast<double>(std::numeric_limits<float>::min()));
   const __m256d fmax = _mm256_set1_pd(std::numeric_limits<double>::max());
   const __m256d done_t = _mm256_set1_pd(kStepDone), gap_t = _mm256_set1_pd(kMinEigenGap);
   std::size_t k = 0;
   for (; k + 4 <= b.size; k += 4) {
     __m256d a00 = _mm256_loadu_pd(&b.a[0][k]), a01 = _mm256_loadu_pd(&b.a[1][k]), a02 = _mm256_loadu_pd(&b.a[2][k]),
             a11 = _mm256_loadu_pd(&b.a[3][k]), a12 = _mm256_loadu_pd(&b.a[4][k]), a22 = _mm256_loadu_pd(&b.a[5][k]);
-    __m256d scale = _mm256_max_pd(_mm256_max_pd(_mm256_and_pd(a00, absmask), _mm256_and_pd(a01, absmask)),
-                                  _mm256_max_pd(_mm256_and_pd(a02, absmask), _mm256_and_pd(a11, absmask)));
-    scale = _mm256_max_pd(scale, _mm256_max_pd(_mm256_and_pd(a12, absmask), _mm256_and_pd(a22, absmask)));
-    __m256d good = _mm256_and_pd(_mm256_cmp_pd(scale, fmin, _CMP_GT_OQ), _mm256_cmp_pd(scale, fmax, _CMP_LE_OQ));
-    const __m256d inv = _mm256_div_pd(one, _mm256_blendv_pd(one, scale, good));
-    a00 = _mm256_mul_pd(a00, inv), a01 = _mm256_mul_pd(a01, inv), a02 = _mm256_mul_pd(a02, inv);
-    a11 = _mm256_mul_pd(a11, inv), a12 = _mm256_mul_pd(a12, inv), a22 = _mm256_mul_pd(a22, inv);
-    const __m256d c2 = _mm256_add_pd(_mm256_add_pd(a00, a11), a22);
-    __m256d c1 = _mm256_sub_pd(_mm256_mul_pd(a00, a11), _mm256_mul_pd(a01, a01));
-    c1 = _mm256_sub_pd(_mm256_add_pd(c1, _mm256_mul_pd(a00, a22)), _mm256_mul_pd(a02, a02));
-    c1 = _mm256_sub_pd(_mm256_add_pd(c1, _mm256_mul_pd(a11, a22)), _mm256_mul_pd(a12, a12));
-    const __m256d m0 = _mm256_sub_pd(_mm256_mul_pd(a11, a22), _mm256_mul_pd(a12, a12));
-    const __m256d m1 = _mm256_sub_pd(_mm256_mul_pd(a01, a22), _mm256_mul_pd(a12, a02));
-    const __m256d m2 = _mm256_sub_pd(_mm256_mul_pd(a01, a12), _mm256_mul_pd(a11, a02));
-    const __m256d c0 = _mm256_add_pd(_mm256_sub_pd(_mm256_mul_pd(a00, m0), _mm256_mul_pd(a01, m1)), _mm256_mul_pd(a02, m2));
-    const __m256d mean = _mm256_mul_pd(c2, third);
-    __m256d sq = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(a00, a00), _mm256_mul_pd(a11, a11)), _mm256_mul_pd(a22, a22));
-    const __m256d off = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(a01, a01), _mm256_mul_pd(a02, a02)), _mm256_mul_pd(a12, a12));
-    sq = _mm256_add_pd(sq, _mm256_mul_pd(two, off));
-    const __m256d var = _mm256_max_pd(zero, _mm256_sub_pd(_mm256_mul_pd(sq, third), _mm256_mul_pd(mean, mean)));
-    const __m256d lower = _mm256_sub_pd(mean, _mm256_sqrt_pd(_mm256_mul_pd(two, var)));
-    const __m256d positive = _mm256_and_pd(_mm256_cmp_pd(c0, zero, _CMP_GT_OQ), _mm256_cmp_pd(c1, zero, _CMP_GT_OQ));
-    __m256d x = _mm256_blendv_pd(lower, _mm256_max_pd(zero, lower), positive);
+    SolveLanes L;
+    cubicStart(L, a00, a01, a02, a11, a12, a22);
+    a00 = L.a00, a01 = L.a01, a02 = L.a02, a11 = L.a11, a12 = L.a12, a22 = L.a22;
+    const __m256d c0 = L.c0, c1 = L.c1, c2 = L.c2;
+    __m256d good = L.good, x = L.x;
     __m256d step = fmax;
     __m256d accepted = zero;
     for (int it = 0; it < kVectorIterations; ++it) {
@@ -454,21 +479,10 @@ __attribute__((target("avx2"))) inline __m256d belowMid(__m256d c1, __m256d c2, 
   return _mm256_and_pd(_mm256_cmp_pd(_mm256_add_pd(y, y), s, _CMP_LE_OQ), _mm256_cmp_pd(q, _mm256_setzero_pd(), _CMP_GE_OQ));
 }
 
-/// Four windows in the AVX2 solver: the scaled matrix, its characteristic cubic, the iterate.
-struct SolveLanes {
-  __m256d a00, a01, a02, a11, a12, a22, c0, c1, c2, x;
-  __m256d good;      ///< not rejected (scale, real steps, gap)
-  __m256d accepted;  ///< converged
-};
 
 /// Loads entries k .. k + 3 of cv8 ({a00 a01 a02 a11 a12 a22 - -} floats, transposed, widened),
 /// scales, forms the cubic and the start point (solveBatchAvx2's operations per lane).
 __attribute__((target("avx2"), always_inline)) inline void solveStart(SolveLanes& L, const float* e) {
-  const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0), two = _mm256_set1_pd(2.0),
-                third = _mm256_set1_pd(1.0 / 3.0);
-  const __m256d absmask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fffffffffffffffLL));
-  const __m256d fmin = _mm256_set1_pd(static_cast<double>(std::numeric_limits<float>::min()));
-  const __m256d fmax = _mm256_set1_pd(std::numeric_limits<double>::max());
   const __m128 fzero = _mm_setzero_ps();
   __m128 l0 = _mm_loadu_ps(e), l1 = _mm_loadu_ps(e + 8), l2 = _mm_loadu_ps(e + 16), l3 = _mm_loadu_ps(e + 24);
   _MM_TRANSPOSE4_PS(l0, l1, l2, l3);
@@ -478,32 +492,7 @@ __attribute__((target("avx2"), always_inline)) inline void solveStart(SolveLanes
                                      _mm_loadl_pi(fzero, reinterpret_cast<const __m64*>(e + 28)));
   __m256d a00 = _mm256_cvtps_pd(l0), a01 = _mm256_cvtps_pd(l1), a02 = _mm256_cvtps_pd(l2), a11 = _mm256_cvtps_pd(l3),
           a12 = _mm256_cvtps_pd(_mm_movelh_ps(h01, h23)), a22 = _mm256_cvtps_pd(_mm_movehl_ps(h23, h01));
-  __m256d scale = _mm256_max_pd(_mm256_max_pd(_mm256_and_pd(a00, absmask), _mm256_and_pd(a01, absmask)),
-                                _mm256_max_pd(_mm256_and_pd(a02, absmask), _mm256_and_pd(a11, absmask)));
-  scale = _mm256_max_pd(scale, _mm256_max_pd(_mm256_and_pd(a12, absmask), _mm256_and_pd(a22, absmask)));
-  L.good = _mm256_and_pd(_mm256_cmp_pd(scale, fmin, _CMP_GT_OQ), _mm256_cmp_pd(scale, fmax, _CMP_LE_OQ));
-  const __m256d inv = _mm256_div_pd(one, _mm256_blendv_pd(one, scale, L.good));
-  a00 = _mm256_mul_pd(a00, inv), a01 = _mm256_mul_pd(a01, inv), a02 = _mm256_mul_pd(a02, inv);
-  a11 = _mm256_mul_pd(a11, inv), a12 = _mm256_mul_pd(a12, inv), a22 = _mm256_mul_pd(a22, inv);
-  const __m256d c2 = _mm256_add_pd(_mm256_add_pd(a00, a11), a22);
-  __m256d c1 = _mm256_sub_pd(_mm256_mul_pd(a00, a11), _mm256_mul_pd(a01, a01));
-  c1 = _mm256_sub_pd(_mm256_add_pd(c1, _mm256_mul_pd(a00, a22)), _mm256_mul_pd(a02, a02));
-  c1 = _mm256_sub_pd(_mm256_add_pd(c1, _mm256_mul_pd(a11, a22)), _mm256_mul_pd(a12, a12));
-  const __m256d m0 = _mm256_sub_pd(_mm256_mul_pd(a11, a22), _mm256_mul_pd(a12, a12));
-  const __m256d m1 = _mm256_sub_pd(_mm256_mul_pd(a01, a22), _mm256_mul_pd(a12, a02));
-  const __m256d m2 = _mm256_sub_pd(_mm256_mul_pd(a01, a12), _mm256_mul_pd(a11, a02));
-  const __m256d c0 = _mm256_add_pd(_mm256_sub_pd(_mm256_mul_pd(a00, m0), _mm256_mul_pd(a01, m1)), _mm256_mul_pd(a02, m2));
-  const __m256d mean = _mm256_mul_pd(c2, third);
-  __m256d sq = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(a00, a00), _mm256_mul_pd(a11, a11)), _mm256_mul_pd(a22, a22));
-  const __m256d off = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(a01, a01), _mm256_mul_pd(a02, a02)), _mm256_mul_pd(a12, a12));
-  sq = _mm256_add_pd(sq, _mm256_mul_pd(two, off));
-  const __m256d var = _mm256_max_pd(zero, _mm256_sub_pd(_mm256_mul_pd(sq, third), _mm256_mul_pd(mean, mean)));
-  const __m256d lower = _mm256_sub_pd(mean, _mm256_sqrt_pd(_mm256_mul_pd(two, var)));
-  const __m256d positive = _mm256_and_pd(_mm256_cmp_pd(c0, zero, _CMP_GT_OQ), _mm256_cmp_pd(c1, zero, _CMP_GT_OQ));
-  L.x = _mm256_blendv_pd(lower, _mm256_max_pd(zero, lower), positive);
-  L.a00 = a00, L.a01 = a01, L.a02 = a02, L.a11 = a11, L.a12 = a12, L.a22 = a22;
-  L.c0 = c0, L.c1 = c1, L.c2 = c2;
-  L.accepted = zero;
+  cubicStart(L, a00, a01, a02, a11, a12, a22);
 }
 
 /// One Halley step; from the second on (check) the acceptance and gap tests. Returns the lanes
