@@ -94,6 +94,16 @@ struct ReferenceGrid {
     seen.assign(l.size(), false);
   }
 
+  /// Observed voxels at the upper and at the lower log-odds clamp.
+  std::pair<std::size_t, std::size_t> clampedCounts() const {
+    std::size_t hi = 0, lo = 0;
+    for (std::size_t i = 0; i < l.size(); ++i) {
+      hi += seen[i] && l[i] == cfg.clamp_max_log_odds;
+      lo += seen[i] && l[i] == cfg.clamp_min_log_odds;
+    }
+    return {hi, lo};
+  }
+
   void insert(const std::vector<Eigen::Vector3d>& pts, const std::vector<Eigen::Vector3d>& origins, double max_range) {
     ScanInsertResult r;
     r.beams = pts.size();
@@ -205,15 +215,21 @@ void expectSameGrid(const VoxelGrid& g, const ReferenceGrid& ref) {
   EXPECT_EQ(lo_mismatch, 0u);
 }
 
-void expectSameCounts(const ScanInsertResult& a, const ScanInsertResult& b) {
-  EXPECT_EQ(a.beams, b.beams);
-  EXPECT_EQ(a.skipped_invalid, b.skipped_invalid);
+/// The counts of what the rays did (not of the beams given: a discretized insertion's reference
+/// is fed its rays, one per endpoint voxel).
+void expectSameRayCounts(const ScanInsertResult& a, const ScanInsertResult& b) {
   EXPECT_EQ(a.truncated, b.truncated);
   EXPECT_EQ(a.outside_box, b.outside_box);
   EXPECT_EQ(a.hits, b.hits);
   EXPECT_EQ(a.voxels_traversed, b.voxels_traversed);
   EXPECT_EQ(a.voxels_hit, b.voxels_hit);
   EXPECT_EQ(a.voxels_missed, b.voxels_missed);
+}
+
+void expectSameCounts(const ScanInsertResult& a, const ScanInsertResult& b) {
+  EXPECT_EQ(a.beams, b.beams);
+  EXPECT_EQ(a.skipped_invalid, b.skipped_invalid);
+  expectSameRayCounts(a, b);
 }
 
 struct Variant {
@@ -516,7 +532,6 @@ TEST_P(InsertReference, DiscretizedOrganizedScansMatchTheReference) {
     VoxelGrid g(c);
     ReferenceGrid ref(c, g.dims());
     std::mt19937 rng(314 + overload);
-    std::size_t clamped_hi = 0, clamped_lo = 0;
     for (int scan = 0; scan < 7; ++scan) {
       SCOPED_TRACE("overload " + std::to_string(overload) + ", scan " + std::to_string(scan));
       // Origin coordinates with unrelated fractions of a voxel: rays from one origin to voxel
@@ -548,20 +563,12 @@ TEST_P(InsertReference, DiscretizedOrganizedScansMatchTheReference) {
       if (cols > 40) {
         EXPECT_LT(2 * r.rays, s.points.size());  // neighbouring beams share voxels (beams ending outside are rays each)
       }
-      EXPECT_EQ(r.truncated, ref.last.truncated);
-      EXPECT_EQ(r.outside_box, ref.last.outside_box);
-      EXPECT_EQ(r.hits, ref.last.hits);
-      EXPECT_EQ(r.voxels_traversed, ref.last.voxels_traversed);
-      EXPECT_EQ(r.voxels_hit, ref.last.voxels_hit);
-      EXPECT_EQ(r.voxels_missed, ref.last.voxels_missed);
+      expectSameRayCounts(r, ref.last);
       expectSameGrid(g, ref);
       EXPECT_GT(invalid, 40u);  // holes, infinite points (and bad origins)
       EXPECT_GT(ref.last.outside_box + (rays.points.size() - ref.last.hits), 20u);  // beams ending outside
     }
-    for (std::size_t i = 0; i < ref.l.size(); ++i) {
-      clamped_hi += ref.seen[i] && ref.l[i] == c.clamp_max_log_odds;
-      clamped_lo += ref.seen[i] && ref.l[i] == c.clamp_min_log_odds;
-    }
+    const auto [clamped_hi, clamped_lo] = ref.clampedCounts();
     EXPECT_GT(clamped_hi, 10u);
     EXPECT_GT(clamped_lo, 100u);
   }
@@ -589,11 +596,7 @@ TEST_P(InsertReference, RepeatedScansClampLikeTheReference) {
     expectSameCounts(r, ref.last);
     expectSameGrid(g, ref);
   }
-  std::size_t hi = 0, lo = 0;
-  for (std::size_t i = 0; i < ref.l.size(); ++i) {
-    hi += ref.seen[i] && ref.l[i] == c.clamp_max_log_odds;
-    lo += ref.seen[i] && ref.l[i] == c.clamp_min_log_odds;
-  }
+  const auto [hi, lo] = ref.clampedCounts();
   EXPECT_GT(hi, 100u);
   EXPECT_GT(lo, 500u);
 }
