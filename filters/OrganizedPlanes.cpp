@@ -163,6 +163,32 @@ struct SolveLanes {
   __m256d accepted;  ///< converged
 };
 
+/// The eigenvector of the four lanes for the eigenvalue x (clamped at 0): the longest row of
+/// the cofactor matrix of A - x I, normalised, as in the scalar solver. Lanes whose row has no
+/// length drop out of `good`.
+__attribute__((target("avx2"), always_inline)) inline void cofactorEigenvector(__m256d a00, __m256d a01, __m256d a02,
+                                                                               __m256d a11, __m256d a12, __m256d a22,
+                                                                               __m256d& x, __m256d& good, __m256d& v0,
+                                                                               __m256d& v1, __m256d& v2) {
+  const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0);
+  x = _mm256_max_pd(x, zero);
+  const __m256d b00 = _mm256_sub_pd(a00, x), b11 = _mm256_sub_pd(a11, x), b22 = _mm256_sub_pd(a22, x);
+  const __m256d c00 = msub(a01, a12, a02, b11), c01 = msub(a02, a01, b00, a12), c02 = msub(b00, b11, a01, a01);
+  const __m256d c10 = msub(a01, b22, a02, a12), c11 = msub(a02, a02, b00, b22), c12 = msub(b00, a12, a01, a02);
+  const __m256d c20 = msub(b11, b22, a12, a12), c21 = msub(a12, a02, a01, b22), c22 = msub(a01, a12, b11, a02);
+  const __m256d l0 = len2(c00, c01, c02), l1 = len2(c10, c11, c12), l2 = len2(c20, c21, c22);
+  // best = l0 >= l1 ? (l0 >= l2 ? 0 : 2) : (l1 >= l2 ? 1 : 2), as in the scalar solver.
+  const __m256d take0 = _mm256_and_pd(_mm256_cmp_pd(l0, l1, _CMP_GE_OQ), _mm256_cmp_pd(l0, l2, _CMP_GE_OQ));
+  const __m256d take1 = _mm256_andnot_pd(_mm256_cmp_pd(l0, l1, _CMP_GE_OQ), _mm256_cmp_pd(l1, l2, _CMP_GE_OQ));
+  v0 = _mm256_blendv_pd(_mm256_blendv_pd(c20, c10, take1), c00, take0);
+  v1 = _mm256_blendv_pd(_mm256_blendv_pd(c21, c11, take1), c01, take0);
+  v2 = _mm256_blendv_pd(_mm256_blendv_pd(c22, c12, take1), c02, take0);
+  const __m256d lb = _mm256_blendv_pd(_mm256_blendv_pd(l2, l1, take1), l0, take0);
+  good = _mm256_and_pd(good, _mm256_cmp_pd(lb, zero, _CMP_GT_OQ));
+  const __m256d il = _mm256_div_pd(one, _mm256_sqrt_pd(_mm256_blendv_pd(one, lb, good)));
+  v0 = _mm256_mul_pd(v0, il), v1 = _mm256_mul_pd(v1, il), v2 = _mm256_mul_pd(v2, il);
+}
+
 /// Scales the four windows' entries, forms the characteristic cubic and the start point of the
 /// iteration (the set-up both AVX2 solvers share, the same operations per lane as the scalar one).
 __attribute__((target("avx2"), always_inline)) inline void cubicStart(SolveLanes& L, __m256d a00, __m256d a01, __m256d a02,
@@ -250,22 +276,8 @@ __attribute__((target("avx2"))) void solveBatchAvx2(CovBatch& b) {
     const __m256d band = _mm256_set1_pd(kPclZeroBand);
     good = _mm256_and_pd(good, _mm256_cmp_pd(_mm256_and_pd(x, absmask), band, _CMP_GE_OQ));
     good = _mm256_and_pd(good, _mm256_cmp_pd(_mm256_and_pd(c0, absmask), band, _CMP_GE_OQ));
-    x = _mm256_max_pd(x, zero);
-    const __m256d b00 = _mm256_sub_pd(a00, x), b11 = _mm256_sub_pd(a11, x), b22 = _mm256_sub_pd(a22, x);
-    const __m256d c00 = msub(a01, a12, a02, b11), c01 = msub(a02, a01, b00, a12), c02 = msub(b00, b11, a01, a01);
-    const __m256d c10 = msub(a01, b22, a02, a12), c11 = msub(a02, a02, b00, b22), c12 = msub(b00, a12, a01, a02);
-    const __m256d c20 = msub(b11, b22, a12, a12), c21 = msub(a12, a02, a01, b22), c22 = msub(a01, a12, b11, a02);
-    const __m256d l0 = len2(c00, c01, c02), l1 = len2(c10, c11, c12), l2 = len2(c20, c21, c22);
-    // best = l0 >= l1 ? (l0 >= l2 ? 0 : 2) : (l1 >= l2 ? 1 : 2), as in the scalar solver.
-    const __m256d take0 = _mm256_and_pd(_mm256_cmp_pd(l0, l1, _CMP_GE_OQ), _mm256_cmp_pd(l0, l2, _CMP_GE_OQ));
-    const __m256d take1 = _mm256_andnot_pd(_mm256_cmp_pd(l0, l1, _CMP_GE_OQ), _mm256_cmp_pd(l1, l2, _CMP_GE_OQ));
-    __m256d v0 = _mm256_blendv_pd(_mm256_blendv_pd(c20, c10, take1), c00, take0);
-    __m256d v1 = _mm256_blendv_pd(_mm256_blendv_pd(c21, c11, take1), c01, take0);
-    __m256d v2 = _mm256_blendv_pd(_mm256_blendv_pd(c22, c12, take1), c02, take0);
-    const __m256d lb = _mm256_blendv_pd(_mm256_blendv_pd(l2, l1, take1), l0, take0);
-    good = _mm256_and_pd(good, _mm256_cmp_pd(lb, zero, _CMP_GT_OQ));
-    const __m256d il = _mm256_div_pd(one, _mm256_sqrt_pd(_mm256_blendv_pd(one, lb, good)));
-    v0 = _mm256_mul_pd(v0, il), v1 = _mm256_mul_pd(v1, il), v2 = _mm256_mul_pd(v2, il);
+    __m256d v0, v1, v2;
+    cofactorEigenvector(a00, a01, a02, a11, a12, a22, x, good, v0, v1, v2);
     _mm_storeu_ps(&b.n[0][k], _mm256_cvtpd_ps(v0));
     _mm_storeu_ps(&b.n[1][k], _mm256_cvtpd_ps(v1));
     _mm_storeu_ps(&b.n[2][k], _mm256_cvtpd_ps(v2));
@@ -529,7 +541,6 @@ __attribute__((target("avx2"), always_inline)) inline int solveStep(SolveLanes& 
 /// (entry k0 + lane) for the scalar solver, rejected ones and close flips get pcl::eigen33.
 __attribute__((target("avx2"), always_inline)) inline void solveFinish(SolveLanes& L, const OrganizedCloud& cloud, Workspace& ws,
                                                                        const std::int32_t* pix, std::size_t k0) {
-  const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0);
   const __m256d absmask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fffffffffffffffLL));
   const __m128 fzero = _mm_setzero_ps();
   const __m128 fabsmask = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff));
@@ -546,21 +557,8 @@ __attribute__((target("avx2"), always_inline)) inline void solveFinish(SolveLane
   const __m256d band = _mm256_set1_pd(kPclZeroBand);
   good = _mm256_and_pd(good, _mm256_cmp_pd(_mm256_and_pd(x, absmask), band, _CMP_GE_OQ));
   good = _mm256_and_pd(good, _mm256_cmp_pd(_mm256_and_pd(L.c0, absmask), band, _CMP_GE_OQ));
-  x = _mm256_max_pd(x, zero);
-  const __m256d b00 = _mm256_sub_pd(a00, x), b11 = _mm256_sub_pd(a11, x), b22 = _mm256_sub_pd(a22, x);
-  const __m256d c00 = msub(a01, a12, a02, b11), c01 = msub(a02, a01, b00, a12), c02 = msub(b00, b11, a01, a01);
-  const __m256d c10 = msub(a01, b22, a02, a12), c11 = msub(a02, a02, b00, b22), c12 = msub(b00, a12, a01, a02);
-  const __m256d c20 = msub(b11, b22, a12, a12), c21 = msub(a12, a02, a01, b22), c22 = msub(a01, a12, b11, a02);
-  const __m256d q0 = len2(c00, c01, c02), q1 = len2(c10, c11, c12), q2 = len2(c20, c21, c22);
-  const __m256d take0 = _mm256_and_pd(_mm256_cmp_pd(q0, q1, _CMP_GE_OQ), _mm256_cmp_pd(q0, q2, _CMP_GE_OQ));
-  const __m256d take1 = _mm256_andnot_pd(_mm256_cmp_pd(q0, q1, _CMP_GE_OQ), _mm256_cmp_pd(q1, q2, _CMP_GE_OQ));
-  __m256d v0 = _mm256_blendv_pd(_mm256_blendv_pd(c20, c10, take1), c00, take0);
-  __m256d v1 = _mm256_blendv_pd(_mm256_blendv_pd(c21, c11, take1), c01, take0);
-  __m256d v2 = _mm256_blendv_pd(_mm256_blendv_pd(c22, c12, take1), c02, take0);
-  const __m256d lb = _mm256_blendv_pd(_mm256_blendv_pd(q2, q1, take1), q0, take0);
-  good = _mm256_and_pd(good, _mm256_cmp_pd(lb, zero, _CMP_GT_OQ));
-  const __m256d il = _mm256_div_pd(one, _mm256_sqrt_pd(_mm256_blendv_pd(one, lb, good)));
-  v0 = _mm256_mul_pd(v0, il), v1 = _mm256_mul_pd(v1, il), v2 = _mm256_mul_pd(v2, il);
+  __m256d v0, v1, v2;
+  cofactorEigenvector(a00, a01, a02, a11, a12, a22, x, good, v0, v1, v2);
   __m128 n0 = _mm256_cvtpd_ps(v0), n1 = _mm256_cvtpd_ps(v1), n2 = _mm256_cvtpd_ps(v2);
   // setNormal in four lanes: the points, cos_theta = (0 - p) . n, |p|_1, flip, d = p . n.
   const CloudPoint* pts = cloud.points.data();
