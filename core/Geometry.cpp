@@ -18,17 +18,22 @@ Plane fitPlaneLeastSquares(const std::vector<Eigen::Vector3d>& pts) {
     const Eigen::Vector3d q = p - mean;
     scatter += q * q.transpose();
   }
+  Plane pl;
+  if (!planeFromScatter(scatter, mean, pl)) throw DegenerateError("plane fit: points are collinear");
+  return pl;
+}
+
+bool planeFromScatter(const Eigen::Matrix3d& scatter, const Eigen::Vector3d& mean, Plane& out) {
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(scatter);
   const auto ev = es.eigenvalues();  // ascending
-  if (ev(1) <= 1e-12 * std::max(1.0, ev(2))) throw DegenerateError("plane fit: points are collinear");
-  Plane pl;
-  pl.normal = es.eigenvectors().col(0).normalized();
-  pl.d = pl.normal.dot(mean);
-  if (pl.d < 0) {
-    pl.normal = -pl.normal;
-    pl.d = -pl.d;
+  if (ev(1) <= 1e-12 * std::max(1.0, ev(2))) return false;
+  out.normal = es.eigenvectors().col(0).normalized();
+  out.d = out.normal.dot(mean);
+  if (out.d < 0) {
+    out.normal = -out.normal;
+    out.d = -out.d;
   }
-  return pl;
+  return true;
 }
 
 PlaneFitStats planeResiduals(const Plane& plane, const std::vector<Eigen::Vector3d>& pts) {

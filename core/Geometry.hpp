@@ -25,6 +25,12 @@ struct PlaneFitStats {
 /// with fewer than three points or when they are collinear.
 Plane fitPlaneLeastSquares(const std::vector<Eigen::Vector3d>& pts);
 
+/// The least-squares plane through points with centroid `mean` and scatter matrix `scatter`
+/// (sum of (p - mean)(p - mean)^T): the eigenvector of the smallest eigenvalue as the normal,
+/// oriented so that d >= 0. False (and `out` unchanged) when the points are collinear: the middle
+/// eigenvalue at most 1e-12 times max(1, the largest).
+bool planeFromScatter(const Eigen::Matrix3d& scatter, const Eigen::Vector3d& mean, Plane& out);
+
 PlaneFitStats planeResiduals(const Plane& plane, const std::vector<Eigen::Vector3d>& pts);
 
 /// Angle between two plane normals [rad], in [0, pi].

@@ -431,6 +431,24 @@ __attribute__((target("avx2"))) void integralRowAvx2(IntegralEntry* cur, const I
   }
 }
 
+/// The four integral-image entries of pixel i's window (column c; rows[j] is integral row
+/// r - max_half + j): the window sum is b1 + t0 - t1 - b0, in that order. False where the pixel
+/// gets no window: its point is not finite, or its smoothing window is 2 pixels or less.
+struct WindowCorners {
+  const double *t0, *t1, *b0, *b1;
+};
+inline bool pixelWindow(const IntegralEntry* const* rows, std::size_t max_half, const CloudPoint* pts,
+                        const float* dist, float smoothing, std::size_t i, int c, WindowCorners& w) {
+  if (!std::isfinite(pts[i].z)) return false;
+  const float sm = std::min(dist[i], smoothing);
+  if (!(sm > 2.0f)) return false;
+  const int s = static_cast<int>(sm), h = s / 2;
+  const IntegralEntry* top = rows[max_half - static_cast<std::size_t>(h)];
+  const IntegralEntry* bottom = rows[max_half - static_cast<std::size_t>(h) + static_cast<std::size_t>(s)];
+  w.t0 = top[c - h].s, w.t1 = top[c - h + s].s, w.b0 = bottom[c - h].s, w.b1 = bottom[c - h + s].s;
+  return true;
+}
+
 /// One row's windows (the scalar loop of step 3, the same operations per pixel): the window sums
 /// in double, converted to float, and PCL's float covariance; stored in ws.cov and, 8 floats per
 /// entry, in ws.cv8 with the pixel in ws.batch_pixel. Returns the entries.
@@ -445,17 +463,10 @@ __attribute__((target("avx2"))) std::size_t windowRowAvx2(const IntegralEntry* c
   std::size_t k = 0;
   for (int c = border; c < W - border; ++c) {
     const std::size_t i = static_cast<std::size_t>(r) * W + c;
-    if (!std::isfinite(pts[i].z)) continue;
-    const float sm = std::min(dist[i], smoothing);
-    if (!(sm > 2.0f)) continue;
-    const int s = static_cast<int>(sm), h = s / 2;
-    const IntegralEntry* top = rows[max_half - static_cast<std::size_t>(h)];
-    const IntegralEntry* bottom = rows[max_half - static_cast<std::size_t>(h) + static_cast<std::size_t>(s)];
-    const double* t0 = top[c - h].s;
-    const double* t1 = top[c - h + s].s;
-    const double* b0 = bottom[c - h].s;
-    const double* b1 = bottom[c - h + s].s;
-    // bottom[x1] + top[x0] - top[x1] - bottom[x0]
+    WindowCorners w;
+    if (!pixelWindow(rows, max_half, pts, dist, smoothing, i, c, w)) continue;
+    const double *t0 = w.t0, *t1 = w.t1, *b0 = w.b0, *b1 = w.b1;
+    // b1 + t0 - t1 - b0
     const __m256d v2 = _mm256_sub_pd(
         _mm256_sub_pd(_mm256_add_pd(_mm256_load_pd(b1 + 8), _mm256_load_pd(t0 + 8)), _mm256_load_pd(t1 + 8)),
         _mm256_load_pd(b0 + 8));
@@ -1028,18 +1039,12 @@ void computeNormals(const OrganizedCloud& cloud, const OrganizedPlaneOptions& o,
     batch.reset(static_cast<std::size_t>(W));
     for (int c = border; c < W - border; ++c) {
       const std::size_t i = static_cast<std::size_t>(r) * W + c;
-      if (!std::isfinite(pts[i].z)) continue;
-      const float sm = std::min(dist[i], smoothing);
-      if (!(sm > 2.0f)) continue;
-      const int s = static_cast<int>(sm), h = s / 2;
-      const IntegralEntry* top = rows[max_half - static_cast<std::size_t>(h)];
-      const IntegralEntry* bottom = rows[max_half - static_cast<std::size_t>(h) + static_cast<std::size_t>(s)];
-      const int x0 = c - h, x1 = x0 + s;
-      const double count = bottom[x1].s[9] + top[x0].s[9] - top[x1].s[9] - bottom[x0].s[9];
+      WindowCorners w;
+      if (!pixelWindow(rows.data(), max_half, pts, dist.data(), smoothing, i, c, w)) continue;
+      const double count = w.b1[9] + w.t0[9] - w.t1[9] - w.b0[9];
       if (count == 0) continue;
       float sum[9];
-      for (int j = 0; j < 9; ++j)
-        sum[j] = static_cast<float>(bottom[x1].s[j] + top[x0].s[j] - top[x1].s[j] - bottom[x0].s[j]);
+      for (int j = 0; j < 9; ++j) sum[j] = static_cast<float>(w.b1[j] + w.t0[j] - w.t1[j] - w.b0[j]);
       const float fc = static_cast<float>(count);
       const float cv[6] = {sum[3] - (sum[0] * sum[0]) / fc, sum[4] - (sum[0] * sum[1]) / fc, sum[5] - (sum[0] * sum[2]) / fc,
                            sum[6] - (sum[1] * sum[1]) / fc, sum[7] - (sum[1] * sum[2]) / fc, sum[8] - (sum[2] * sum[2]) / fc};
@@ -1163,17 +1168,9 @@ bool fitRegion(const CloudPoint* pts, const std::int32_t* idx, std::size_t m, bo
   scatter(1, 0) = scatter(0, 1);
   scatter(2, 0) = scatter(0, 2);
   scatter(2, 1) = scatter(1, 2);
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(scatter);
-  const auto ev = es.eigenvalues();  // ascending
-  if (ev(1) <= 1e-12 * std::max(1.0, ev(2))) return false;  // collinear (fitPlaneLeastSquares' test)
   const Eigen::Vector3d mean(dkx + sx / n, dky + sy / n, dkz + sz / n);
   Plane pl;
-  pl.normal = es.eigenvectors().col(0).normalized();
-  pl.d = pl.normal.dot(mean);
-  if (pl.d < 0) {
-    pl.normal = -pl.normal;
-    pl.d = -pl.d;
-  }
+  if (!planeFromScatter(scatter, mean, pl)) return false;  // collinear
   double ss = 0.0, worst = 0.0;
   for (std::size_t k = 0; k < m; ++k) {
     const CloudPoint& p = pts[static_cast<std::size_t>(idx[k])];

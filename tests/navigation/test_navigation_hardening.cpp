@@ -36,8 +36,6 @@ std::string roomDir(const std::string& name, const std::string& world_extra) {
   return d;
 }
 
-std::string robot() { return sourcePath("configs/robots/hermies.yaml"); }
-
 double secondsOf(const std::chrono::steady_clock::time_point& t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
