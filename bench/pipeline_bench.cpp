@@ -101,6 +101,8 @@ static void BM_PipelineRangePlanes(benchmark::State& state) {
 BENCHMARK(BM_PipelineRangePlanes)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 /// One stage of that pipeline, timed by runPipeline inside each whole run (its process() call).
+/// A fixed 20 runs each: the manual time is one stage's, so the default minimum time would take
+/// thousands of whole runs for the short stages (writers.summary takes 0.01 ms of a 50-ms run).
 static void BM_PipelineStage(benchmark::State& state, const std::string& tag) {
   scan();
   runOnce();
@@ -118,13 +120,13 @@ static void BM_PipelineStage(benchmark::State& state, const std::string& tag) {
   state.SetLabel(kernelLabel());
   setKernelCounters(state, FilterKernel::Auto);
 }
-BENCHMARK_CAPTURE(BM_PipelineStage, readers_range, std::string("read"))->UseManualTime()->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_PipelineStage, filters_median, std::string("filters.median"))->UseManualTime()->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_PipelineStage, filters_range_gate, std::string("gate"))->UseManualTime()->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_PipelineStage, filters_project, std::string("project"))->UseManualTime()->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_PipelineStage, writers_pcd, std::string("cloud"))->UseManualTime()->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_PipelineStage, filters_planes, std::string("planes"))->UseManualTime()->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_PipelineStage, writers_summary, std::string("writers.summary"))->UseManualTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PipelineStage, readers_range, std::string("read"))->Iterations(20)->UseManualTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PipelineStage, filters_median, std::string("filters.median"))->Iterations(20)->UseManualTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PipelineStage, filters_range_gate, std::string("gate"))->Iterations(20)->UseManualTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PipelineStage, filters_project, std::string("project"))->Iterations(20)->UseManualTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PipelineStage, writers_pcd, std::string("cloud"))->Iterations(20)->UseManualTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PipelineStage, filters_planes, std::string("planes"))->Iterations(20)->UseManualTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PipelineStage, writers_summary, std::string("writers.summary"))->Iterations(20)->UseManualTime()->Unit(benchmark::kMillisecond);
 
 // ---- the kernels alone -----------------------------------------------------------------------
 
