@@ -8,6 +8,7 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <sstream>
 
 #include "core/Error.hpp"
@@ -188,6 +189,7 @@ PcdHeader parsePcdHeader(const std::string& bytes, const std::string& path) {
   std::vector<std::string> names, sizes, types, counts;
   long long width = -1, height = -1, points = -1;
   bool have_data = false, have_count = false;
+  std::map<std::string, int> seen;  // keyword -> the line it was on: each may be given once
   std::size_t pos = 0;
   int line_no = 0;
   while (pos < bytes.size() && !have_data) {
@@ -204,6 +206,12 @@ PcdHeader parsePcdHeader(const std::string& bytes, const std::string& path) {
     if (tok.empty() || tok[0][0] == '#') continue;
     const std::string& key = tok[0];
     const std::vector<std::string> rest(tok.begin() + 1, tok.end());
+    // A second FIELDS, SIZE, COUNT, POINTS... would redefine the layout: PCL sizes its buffer
+    // from the first POINTS and its fields from the last lines, and copied past the end of the
+    // file (found by fuzz_pcd).
+    if (const auto [it, first] = seen.emplace(key, line_no); !first)
+      throw FormatError(where + ": " + key + " given twice (first on line " + std::to_string(it->second) +
+                        "); a PCD header has each keyword once");
     auto single = [&]() {
       if (rest.size() != 1) throw FormatError(where + ": " + key + " expects one value");
       return parseInteger(rest[0], where + ": " + key);

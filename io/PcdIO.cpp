@@ -72,10 +72,13 @@ pcl::PCLPointCloud2 pclRead(const PcdFile& file, const std::string& path) {
     std::istringstream head(file.bytes.substr(0, h.data_offset));
     try {
       rc = reader.readHeader(head, cloud, origin, orientation, version, data_type, data_idx);
+      // PCL read another header than ours: do not let it read a body of another size. Its body
+      // readers copy cloud.data.size() bytes, which readHeader sized at the POINTS line.
       if (rc >= 0 && (data_idx != h.data_offset || cloud.point_step != h.point_step ||
                       cloud.width != static_cast<std::uint32_t>(h.width) ||
-                      cloud.height != static_cast<std::uint32_t>(h.height)))
-        rc = -2;  // PCL read another header than ours: do not let it read a body of another size
+                      cloud.height != static_cast<std::uint32_t>(h.height) ||
+                      cloud.data.size() != static_cast<std::size_t>(h.point_step) * h.points))
+        rc = -2;
       if (rc >= 0) {
         if (data_type == 0) {
           std::istringstream in(file.bytes);

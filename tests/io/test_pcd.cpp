@@ -276,6 +276,38 @@ TEST(RangePcd, BinaryBodyThatSpellsHeaderKeywordsIsReadAsData) {
   }
 }
 
+// Found by fuzz_pcd (fuzz/corpus/fuzz_pcd/crash-pcl-header-given-twice.pcd): a header whose
+// FIELDS, SIZE, TYPE and COUNT came a second time after POINTS. The first block said 48 bytes a
+// point, the second 20. Our checks and PCL's field layout took the last lines, but PCL sizes its
+// data buffer at the POINTS line. So it copied 6 x 48 bytes from a body of 6 x 20: an ASan
+// heap-buffer-overflow. Each keyword may now be given once.
+TEST(RangePcd, HeaderKeywordsGivenTwiceAreFormatErrors) {
+  const std::string dir = testDir();
+  const std::string twice = "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z label\nSIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 9 1\n"
+                            "WIDTH 3\nHEIGHT 2\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 6\n # a comment\n"
+                            "FIELDS x y z range\nSIZE 4 4 4 4\nTYPE F F U F\nCOUNT 2 1 1 1\nDATA binary\n" +
+                            std::string(6 * 20, '\x01');
+  writeBytes(dir + "/twice.pcd", twice);
+  expectError<FormatError>([&] { readCloudPcd(dir + "/twice.pcd"); },
+                           {dir + "/twice.pcd:12", "FIELDS given twice", "first on line 3", "each keyword once"});
+  expectError<FormatError>([&] { readRangePcd(dir + "/twice.pcd"); }, {dir + "/twice.pcd:12", "FIELDS given twice"});
+  // Every keyword, repeated just before DATA, in a file that is valid without the repeat.
+  const std::string good = pcdHeader("x y z label", "4 4 4 4", "F F F U", 3, 2, "binary");
+  const std::string body(6 * 16, '\x01');
+  writeBytes(dir + "/good.pcd", good + body);
+  EXPECT_EQ(readCloudPcd(dir + "/good.pcd").points.size(), 6u);
+  const std::size_t data_line = good.find("DATA ");
+  for (const char* text : {"VERSION 0.7", "FIELDS x y z label", "SIZE 4 4 4 4", "TYPE F F F U", "COUNT 1 1 1 1",
+                                  "WIDTH 3", "HEIGHT 2", "VIEWPOINT 0 0 0 1 0 0 0", "POINTS 6"}) {
+    const std::string line = text;
+    SCOPED_TRACE(line);
+    const std::string key = line.substr(0, line.find(' '));
+    const std::string bytes = good.substr(0, data_line) + line + "\n" + good.substr(data_line) + body;
+    writeBytes(dir + "/again.pcd", bytes);
+    expectError<FormatError>([&] { readCloudPcd(dir + "/again.pcd"); }, {dir + "/again.pcd:11", key + " given twice"});
+  }
+}
+
 TEST(RangePcd, WriterRejectsValuesTheTypeCannotHold) {
   const std::string dir = testDir();
   auto attempt = [&](RangeImage img, const std::vector<std::string>& parts, RangeWriteOptions opts = {}) {
