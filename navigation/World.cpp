@@ -67,21 +67,53 @@ bool footprintBounds(const SceneObject& o, Eigen::Vector2d& lo, Eigen::Vector2d&
   return true;
 }
 
-/// Does the open square [x0, x1] x [y0, y1] meet the object's slice in the open band?
-bool cellMeets(const SceneObject& o, double x0, double y0, double x1, double y1, const WorldOptions& opt) {
+/// Corners of a box's footprint rectangle (a box rotated about z only).
+void boxCorners(const SceneObject& o, Eigen::Vector2d rc[4]) {
+  const Eigen::Matrix3d R = o.T_world_object.linear();
+  const Eigen::Vector2d u = R.col(0).head<2>().normalized(), v = R.col(1).head<2>().normalized();
+  const double hx = 0.5 * o.size_m.x(), hy = 0.5 * o.size_m.y();
+  const Eigen::Vector2d cc = o.T_world_object.translation().head<2>();
+  rc[0] = cc + hx * u + hy * v, rc[1] = cc - hx * u + hy * v, rc[2] = cc - hx * u - hy * v, rc[3] = cc + hx * u - hy * v;
+}
+
+/// Radius [m] of a cylinder's or sphere's footprint disc in the open band, squared; <= kEps when
+/// the object misses the band. Boxes: 1 when the box meets the band, else 0.
+double bandSlice2(const SceneObject& o, const WorldOptions& opt) {
   const Eigen::Vector3d c = o.T_world_object.translation();
   const double zl = opt.band_z_min_m, zh = opt.band_z_max_m;
   switch (o.type) {
+    case ShapeType::Box:
+    case ShapeType::Cylinder: {
+      const double hz = 0.5 * (o.type == ShapeType::Box ? o.size_m.z() : o.length_m);
+      if (c.z() + hz <= zl + kEps || c.z() - hz >= zh - kEps) return 0.0;
+      return o.type == ShapeType::Box ? 1.0 : o.radius_m * o.radius_m;
+    }
+    case ShapeType::Sphere: {
+      const double dz = std::clamp(c.z(), zl, zh) - c.z();
+      return o.radius_m * o.radius_m - dz * dz;
+    }
+    case ShapeType::Plane:
+    case ShapeType::Disc: return 0.0;
+  }
+  return 0.0;
+}
+
+/// Does the open square [x0, x1] x [y0, y1] meet the object's slice in the open band? For one
+/// object and one row of squares the squares that meet are contiguous: the footprint is convex,
+/// and every test below (overlap beyond kEps on each separating axis, distance to the disc centre
+/// below the radius) holds on an interval of the square's x position.
+bool cellMeets(const SceneObject& o, double x0, double y0, double x1, double y1, const WorldOptions& opt) {
+  const Eigen::Vector3d c = o.T_world_object.translation();
+  const double r2 = bandSlice2(o, opt);
+  if (r2 <= kEps) return false;
+  switch (o.type) {
     case ShapeType::Box: {
       const Eigen::Matrix3d R = o.T_world_object.linear();
-      const double hz = 0.5 * o.size_m.z();
-      if (c.z() + hz <= zl + kEps || c.z() - hz >= zh - kEps) return false;
       // Separating axes: the square's x and y, the rectangle's two axes.
       const Eigen::Vector2d u = R.col(0).head<2>().normalized(), v = R.col(1).head<2>().normalized();
-      const double hx = 0.5 * o.size_m.x(), hy = 0.5 * o.size_m.y();
       const Eigen::Vector2d sq[4] = {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
-      const Eigen::Vector2d cc = c.head<2>();
-      const Eigen::Vector2d rc[4] = {cc + hx * u + hy * v, cc - hx * u + hy * v, cc - hx * u - hy * v, cc + hx * u - hy * v};
+      Eigen::Vector2d rc[4];
+      boxCorners(o, rc);
       auto separated = [&](const Eigen::Vector2d& axis) {
         double a0 = 1e300, a1 = -1e300, b0 = 1e300, b1 = -1e300;
         for (int i = 0; i < 4; ++i) {
@@ -92,16 +124,8 @@ bool cellMeets(const SceneObject& o, double x0, double y0, double x1, double y1,
       };
       return !(separated({1, 0}) || separated({0, 1}) || separated(u) || separated(v));
     }
-    case ShapeType::Cylinder: {
-      const double hz = 0.5 * o.length_m;
-      if (c.z() + hz <= zl + kEps || c.z() - hz >= zh - kEps) return false;
-      const double dx = c.x() - std::clamp(c.x(), x0, x1), dy = c.y() - std::clamp(c.y(), y0, y1);
-      return dx * dx + dy * dy < o.radius_m * o.radius_m - kEps;
-    }
+    case ShapeType::Cylinder:
     case ShapeType::Sphere: {
-      const double zn = std::clamp(c.z(), zl, zh), dz = zn - c.z();
-      const double r2 = o.radius_m * o.radius_m - dz * dz;
-      if (r2 <= kEps) return false;
       const double dx = c.x() - std::clamp(c.x(), x0, x1), dy = c.y() - std::clamp(c.y(), y0, y1);
       return dx * dx + dy * dy < r2 - kEps;
     }
@@ -109,6 +133,85 @@ bool cellMeets(const SceneObject& o, double x0, double y0, double x1, double y1,
     case ShapeType::Disc: return false;
   }
   return false;
+}
+
+/// x extent [xa, xb] of the object's footprint slice within the closed strip y0 <= y <= y1;
+/// false when the slice misses the strip (or the object misses the band).
+bool footprintXExtent(const SceneObject& o, double y0, double y1, const WorldOptions& opt, double& xa, double& xb) {
+  const double r2 = bandSlice2(o, opt);
+  if (r2 <= kEps) return false;
+  xa = std::numeric_limits<double>::infinity(), xb = -xa;
+  if (o.type == ShapeType::Box) {
+    Eigen::Vector2d rc[4];
+    boxCorners(o, rc);
+    for (int i = 0; i < 4; ++i) {
+      const Eigen::Vector2d& p = rc[i];
+      const Eigen::Vector2d& q = rc[(i + 1) % 4];
+      if (p.y() >= y0 && p.y() <= y1) xa = std::min(xa, p.x()), xb = std::max(xb, p.x());
+      for (const double y : {y0, y1})
+        if ((p.y() - y) * (q.y() - y) < 0.0) {  // the edge crosses the strip's side y
+          const double x = p.x() + (y - p.y()) / (q.y() - p.y()) * (q.x() - p.x());
+          xa = std::min(xa, x), xb = std::max(xb, x);
+        }
+    }
+    return xa <= xb;
+  }
+  const Eigen::Vector3d c = o.T_world_object.translation();
+  const double d = c.y() < y0 ? y0 - c.y() : c.y() > y1 ? c.y() - y1 : 0.0;
+  if (d * d >= r2) return false;
+  const double half = std::sqrt(r2 - d * d);
+  xa = c.x() - half, xb = c.x() + half;
+  return true;
+}
+
+/// Marks the cells of row r, columns [c0, c1], whose open square meets the object. cellMeets
+/// decides every cell; the row's x extent only says where to ask: a cell in the middle of the
+/// extent, then a bisection for each end of the (contiguous) run. So a row costs O(log width)
+/// tests, not one per column (a 400 km box at 0.25 m cells took 8 M tests, seconds under the
+/// sanitizers).
+void rasterizeRow(const SceneObject& o, Grid2D& g, int r, int c0, int c1, const WorldOptions& opts) {
+  const double res = g.resolution_m, x_lo = g.origin_m.x(), y0 = g.origin_m.y() + r * res, y1 = y0 + res;
+  auto meets = [&](int c) {
+    const double x0 = x_lo + c * res;
+    return cellMeets(o, x0, y0, x0 + res, y1, opts);
+  };
+  // The strip widened by far more than rounding: a cell that meets lies within this extent.
+  const Eigen::Vector3d oc = o.T_world_object.translation();
+  const double tol = 1e-9 * (1.0 + std::abs(x_lo) + std::abs(y0) + g.width * res + std::abs(oc.x()) + std::abs(oc.y()));
+  double xa, xb;
+  if (!footprintXExtent(o, y0 - tol, y1 + tol, opts, xa, xb)) return;
+  const double fa = std::floor((xa - tol - x_lo) / res), fb = std::floor((xb + tol - x_lo) / res);
+  if (!(fa <= c1 && fb >= c0)) return;
+  const int ca = std::max(c0, static_cast<int>(std::max(fa, static_cast<double>(c0))));
+  const int cb = std::min(c1, static_cast<int>(std::min(fb, static_cast<double>(c1))));
+  const int m = ca + (cb - ca) / 2;
+  if (!meets(m)) {  // the strip only grazes the footprint: ask every cell of the extent
+    for (int c = ca; c <= cb; ++c)
+      if (g.at(c, r) != Cell::Occupied && meets(c)) g.at(c, r) = Cell::Occupied;
+    return;
+  }
+  int lo = ca, hi = m;  // first cell that meets: in [lo, hi], meets(hi)
+  while (lo < hi) {
+    const int mid = lo + (hi - lo) / 2;
+    if (meets(mid)) hi = mid; else lo = mid + 1;
+  }
+  const int first = lo;
+  lo = m, hi = cb;  // last cell that meets: in [lo, hi], meets(lo)
+  while (lo < hi) {
+    const int mid = hi - (hi - lo) / 2;
+    if (meets(mid)) lo = mid; else hi = mid - 1;
+  }
+  std::fill(g.cells.begin() + g.index(first, r), g.cells.begin() + g.index(lo, r) + 1, Cell::Occupied);
+}
+
+/// A world grid of dw x dh cells: at most kMaxWorldCells, and no side longer than the C-space
+/// takes (the loop classifies the whole grid). `what` names the file and key it comes from.
+void checkWorldGrid(double dw, double dh, const std::string& what) {
+  checkGridCells(dw, dh, what, kMaxWorldCells);
+  if (dw > kMaxCSpaceSideCells || dh > kMaxCSpaceSideCells)
+    throw InputError(what + ": a grid of " + std::to_string(static_cast<long long>(dw)) + " x " +
+                     std::to_string(static_cast<long long>(dh)) + " cells, wider or taller than " +
+                     std::to_string(kMaxCSpaceSideCells) + " cells (docs/limits.md)");
 }
 
 void checkNavigable(const SceneObject& o, const WorldOptions& opt, const std::string& where) {
@@ -180,8 +283,7 @@ Grid2D rasterizeScene(const Scene& scene, const Eigen::Vector2d& lo_m, const Eig
   const Eigen::Vector2d hi = (hi_m / res).array().ceil().matrix() * res;
   const double dw = std::round((hi.x() - lo.x()) / res), dh = std::round((hi.y() - lo.y()) / res);
   if (!(dw > 0.0 && dh > 0.0)) throw ConfigError(where + ": the world has an empty footprint");
-  checkGridCells(dw, dh, where + ": the objects' footprint at cell_m " + std::to_string(res) + " m makes the truth grid",
-                 kMaxWorldCells);
+  checkWorldGrid(dw, dh, where + ": the objects' footprint at cell_m " + std::to_string(res) + " m makes the truth grid");
   const int w = static_cast<int>(dw);
   const int h = static_cast<int>(dh);
   Grid2D g(w, h, res, Cell::Empty);
@@ -193,12 +295,7 @@ Grid2D rasterizeScene(const Scene& scene, const Eigen::Vector2d& lo_m, const Eig
               c1 = std::min(w - 1, static_cast<int>(std::floor((bh.x() - lo.x()) / res)));
     const int r0 = std::max(0, static_cast<int>(std::floor((bl.y() - lo.y()) / res))),
               r1 = std::min(h - 1, static_cast<int>(std::floor((bh.y() - lo.y()) / res)));
-    for (int r = r0; r <= r1; ++r)
-      for (int c = c0; c <= c1; ++c) {
-        if (g.at(c, r) == Cell::Occupied) continue;
-        const double x0 = lo.x() + c * res, y0 = lo.y() + r * res;
-        if (cellMeets(o, x0, y0, x0 + res, y0 + res, opts)) g.at(c, r) = Cell::Occupied;
-      }
+    for (int r = r0; r <= r1; ++r) rasterizeRow(o, g, r, c0, c1, opts);
   }
   return g;
 }
@@ -229,11 +326,10 @@ World worldFromMap(const Grid2D& map, WorldSource source, const WorldOptions& op
   if (map.width <= 0 || map.height <= 0) throw FormatError(where + ": empty map");
   const double ratio = map.resolution_m / opts.cell_m;
   // The truth grid has ratio x ratio cells per map cell: check its size before rounding.
-  checkGridCells(map.width * ratio, map.height * ratio,
+  checkWorldGrid(map.width * ratio, map.height * ratio,
                  where + ": " + std::string(source == WorldSource::RosMap ? "resolution" : "map_cell_m") + " " +
                      std::to_string(map.resolution_m) + " m over cell_m " + std::to_string(opts.cell_m) +
-                     " m makes the truth grid",
-                 kMaxWorldCells);
+                     " m makes the truth grid");
   const int k = static_cast<int>(std::lround(ratio));
   if (k < 1 || std::abs(ratio - k) > 1e-6)
     throw ConfigError(where + ": the map's cell size (" + std::to_string(map.resolution_m) +

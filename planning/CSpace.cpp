@@ -918,7 +918,8 @@ const char* toString(ConfigClass c) {
 CSpace classifyCSpace(const Grid2D& grid, const CSpaceConfig& config) {
   if (grid.width <= 0 || grid.height <= 0 || grid.cells.size() != static_cast<std::size_t>(grid.width) * grid.height)
     throw ConfigError("CSpace: the grid is empty or its cell count disagrees with width x height");
-  if (grid.width > 32767 || grid.height > 32767) throw ConfigError("CSpace: grid wider or taller than 32767 cells");
+  if (grid.width > kMaxCSpaceSideCells || grid.height > kMaxCSpaceSideCells)
+    throw ConfigError("CSpace: grid wider or taller than " + std::to_string(kMaxCSpaceSideCells) + " cells");
   if (!(grid.resolution_m > 0.0)) throw ConfigError("CSpace: grid resolution_m must be positive");
   validate(config, grid.resolution_m);
   CSpace cs;

@@ -84,6 +84,9 @@ struct CellBox {
   bool empty() const { return col_max < col_min || row_max < row_min; }
 };
 
+/// Widest and tallest grid classifyCSpace takes [cells] (its kernels index a row with 16 bits).
+constexpr int kMaxCSpaceSideCells = 32767;
+
 struct CSpace {
   CSpaceConfig config;
   int width = 0;                                        ///< columns
@@ -107,7 +110,8 @@ struct CSpace {
 };
 
 /// Classifies every cell of `grid`. Throws ConfigError on a non-positive radius, cap < radius,
-/// R_blind or the cap wider than 200 cells, an empty grid, or a kernel the CPU lacks. Scratch
+/// R_blind or the cap wider than 200 cells, an empty grid, a grid wider or taller than
+/// kMaxCSpaceSideCells, or a kernel the CPU lacks. Scratch
 /// memory (about 40 bytes per cell of the largest grid seen) is kept per thread for the next call.
 CSpace classifyCSpace(const Grid2D& grid, const CSpaceConfig& config);
 

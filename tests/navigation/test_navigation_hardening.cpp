@@ -15,6 +15,7 @@
 #include "mapping/Grid2D.hpp"
 #include "mapping/MapIO.hpp"
 #include "navigation/World.hpp"
+#include "planning/CSpace.hpp"
 #include "tests/support/CliTest.hpp"
 
 using namespace rangenav;
@@ -127,4 +128,37 @@ TEST(NavigateHardening, TruthGridLimitIsExactAndChecksBeforeRounding) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("m.yaml: resolution"), std::string::npos) << e.what();
   }
+}
+
+TEST(NavigateHardening, SceneFootprintLongerThanTheCSpaceIsRefusedBeforeRasterizing) {
+  // Found by fuzz_world_yaml (2026-12-25): a box 411 km long at 0.25 m cells is a 5 x 1.64 M
+  // truth grid, under kMaxWorldCells, but taller than the C-space takes. It used to be rasterized
+  // (8.2 M cell tests, seconds under the sanitizers) before `navigate` refused it; now the world
+  // is refused first, naming the file and the footprint.
+  const std::string d = freshDir("navhard_long");
+  writeText(d + "/long.scene.yaml",
+            "# Ts).\nname: corne\nobjects:\n  - {type: box, id: 16, reflectance: 0.6, center_m: [3., 6.1, 0.75], "
+            "size_m: [1.11111,411111.111112, 1.5]}     # [, 2innwal id\n");
+  WorldOptions o;
+  o.cell_m = 0.25;
+  try {
+    loadWorld(d + "/long.scene.yaml", o);
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("long.scene.yaml: the objects' footprint at cell_m 0.25"), std::string::npos) << m;
+    EXPECT_NE(m.find(" x 1644445 cells"), std::string::npos) << m;
+    EXPECT_NE(m.find(std::to_string(kMaxCSpaceSideCells)), std::string::npos) << m;
+  }
+  const CliRun r = runCli("navigate --world " + d + "/long.scene.yaml --cell-m 0.25 --start 1,1 --goal 2,1 --out " + d + "/out");
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("long.scene.yaml"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("32767"), std::string::npos) << r.err;
+  EXPECT_EQ(lineCount(r.err), 1) << r.err;
+  // The same check guards map worlds: a 4000 x 1 map of 1 m cells is 40000 cells wide at 0.1 m.
+  Grid2D strip(4000, 1, 1.0, Cell::Empty);
+  o.cell_m = 0.1;
+  EXPECT_THROW(worldFromMap(strip, WorldSource::RosMap, o, "m.yaml"), InputError);
+  o.cell_m = 0.25;
+  EXPECT_NO_THROW(worldFromMap(strip, WorldSource::RosMap, o, "m.yaml"));  // 16000 x 4
 }

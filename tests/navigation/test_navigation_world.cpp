@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <random>
 #include <string>
 
 #include "camera/ModelConfig.hpp"
@@ -194,6 +195,122 @@ TEST(World, RotatedBoxAgainstPointSampling) {
     }
   EXPECT_EQ(mismatches, 0);
   EXPECT_GT(occupied, 60);
+}
+
+namespace {
+
+/// Reference truth rule, one cell at a time, written apart from World.cpp: the open square meets
+/// the object's footprint when they overlap by more than eps on each separating axis (a box's
+/// rectangle) or the square comes nearer than the radius (a disc); the object must reach into
+/// the open band by more than eps.
+bool referenceMeets(const SceneObject& o, double x0, double y0, double x1, double y1, const WorldOptions& opt) {
+  constexpr double eps = 1e-9;
+  const Eigen::Vector3d c = o.T_world_object.translation();
+  if (o.type == ShapeType::Box) {
+    const double hz = o.size_m.z() / 2;
+    if (c.z() + hz <= opt.band_z_min_m + eps || c.z() - hz >= opt.band_z_max_m - eps) return false;
+    const double yaw = std::atan2(o.T_world_object.linear()(1, 0), o.T_world_object.linear()(0, 0));
+    const Eigen::Vector2d u(std::cos(yaw), std::sin(yaw)), v(-std::sin(yaw), std::cos(yaw));
+    std::vector<Eigen::Vector2d> sq = {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}}, rect;
+    for (int a : {-1, 1})
+      for (int b : {-1, 1}) rect.push_back(c.head<2>() + a * o.size_m.x() / 2 * u + b * o.size_m.y() / 2 * v);
+    for (const Eigen::Vector2d& axis : {Eigen::Vector2d(1, 0), Eigen::Vector2d(0, 1), u, v}) {
+      double s0 = 1e300, s1 = -1e300, r0 = 1e300, r1 = -1e300;
+      for (const auto& p : sq) s0 = std::min(s0, axis.dot(p)), s1 = std::max(s1, axis.dot(p));
+      for (const auto& p : rect) r0 = std::min(r0, axis.dot(p)), r1 = std::max(r1, axis.dot(p));
+      if (std::min(s1, r1) - std::max(s0, r0) <= eps) return false;
+    }
+    return true;
+  }
+  double r2 = o.radius_m * o.radius_m;
+  if (o.type == ShapeType::Cylinder) {
+    if (c.z() + o.length_m / 2 <= opt.band_z_min_m + eps || c.z() - o.length_m / 2 >= opt.band_z_max_m - eps) return false;
+  } else {  // sphere: its widest slice within the band
+    const double dz = std::max({0.0, opt.band_z_min_m - c.z(), c.z() - opt.band_z_max_m});
+    r2 -= dz * dz;
+    if (r2 <= eps) return false;
+  }
+  const double dx = std::max({0.0, x0 - c.x(), c.x() - x1}), dy = std::max({0.0, y0 - c.y(), c.y() - y1});
+  return dx * dx + dy * dy < r2 - eps;
+}
+
+}  // namespace
+
+TEST(World, RowBisectionMarksTheCellsOfACellByCellTest) {
+  // Seeded scenes of yawed boxes (thin, long, nearly axis-aligned, grid-aligned), cylinders and
+  // spheres cut by the band: rasterizeScene (a bisection per row) against every cell tested.
+  std::mt19937 rng(20261225);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  WorldOptions o;
+  o.cell_m = 0.1;
+  long long cells = 0, occupied = 0;
+  for (int scene_no = 0; scene_no < 40; ++scene_no) {
+    Scene sc;
+    sc.name = "s" + std::to_string(scene_no);
+    std::uint32_t id = 1;
+    for (int k = 0; k < 12; ++k) {
+      SceneObject b;
+      b.id = id;
+      const double pick = U(rng);
+      const Eigen::Vector3d centre(8 * U(rng), 8 * U(rng), 0.3 + 0.8 * U(rng));
+      b.T_world_object.translation() = centre;
+      if (pick < 0.55) {
+        b.type = ShapeType::Box;
+        const int shape = k % 4;
+        Eigen::Vector3d size(0.05 + 3 * U(rng), 0.05 + 3 * U(rng), 0.2 + U(rng));
+        if (shape == 1) size.y() = 0.01 + 0.05 * U(rng);  // thinner than a cell
+        if (shape == 2) size.x() = 6 + 4 * U(rng);         // long
+        double yaw = 2 * M_PI * U(rng);
+        if (shape == 3) {  // grid-aligned edges, or a yaw of a micro-degree
+          yaw = U(rng) < 0.5 ? 0.0 : deg2rad(1e-6);
+          b.T_world_object.translation().head<2>() = Eigen::Vector2d(std::round(centre.x() * 10) / 10,
+                                                                     std::round(centre.y() * 10) / 10);
+          size.head<2>() = Eigen::Vector2d(0.2 * std::ceil(5 * size.x()), 0.2 * std::ceil(5 * size.y()));
+        }
+        b.size_m = size;
+        b.T_world_object.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      } else {
+        b.type = pick < 0.8 ? ShapeType::Cylinder : ShapeType::Sphere;
+        b.radius_m = 0.02 + 1.5 * U(rng);
+        b.length_m = 0.2 + U(rng);
+        if (b.type == ShapeType::Sphere) b.T_world_object.translation().z() = -0.5 + 2.5 * U(rng);
+      }
+      id = b.lastLabel() + 1;
+      sc.objects.push_back(b);
+    }
+    const World w = worldFromScene(sc, o, sc.name);
+    const Grid2D& g = w.truth;
+    for (int r = 0; r < g.height; ++r)
+      for (int c = 0; c < g.width; ++c) {
+        const double x0 = g.origin_m.x() + c * g.resolution_m, y0 = g.origin_m.y() + r * g.resolution_m;
+        bool want = false;
+        for (const auto& ob : w.scene.objects)
+          if (ob.type != ShapeType::Plane && referenceMeets(ob, x0, y0, x0 + g.resolution_m, y0 + g.resolution_m, o)) want = true;
+        ASSERT_EQ(g.at(c, r) == Cell::Occupied, want) << sc.name << " cell " << c << ", " << r;
+        occupied += want;
+        ++cells;
+      }
+  }
+  EXPECT_GT(occupied, cells / 5);  // the scenes are not empty...
+  EXPECT_LT(occupied, cells * 4 / 5);  // ...nor full
+}
+
+TEST(World, KilometreBoxIsRasterizedRowByRow) {
+  // 999.9 m x 0.9 m at 0.25 m cells: 4000 x 4 cells, all occupied, and nothing else; the same box
+  // yawed 90 deg gives the transposed grid.
+  WorldOptions o;
+  o.cell_m = 0.25;
+  for (const double yaw_deg : {0.0, 90.0}) {
+    const std::string yaml = "name: k\nobjects:\n  - {type: box, id: 1, reflectance: 0.5, center_m: [500, 0.5, 0.5], "
+                             "size_m: [999.9, 0.9, 1.0], rpy_deg: [0, 0, " + std::to_string(yaw_deg) + "]}\n";
+    const World w = worldFromScene(parseSceneYaml(yaml, "k.yaml"), o, "k.yaml");
+    const bool turned = yaw_deg != 0.0;
+    EXPECT_EQ(w.truth.width, turned ? 4 : 4000);
+    EXPECT_EQ(w.truth.height, turned ? 4000 : 4);
+    long long occ = 0;
+    for (const Cell cell : w.truth.cells) occ += cell == Cell::Occupied;
+    EXPECT_EQ(occ, 16000) << yaw_deg;
+  }
 }
 
 TEST(World, SceneErrorsNameTheObject) {
