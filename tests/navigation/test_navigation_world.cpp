@@ -211,9 +211,10 @@ bool referenceMeets(const SceneObject& o, double x0, double y0, double x1, doubl
     if (c.z() + hz <= opt.band_z_min_m + eps || c.z() - hz >= opt.band_z_max_m - eps) return false;
     const double yaw = std::atan2(o.T_world_object.linear()(1, 0), o.T_world_object.linear()(0, 0));
     const Eigen::Vector2d u(std::cos(yaw), std::sin(yaw)), v(-std::sin(yaw), std::cos(yaw));
-    std::vector<Eigen::Vector2d> sq = {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}}, rect;
-    for (int a : {-1, 1})
-      for (int b : {-1, 1}) rect.push_back(c.head<2>() + a * o.size_m.x() / 2 * u + b * o.size_m.y() / 2 * v);
+    const Eigen::Vector2d sq[4] = {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
+    Eigen::Vector2d rect[4];
+    for (int k = 0; k < 4; ++k)
+      rect[k] = c.head<2>() + (k & 1 ? 1 : -1) * o.size_m.x() / 2 * u + (k & 2 ? 1 : -1) * o.size_m.y() / 2 * v;
     for (const Eigen::Vector2d& axis : {Eigen::Vector2d(1, 0), Eigen::Vector2d(0, 1), u, v}) {
       double s0 = 1e300, s1 = -1e300, r0 = 1e300, r1 = -1e300;
       for (const auto& p : sq) s0 = std::min(s0, axis.dot(p)), s1 = std::max(s1, axis.dot(p));
