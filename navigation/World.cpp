@@ -182,8 +182,8 @@ void rasterizeRow(const SceneObject& o, Grid2D& g, int r, int c0, int c1, const 
   if (!footprintXExtent(o, y0 - tol, y1 + tol, opts, xa, xb)) return;
   const double fa = std::floor((xa - tol - x_lo) / res), fb = std::floor((xb + tol - x_lo) / res);
   if (!(fa <= c1 && fb >= c0)) return;
-  const int ca = std::max(c0, static_cast<int>(std::max(fa, static_cast<double>(c0))));
-  const int cb = std::min(c1, static_cast<int>(std::min(fb, static_cast<double>(c1))));
+  const int ca = static_cast<int>(std::max(fa, static_cast<double>(c0)));
+  const int cb = static_cast<int>(std::min(fb, static_cast<double>(c1)));
   const int m = ca + (cb - ca) / 2;
   if (!meets(m)) {  // the strip only grazes the footprint: ask every cell of the extent
     for (int c = ca; c <= cb; ++c)
