@@ -131,9 +131,9 @@ TEST(NavigateHardening, TruthGridLimitIsExactAndChecksBeforeRounding) {
 }
 
 TEST(NavigateHardening, SceneFootprintLongerThanTheCSpaceIsRefusedBeforeRasterizing) {
-  // Found by fuzz_world_yaml (2026-12-25): a box 411 km long at 0.25 m cells is a 5 x 1.64 M
+  // Found by fuzz_world_yaml (2026-12-25): a box 411 km long at 0.25 m cells is a 6 x 1.64 M
   // truth grid, under kMaxWorldCells, but taller than the C-space takes. It used to be rasterized
-  // (8.2 M cell tests, seconds under the sanitizers) before `navigate` refused it; now the world
+  // (9.9 M cell tests, seconds under the sanitizers) before `navigate` refused it; now the world
   // is refused first, naming the file and the footprint.
   const std::string d = freshDir("navhard_long");
   writeText(d + "/long.scene.yaml",
