@@ -67,10 +67,11 @@ bool footprintBounds(const SceneObject& o, Eigen::Vector2d& lo, Eigen::Vector2d&
   return true;
 }
 
-/// Corners of a box's footprint rectangle (a box rotated about z only).
-void boxCorners(const SceneObject& o, Eigen::Vector2d rc[4]) {
+/// A box's footprint rectangle (a box rotated about z only): its unit axes u, v in the plane
+/// and its corners.
+void boxFootprint(const SceneObject& o, Eigen::Vector2d& u, Eigen::Vector2d& v, Eigen::Vector2d rc[4]) {
   const Eigen::Matrix3d R = o.T_world_object.linear();
-  const Eigen::Vector2d u = R.col(0).head<2>().normalized(), v = R.col(1).head<2>().normalized();
+  u = R.col(0).head<2>().normalized(), v = R.col(1).head<2>().normalized();
   const double hx = 0.5 * o.size_m.x(), hy = 0.5 * o.size_m.y();
   const Eigen::Vector2d cc = o.T_world_object.translation().head<2>();
   rc[0] = cc + hx * u + hy * v, rc[1] = cc - hx * u + hy * v, rc[2] = cc - hx * u - hy * v, rc[3] = cc + hx * u - hy * v;
@@ -108,12 +109,10 @@ bool cellMeets(const SceneObject& o, double x0, double y0, double x1, double y1,
   if (r2 <= kEps) return false;
   switch (o.type) {
     case ShapeType::Box: {
-      const Eigen::Matrix3d R = o.T_world_object.linear();
       // Separating axes: the square's x and y, the rectangle's two axes.
-      const Eigen::Vector2d u = R.col(0).head<2>().normalized(), v = R.col(1).head<2>().normalized();
       const Eigen::Vector2d sq[4] = {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
-      Eigen::Vector2d rc[4];
-      boxCorners(o, rc);
+      Eigen::Vector2d u, v, rc[4];
+      boxFootprint(o, u, v, rc);
       auto separated = [&](const Eigen::Vector2d& axis) {
         double a0 = 1e300, a1 = -1e300, b0 = 1e300, b1 = -1e300;
         for (int i = 0; i < 4; ++i) {
@@ -142,8 +141,8 @@ bool footprintXExtent(const SceneObject& o, double y0, double y1, const WorldOpt
   if (r2 <= kEps) return false;
   xa = std::numeric_limits<double>::infinity(), xb = -xa;
   if (o.type == ShapeType::Box) {
-    Eigen::Vector2d rc[4];
-    boxCorners(o, rc);
+    Eigen::Vector2d u, v, rc[4];
+    boxFootprint(o, u, v, rc);
     for (int i = 0; i < 4; ++i) {
       const Eigen::Vector2d& p = rc[i];
       const Eigen::Vector2d& q = rc[(i + 1) % 4];
@@ -167,7 +166,7 @@ bool footprintXExtent(const SceneObject& o, double y0, double y1, const WorldOpt
 /// Marks the cells of row r, columns [c0, c1], whose open square meets the object. cellMeets
 /// decides every cell; the row's x extent only says where to ask: a cell in the middle of the
 /// extent, then a bisection for each end of the (contiguous) run. So a row costs O(log width)
-/// tests, not one per column (a 400 km box at 0.25 m cells took 8 M tests, seconds under the
+/// tests, not one per column (a 411 km box at 0.25 m cells took 9.9 M tests, seconds under the
 /// sanitizers).
 void rasterizeRow(const SceneObject& o, Grid2D& g, int r, int c0, int c1, const WorldOptions& opts) {
   const double res = g.resolution_m, x_lo = g.origin_m.x(), y0 = g.origin_m.y() + r * res, y1 = y0 + res;
