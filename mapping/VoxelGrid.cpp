@@ -1053,6 +1053,196 @@ void forChunks(std::size_t chunks, std::size_t threads, tbb::task_arena* arena, 
   else run();
 }
 
+// ---- Exact mode: coherent tiles of an organized scan ------------------------------------------
+//
+// The map of a scan depends only on the set of voxels its beams pass (the union), not on how
+// many beams pass each voxel. At 10 cm a voxel is passed by some 360 beams of a 640 x 480 scan.
+// So a beam whose every voxel is marked already changes nothing, and need not be walked. The
+// tile pass proves that for whole 8 x 8 tiles of neighbouring beams at once:
+// - The beams of a node (a square of the tile) lie, at the distance tau [grid units] along
+//   each, within R(tau) = rho + tau * delta of the node's centre line oc + tau * a (rho: the
+//   spread of the origins, delta: of the unit directions). So over [tau0, tau1] they lie in the
+//   box around that piece of the centre line widened by R(tau1).
+// - If every voxel of that box is marked (passed by a beam walked already, or holding a hit),
+//   the piece is covered. A node steps along its centre line as far as its shortest beam while
+//   the pieces are covered; then its four children go on from there, down to single beams,
+//   whose last piece up to their point is covered if the box of that segment is all marked.
+// - A beam not covered to its point is walked in full, with the same exact walk as always.
+// A grid of seed beams (every 4th row and column) is walked first, so that the marks are there
+// before the tiles ask. Beams that leave the box, and scans that are not organized, are walked.
+// The result is the map of walking every beam, voxel for voxel: the marks of skipped beams were
+// set already.
+
+constexpr int kTile = 8;               ///< beams per tile side
+constexpr int kSeedEvery = 4;          ///< seed beams: every 4th row and column
+constexpr double kTileStep = 1.0;      ///< [voxels] a node's piece of its centre line
+constexpr double kTileMaxR = 1.5;      ///< [voxels] a node with a wider spread hands over to its children
+constexpr double kTileEps = 1e-6;      ///< [voxels] margin of the boxes against rounding
+constexpr double kLeafTail = 6.0;      ///< [voxels] a single beam's last piece longer than this is walked
+
+/// Beams per side of the nodes of each level of a tile: the tile, its quarters, single beams.
+constexpr int kSide[] = {8, 4, 1};
+constexpr int kLevels = sizeof(kSide) / sizeof(kSide[0]);
+static_assert(kSide[0] == kTile && kSide[kLevels - 1] == 1, "a tile's levels run from the tile to single beams");
+
+/// One beam of a tile in grid units.
+struct TileBeam {
+  double q0[3], q1[3], u[3];  ///< start, end, unit direction
+  double len;                 ///< |q1 - q0|
+  bool present;               ///< a beam inside the box (else: no return, or walked as always)
+  bool seed;                  ///< walked already as a seed beam
+};
+
+/// A square of beams of a tile and the bounds of its beams about its centre line.
+struct TileNode {
+  double oc[3], a[3];               ///< centre line oc + tau * a (a: the mean unit direction)
+  double rho[3], delta[3];          ///< per axis: |q0 - oc| <= rho, |u - a| <= delta for every beam
+  double len_max;                   ///< the longest beam
+  int count;
+};
+
+/// A piece [tau0, tau1] of beam i of a tile that is not covered.
+struct TilePiece {
+  int i;
+  double tau0, tau1;
+};
+
+struct TileCtx {
+  TileBeam* row = nullptr;        ///< beam (y, x) of the tile at row[y * stride + x]
+  std::size_t stride = 0;
+  int w = 0, h = 0;               ///< beams of the tile per side (less at the scan's edges)
+  std::vector<TilePiece> pieces;  ///< the pieces of the tile's beams to walk
+  const TileBeam* beam(int i) const {
+    const int y = i / kTile, x = i % kTile;
+    if (y >= h || x >= w) return nullptr;
+    const TileBeam* tb = row + static_cast<std::size_t>(y) * stride + static_cast<std::size_t>(x);
+    return tb->present ? tb : nullptr;
+  }
+  TileNode node[kLevels][kTile * kTile];  ///< per level (kSide), node (y, x) at y * 8 + x
+  const std::uint8_t* marks;
+  Eigen::Vector3i dims;
+  std::size_t sx, sxy;
+};
+
+/// Whether every voxel of the box [lo, hi] (grid units, clipped to the grid) is marked. marks
+/// must be readable 7 bytes beyond the last voxel.
+inline bool allMarked(const TileCtx& c, const double lo[3], const double hi[3]) {
+  int l[3], h[3];
+  for (int a = 0; a < 3; ++a) {
+    l[a] = static_cast<int>(std::max(lo[a], 0.0));
+    h[a] = static_cast<int>(std::min(hi[a], static_cast<double>(c.dims[a] - 1)));
+    if (l[a] > h[a]) return true;  // nothing of the grid (eligible beams lie inside it)
+  }
+  const int nx = h[0] - l[0] + 1;
+  constexpr std::uint64_t ones = 0x0101010101010101ull, highs = 0x8080808080808080ull;
+  const std::uint64_t fill = nx >= 8 ? 0 : (~std::uint64_t{0} << (8 * nx)) & ones;
+  for (int z = l[2]; z <= h[2]; ++z)
+    for (int y = l[1]; y <= h[1]; ++y) {
+      const std::uint8_t* row = c.marks + static_cast<std::size_t>(l[0]) + c.sx * static_cast<std::size_t>(y) +
+                                c.sxy * static_cast<std::size_t>(z);
+      int x = 0;
+      for (; x + 8 <= nx; x += 8) {
+        std::uint64_t w;
+        std::memcpy(&w, row + x, 8);
+        if ((w - ones) & ~w & highs) return false;  // a zero byte
+      }
+      if (x < nx) {
+        std::uint64_t w;
+        std::memcpy(&w, row + x, 8);
+        w |= fill;
+        if ((w - ones) & ~w & highs) return false;
+      }
+    }
+  return true;
+}
+
+/// The bounds of the beams of every node of a tile, from the beams (last level) up: per axis a
+/// node's spread covers its children's, |q0 - oc| <= |oc_child - oc| + rho_child (and so for
+/// delta), with a relative slack for the rounding of these sums.
+inline void tileBounds(TileCtx& c) {
+  for (int i = 0; i < kTile * kTile; ++i) {
+    TileNode& nd = c.node[kLevels - 1][i];
+    const TileBeam* b = c.beam(i);
+    nd.count = b ? 1 : 0;
+    if (!b) continue;
+    for (int a = 0; a < 3; ++a) nd.oc[a] = b->q0[a], nd.a[a] = b->u[a], nd.rho[a] = 0.0, nd.delta[a] = 0.0;
+    nd.len_max = b->len;
+  }
+  for (int lv = kLevels - 2; lv >= 0; --lv) {
+    const int per = kTile / kSide[lv], k = kSide[lv] / kSide[lv + 1];  // nodes per side, children per side
+    for (int ny = 0; ny < per; ++ny)
+      for (int nx = 0; nx < per; ++nx) {
+        TileNode& nd = c.node[lv][ny * kTile + nx];
+        double s0[3] = {0, 0, 0}, s1[3] = {0, 0, 0};
+        nd.count = 0;
+        nd.len_max = 0.0;
+        for (int y = ny * k; y < (ny + 1) * k; ++y)
+          for (int x = nx * k; x < (nx + 1) * k; ++x) {
+            const TileNode& ch = c.node[lv + 1][y * kTile + x];
+            if (ch.count == 0) continue;
+            nd.count += ch.count;
+            for (int a = 0; a < 3; ++a) s0[a] += ch.oc[a] * ch.count, s1[a] += ch.a[a] * ch.count;
+            nd.len_max = std::max(nd.len_max, ch.len_max);
+          }
+        if (nd.count == 0) continue;
+        const double inv = 1.0 / nd.count;
+        for (int a = 0; a < 3; ++a) nd.oc[a] = s0[a] * inv, nd.a[a] = s1[a] * inv, nd.rho[a] = 0.0, nd.delta[a] = 0.0;
+        for (int y = ny * k; y < (ny + 1) * k; ++y)
+          for (int x = nx * k; x < (nx + 1) * k; ++x) {
+            const TileNode& ch = c.node[lv + 1][y * kTile + x];
+            if (ch.count == 0) continue;
+            for (int a = 0; a < 3; ++a) {
+              nd.rho[a] = std::max(nd.rho[a], (std::abs(ch.oc[a] - nd.oc[a]) + ch.rho[a]) * (1.0 + 1e-12));
+              nd.delta[a] = std::max(nd.delta[a], (std::abs(ch.a[a] - nd.a[a]) + ch.delta[a]) * (1.0 + 1e-12) + 1e-15);
+            }
+          }
+      }
+  }
+}
+
+std::size_t g_dbg[16];
+/// Covers the beams of node (lv, ny, nx) from tau on; beams it cannot cover get walk = true.
+void tileCover(TileCtx& c, int lv, int ny, int nx, double tau) {
+  const TileNode& nd = c.node[lv][ny * kTile + nx];
+  if (nd.count == 0) return;
+  if (lv == kLevels - 1) {  // one beam: its last piece, from tau to its point, is checked as one box or walked
+    const int i = ny * kTile + nx;
+    const TileBeam& tb = *c.beam(i);  // count 1: present
+    if (tb.seed || !(tau < tb.len)) return;
+    ++g_dbg[12];
+    if (tb.len - tau <= kLeafTail) {
+      double lo[3], hi[3];
+      for (int a = 0; a < 3; ++a) {
+        const double p0 = tb.q0[a] + tau * tb.u[a];
+        lo[a] = std::min(p0, tb.q1[a]) - kTileEps, hi[a] = std::max(p0, tb.q1[a]) + kTileEps;
+      }
+      if (allMarked(c, lo, hi)) return;
+    }
+    ++g_dbg[15];
+    c.pieces.push_back({i, tau, tb.len});
+    return;
+  }
+  while (true) {
+    const double t1 = std::min(tau + kTileStep, nd.len_max);
+    if (!(t1 > tau)) { ++g_dbg[4*lv+3]; break; }
+    ++g_dbg[4*lv];
+    double lo[3], hi[3], rmax = 0.0;
+    for (int a = 0; a < 3; ++a) {
+      const double R = nd.rho[a] + t1 * nd.delta[a] + kTileEps;
+      rmax = std::max(rmax, R);
+      const double p0 = nd.oc[a] + tau * nd.a[a], p1 = nd.oc[a] + t1 * nd.a[a];
+      lo[a] = std::min(p0, p1) - R, hi[a] = std::max(p0, p1) + R;
+    }
+    if (rmax > kTileMaxR) { ++g_dbg[4*lv+1]; break; }
+    
+    if (!allMarked(c, lo, hi)) { ++g_dbg[4*lv+2]; break; }
+    tau = t1;
+  }
+  const int k = kSide[lv] / kSide[lv + 1];
+  for (int y = ny * k; y < (ny + 1) * k; ++y)
+    for (int x = nx * k; x < (nx + 1) * k; ++x) tileCover(c, lv + 1, y, x, tau);
+}
+
 }  // namespace
 
 const char* toString(VoxelWalkKernel k) {
@@ -1121,7 +1311,7 @@ VoxelGrid::VoxelGrid(const VoxelGridConfig& cfg) : cfg_(cfg) {
     dims_[a] = std::max(1, static_cast<int>(std::ceil(cfg_.size_m[a] / cfg_.resolution_m - 1e-9)));
   inv_res_ = 1.0 / cfg_.resolution_m;
   voxels_.assign(static_cast<std::size_t>(dims_.x()) * dims_.y() * dims_.z(), Voxel{0.0f, 0});
-  marks_.assign(voxels_.size() + 1, 0);
+  marks_.assign(voxels_.size() + 8, 0);  // the spare slot, and 7 bytes that 8-byte reads may touch
 }
 
 Eigen::Vector3i VoxelGrid::voxelOf(const Eigen::Vector3d& p) const {
@@ -1198,8 +1388,8 @@ std::uint32_t VoxelGrid::beginScan() {
 }
 
 template <class PointAt, class OriginAt, class Group>
-ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, OriginAt&& origin_at, Group&& group,
-                                       const ScanInsertOptions& opts) {
+ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointAt&& point_at, OriginAt&& origin_at,
+                                       Group&& group, const ScanInsertOptions& opts) {
   if (!(opts.max_range_m > 0.0))
     throw ConfigError("ScanInsertOptions: max_range_m must be > 0 [m] (infinity for no limit)");
   const VoxelWalkKernel kernel = resolveKernel(opts.kernel, dims_);
@@ -1224,9 +1414,38 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
     }
   } guard{marks_};
 
+  const Eigen::Vector3d dims_d = dims_.cast<double>();
+  // The segment of beam b in grid units (0: no return, 1: a beam, 2: a beam cut to max_range);
+  // hv: the voxel holding its point inside the box, hv[0] = -1 for none (no hit).
+  const int mx = dims_.x() - 1, my = dims_.y() - 1, mz = dims_.z() - 1;
+  const std::size_t sx = static_cast<std::size_t>(dims_.x()), sxy = sx * static_cast<std::size_t>(dims_.y());
+  auto segment = [&](std::size_t b, Eigen::Vector3d& q0, Eigen::Vector3d& q1, int* hv) -> int {
+    Eigen::Vector3d p, o;
+    if (!point_at(b, p) || !origin_at(b, o)) return 0;
+    q0 = (o - cfg_.origin_m) * inv_res_;
+    q1 = (p - cfg_.origin_m) * inv_res_;
+    // One test decides both: a beam longer than max_range marks no hit and is cut to max_range.
+    const double len2 = (p - o).squaredNorm();
+    const bool too_long = limited && len2 > max_range * max_range;
+    hv[0] = -1;
+    if (!too_long && q1.x() >= 0.0 && q1.y() >= 0.0 && q1.z() >= 0.0 && q1.x() < dims_d.x() && q1.y() < dims_d.y() &&
+        q1.z() < dims_d.z()) {
+      hv[0] = std::min(static_cast<int>(q1.x()), mx), hv[1] = std::min(static_cast<int>(q1.y()), my),
+      hv[2] = std::min(static_cast<int>(q1.z()), mz);
+    }
+    if (!too_long) return 1;
+    p = o + (p - o) * (max_range / std::sqrt(len2));
+    q1 = (p - cfg_.origin_m) * inv_res_;
+    return 2;
+  };
+  // Exact mode on an organized scan, one thread: coherent tiles (tileCover) skip the beams whose
+  // voxels are all marked already.
+  const bool tiled = opts.mode == InsertMode::Exact && opts.threads == 1 && kernel != VoxelWalkKernel::Scalar &&
+                     rows >= kTile && cols >= kTile &&
+                     static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols) == n;
+
   // Pass 1: free space. Every walk raises the marks of the voxels it passes to 1; the voxels
   // holding the hits are listed per chunk.
-  const Eigen::Vector3d dims_d = dims_.cast<double>();
   if (opts.mode == InsertMode::Discretized) {
     // One ray per distinct endpoint voxel: a serial pass groups the beams by the voxel their
     // point lies in (the first beam of a group, in index order, gives the ray's origin, so the
@@ -1237,7 +1456,6 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
     std::vector<std::size_t>& ends = end_scratch_;
     ray0.clear(), ray1.clear(), ends.clear();
     const double res = cfg_.resolution_m;
-    const std::size_t sx = static_cast<std::size_t>(dims_.x()), sxy = sx * static_cast<std::size_t>(dims_.y());
     // The grouping pass lists the beams whose voxel differs from the previous beam's (most
     // consecutive beams of a scan end in the same voxel) with their voxel keys; the look-ups
     // then run on that list only, against the marks (a voxel's mark is raised when its ray is
@@ -1323,6 +1541,132 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
       }
       walkChunk(sc, dims_, marks, kernel, st);
     });
+  } else if (tiled) {
+    // Exact mode on an organized scan (tileCover). The scan is taken 8 rows at a time: the rows
+    // of tiles r + 1 are read (hits marked, seed beams and beams leaving the box walked) before
+    // the tiles of rows r are covered, so that the marks near those tiles are there.
+    stats.assign(1, ChunkStats{});
+    ChunkStats& st = stats[0];
+    st.hit_voxels.reserve(n);
+    Scratch& sc = threadScratch();
+    sc.segs.reset(kChunk);
+    auto flush = [&] {
+      if (sc.segs.n == 0) return;
+      walkChunk(sc, dims_, marks, kernel, st);
+      sc.segs.reset(kChunk);
+    };
+    auto walk = [&](const Eigen::Vector3d& q0, const Eigen::Vector3d& q1) {
+      sc.segs.push(q0, q1);
+      if (sc.segs.n == kChunk) flush();
+    };
+    // Pieces of beams: walked to mark their voxels; the visits are counted per beam instead.
+    static thread_local Scratch sp;
+    ChunkStats st_pieces;
+    sp.segs.reset(kChunk);
+    auto flushPieces = [&] {
+      if (sp.segs.n == 0) return;
+      walkChunk(sp, dims_, marks, kernel, st_pieces);
+      sp.segs.reset(kChunk);
+    };
+    const std::size_t ucols = static_cast<std::size_t>(cols);
+    static thread_local std::vector<TileBeam> band[2];  // 8 rows of beams each
+    for (auto& v : band)
+      if (v.size() < kTile * ucols) v.resize(kTile * ucols);
+    int lx = std::numeric_limits<int>::max(), ly = lx, lz = lx, hx = -1, hy = -1, hz = -1;
+    std::size_t skipped = 0, truncated = 0;
+    std::int64_t covered_visits = 0;
+    // Reads the 8 rows of band r0 / 8.
+    auto readBand = [&](int r0, std::vector<TileBeam>& out) {
+      Eigen::Vector3d q0, q1;
+      int hv[3];
+      for (int y = 0; y < kTile; ++y) {
+        const int row = r0 + y;
+        for (std::size_t col = 0; col < ucols; ++col) {
+          TileBeam& tb = out[static_cast<std::size_t>(y) * ucols + col];
+          tb.present = false;
+          if (row >= rows) continue;
+          const int s = segment(static_cast<std::size_t>(row) * ucols + col, q0, q1, hv);
+          if (s == 0) {
+            ++skipped;
+            continue;
+          }
+          truncated += s == 2;
+          if (hv[0] >= 0) {
+            const std::size_t i = static_cast<std::size_t>(hv[0]) + sx * static_cast<std::size_t>(hv[1]) +
+                                  sxy * static_cast<std::size_t>(hv[2]);
+            st.hit_voxels.push_back(i);
+            marks[i] = 2;  // the walks store 1 over some; pass 2 sets them back
+            lx = std::min(lx, hv[0]), ly = std::min(ly, hv[1]), lz = std::min(lz, hv[2]);
+            hx = std::max(hx, hv[0]), hy = std::max(hy, hv[1]), hz = std::max(hz, hv[2]);
+          }
+          const bool seed = row % kSeedEvery == 0 && col % kSeedEvery == 0;
+          const Eigen::Vector3d d = q1 - q0;
+          const double len = d.norm();
+          const bool inside = len > 0.0 && std::isfinite(len) && (q0.array() >= 0.0).all() &&
+                              (q0.array() < dims_d.array()).all() && (q1.array() >= 0.0).all() &&
+                              (q1.array() < dims_d.array()).all();
+          if (!seed && !inside) walk(q0, q1);  // a beam leaving the box: walked as always (seeds were)
+          if (!inside) continue;
+          for (int a = 0; a < 3; ++a) tb.q0[a] = q0[a], tb.q1[a] = q1[a], tb.u[a] = d[a] / len;
+          tb.len = len;
+          tb.seed = seed;
+          tb.present = true;
+          if (seed) continue;
+          // its visits as its walk would count them: 1 + the faces it crosses (q0, q1 >= 0)
+          std::int64_t v = 1;
+          for (int a = 0; a < 3; ++a)
+            v += std::abs(static_cast<std::int64_t>(q1[a]) - static_cast<std::int64_t>(q0[a]));
+          covered_visits += v;
+        }
+      }
+      flush();
+    };
+    {  // the seed beams, walked first
+      Eigen::Vector3d q0, q1;
+      int hv[3];
+      for (int row = 0; row < rows; row += kSeedEvery)
+        for (int col = 0; col < cols; col += kSeedEvery)
+          if (segment(static_cast<std::size_t>(row) * ucols + static_cast<std::size_t>(col), q0, q1, hv)) walk(q0, q1);
+      flush();
+    }
+    static thread_local TileCtx tc;
+    tc.marks = marks;
+    tc.dims = dims_;
+    tc.sx = sx, tc.sxy = sxy;
+    tc.stride = ucols;
+    readBand(0, band[0]);
+    for (int r0 = 0; r0 < rows; r0 += kTile) {
+      std::vector<TileBeam>& cur = band[(r0 / kTile) % 2];
+      if (r0 + kTile < rows) readBand(r0 + kTile, band[(r0 / kTile + 1) % 2]);
+      tc.h = std::min(kTile, rows - r0);
+      for (int c0 = 0; c0 < cols; c0 += kTile) {
+        tc.row = cur.data() + c0;
+        tc.w = std::min(kTile, cols - c0);
+        tileBounds(tc);
+        tc.pieces.clear();
+        tileCover(tc, 0, 0, 0, 0.0);
+        for (const TilePiece& pc : tc.pieces) {
+          const TileBeam& tb = *tc.beam(pc.i);
+          Eigen::Vector3d a, e;
+          for (int ax = 0; ax < 3; ++ax) {
+            a[ax] = pc.tau0 == 0.0 ? tb.q0[ax] : tb.q0[ax] + pc.tau0 * tb.u[ax];
+            e[ax] = pc.tau1 == tb.len ? tb.q1[ax] : tb.q0[ax] + pc.tau1 * tb.u[ax];
+          }
+          sp.segs.push(a, e);
+          if (sp.segs.n == kChunk) flushPieces();
+        }
+      }
+      flushPieces();  // the walks of this band mark before the next band asks
+    }
+    st.skipped_invalid = skipped;
+    st.truncated = truncated;
+    st.visits += covered_visits;
+    if (getenv("RN_DBG")) { for (int i = 0; i < 16; ++i) fprintf(stderr, " %zu", g_dbg[i]); fprintf(stderr, "\n"); std::fill(g_dbg, g_dbg+16, 0); }
+    if (hx >= 0) {
+      st.grow(lx, ly, lz);
+      st.grow(hx, hy, hz);
+    }
+    for (int a = 0; a < 3; ++a) st.lo[a] = std::min(st.lo[a], st_pieces.lo[a]), st.hi[a] = std::max(st.hi[a], st_pieces.hi[a]);
   } else forChunks(chunks, opts.threads, arena_ptr, [&](std::size_t c) {
     Scratch& sc = threadScratch();
     sc.segs.reset(kChunk);
@@ -1332,34 +1676,22 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, PointAt&& point_at, Origin
     // Counters and the hit box in plain locals, so that the loop keeps them in registers.
     std::size_t skipped = 0;
     int lx = std::numeric_limits<int>::max(), ly = lx, lz = lx, hx = -1, hy = -1, hz = -1;
-    const int mx = dims_.x() - 1, my = dims_.y() - 1, mz = dims_.z() - 1;
-    const std::size_t sx = static_cast<std::size_t>(dims_.x()), sxy = sx * static_cast<std::size_t>(dims_.y());
+    Eigen::Vector3d q0, q1;
+    int hv[3];
     for (std::size_t b = b0; b < b1; ++b) {
-      Eigen::Vector3d p, o;
-      if (!point_at(b, p) || !origin_at(b, o)) {
+      const int s = segment(b, q0, q1, hv);
+      if (s == 0) {
         ++skipped;
         continue;
       }
-      const Eigen::Vector3d q1 = (p - cfg_.origin_m) * inv_res_;
-      // One test decides both: a beam longer than max_range marks no hit and is cut to max_range.
-      const double len2 = (p - o).squaredNorm();
-      const bool too_long = limited && len2 > max_range * max_range;
-      if (!too_long && q1.x() >= 0.0 && q1.y() >= 0.0 &&
-          q1.z() >= 0.0 && q1.x() < dims_d.x() && q1.y() < dims_d.y() && q1.z() < dims_d.z()) {
-        const int vx = std::min(static_cast<int>(q1.x()), mx), vy = std::min(static_cast<int>(q1.y()), my),
-                  vz = std::min(static_cast<int>(q1.z()), mz);
-        lx = std::min(lx, vx), ly = std::min(ly, vy), lz = std::min(lz, vz);
-        hx = std::max(hx, vx), hy = std::max(hy, vy), hz = std::max(hz, vz);
-        st.hit_voxels.push_back(static_cast<std::size_t>(vx) + sx * static_cast<std::size_t>(vy) +
-                                sxy * static_cast<std::size_t>(vz));
+      if (hv[0] >= 0) {
+        lx = std::min(lx, hv[0]), ly = std::min(ly, hv[1]), lz = std::min(lz, hv[2]);
+        hx = std::max(hx, hv[0]), hy = std::max(hy, hv[1]), hz = std::max(hz, hv[2]);
+        st.hit_voxels.push_back(static_cast<std::size_t>(hv[0]) + sx * static_cast<std::size_t>(hv[1]) +
+                                sxy * static_cast<std::size_t>(hv[2]));
       }
-      if (too_long) {
-        p = o + (p - o) * (max_range / std::sqrt(len2));
-        ++st.truncated;
-        sc.segs.push((o - cfg_.origin_m) * inv_res_, (p - cfg_.origin_m) * inv_res_);
-        continue;
-      }
-      sc.segs.push((o - cfg_.origin_m) * inv_res_, q1);
+      if (s == 2) ++st.truncated;
+      sc.segs.push(q0, q1);
     }
     st.skipped_invalid = skipped;
     if (!st.hit_voxels.empty()) {
@@ -1496,7 +1828,7 @@ ScanInsertResult VoxelGrid::insertScan(const OrganizedCloud& cloud, const Eigen:
                                        const ScanInsertOptions& opts) {
   const bool origin_ok = origin.allFinite();
   return insertImpl(
-      cloud.size(), [&](std::size_t b, Eigen::Vector3d& p) { return cloudPoint(cloud, b, p); },
+      cloud.size(), cloud.rows, cloud.cols, [&](std::size_t b, Eigen::Vector3d& p) { return cloudPoint(cloud, b, p); },
       [&](std::size_t, Eigen::Vector3d& o) {
         o = origin;
         return origin_ok;
@@ -1518,7 +1850,7 @@ ScanInsertResult VoxelGrid::insertScan(const OrganizedCloud& cloud, const std::v
                      std::to_string(cloud.size()) + " points; expected one origin per point");
   static_assert(sizeof(Eigen::Vector3d) == 3 * sizeof(double), "origins are read as 3 doubles per beam");
   return insertImpl(
-      cloud.size(), [&](std::size_t b, Eigen::Vector3d& p) { return cloudPoint(cloud, b, p); },
+      cloud.size(), cloud.rows, cloud.cols, [&](std::size_t b, Eigen::Vector3d& p) { return cloudPoint(cloud, b, p); },
       [&](std::size_t b, Eigen::Vector3d& o) {
         o = origins[b];
         return o.allFinite();
@@ -1545,7 +1877,7 @@ ScanInsertResult VoxelGrid::insertScan(const OrganizedCloud& cloud, const std::v
     return true;
   };
   return insertImpl(
-      cloud.size(), point_at,
+      cloud.size(), cloud.rows, cloud.cols, point_at,
       [&](std::size_t b, Eigen::Vector3d& o) {
         if (!origins[b].allFinite()) return false;
         o = R * origins[b] + t;

@@ -201,14 +201,14 @@ private:
   }
   std::uint32_t beginScan();
   template <class PointAt, class OriginAt, class Group>
-  ScanInsertResult insertImpl(std::size_t n, PointAt&& point_at, OriginAt&& origin_at, Group&& group,
-                              const ScanInsertOptions& opts);
+  ScanInsertResult insertImpl(std::size_t n, int rows, int cols, PointAt&& point_at, OriginAt&& origin_at,
+                              Group&& group, const ScanInsertOptions& opts);
 
   VoxelGridConfig cfg_;
   Eigen::Vector3i dims_;
   double inv_res_ = 1.0;
   std::vector<Voxel> voxels_;
-  std::vector<std::uint8_t> marks_;  ///< per-scan marks (0 none, 1 passed, 2 hit), all 0 between scans; one spare slot at the end
+  std::vector<std::uint8_t> marks_;  ///< per-scan marks (0 none, 1 passed, 2 hit), all 0 between scans; one spare slot at the end, then 7 bytes of padding
   std::uint32_t scans_ = 0;  ///< scans inserted (stamps run from 1)
   std::vector<Eigen::Vector3d> ray_scratch_[2];  ///< Discretized: ray starts and ends [grid units], kept for the next scan
   std::vector<std::size_t> end_scratch_;         ///< Discretized: end voxel of each ray (max: outside the box)
