@@ -1160,15 +1160,38 @@ inline bool allMarked(const TileCtx& c, const double lo[3], const double hi[3]) 
 /// node's spread covers its children's, |q0 - oc| <= |oc_child - oc| + rho_child (and so for
 /// delta), with a relative slack for the rounding of these sums.
 inline void tileBounds(TileCtx& c) {
-  for (int i = 0; i < kTile * kTile; ++i) {
-    TileNode& nd = c.node[kLevels - 1][i];
-    const TileBeam* b = c.beam(i);
-    nd.count = b ? 1 : 0;
-    if (!b) continue;
-    for (int a = 0; a < 3; ++a) nd.oc[a] = b->q0[a], nd.a[a] = b->u[a], nd.rho[a] = 0.0, nd.delta[a] = 0.0;
-    nd.len_max = b->len;
-  }
-  for (int lv = kLevels - 2; lv >= 0; --lv) {
+  // the last level of nodes, from the beams
+  constexpr int lb = kLevels - 2, kb = kSide[lb];
+  for (int ny = 0; ny < kTile / kb; ++ny)
+    for (int nx = 0; nx < kTile / kb; ++nx) {
+      TileNode& nd = c.node[lb][ny * kTile + nx];
+      double s0[3] = {0, 0, 0}, s1[3] = {0, 0, 0}, lo0[3], hi0[3], lo1[3], hi1[3];
+      for (int a = 0; a < 3; ++a) lo0[a] = lo1[a] = kInf, hi0[a] = hi1[a] = -kInf;
+      nd.count = 0;
+      nd.len_max = 0.0;
+      const int y1 = std::min((ny + 1) * kb, c.h), x1 = std::min((nx + 1) * kb, c.w);
+      for (int y = ny * kb; y < y1; ++y)
+        for (int x = nx * kb; x < x1; ++x) {
+          const TileBeam& b = c.row[static_cast<std::size_t>(y) * c.stride + static_cast<std::size_t>(x)];
+          if (!b.present) continue;
+          ++nd.count;
+          for (int a = 0; a < 3; ++a) {
+            s0[a] += b.q0[a], s1[a] += b.u[a];
+            lo0[a] = std::min(lo0[a], b.q0[a]), hi0[a] = std::max(hi0[a], b.q0[a]);
+            lo1[a] = std::min(lo1[a], b.u[a]), hi1[a] = std::max(hi1[a], b.u[a]);
+          }
+          nd.len_max = std::max(nd.len_max, b.len);
+        }
+      if (nd.count == 0) continue;
+      const double inv = 1.0 / nd.count;
+      for (int a = 0; a < 3; ++a) {
+        nd.oc[a] = s0[a] * inv, nd.a[a] = s1[a] * inv;
+        // the farthest beam from the mean is at the min or the max
+        nd.rho[a] = std::max(hi0[a] - nd.oc[a], nd.oc[a] - lo0[a]) * (1.0 + 1e-12) + 1e-12;
+        nd.delta[a] = std::max(hi1[a] - nd.a[a], nd.a[a] - lo1[a]) * (1.0 + 1e-12) + 1e-15;
+      }
+    }
+  for (int lv = kLevels - 3; lv >= 0; --lv) {
     const int per = kTile / kSide[lv], k = kSide[lv] / kSide[lv + 1];  // nodes per side, children per side
     for (int ny = 0; ny < per; ++ny)
       for (int nx = 0; nx < per; ++nx) {
@@ -1192,7 +1215,7 @@ inline void tileBounds(TileCtx& c) {
             const TileNode& ch = c.node[lv + 1][y * kTile + x];
             if (ch.count == 0) continue;
             for (int a = 0; a < 3; ++a) {
-              nd.rho[a] = std::max(nd.rho[a], (std::abs(ch.oc[a] - nd.oc[a]) + ch.rho[a]) * (1.0 + 1e-12));
+              nd.rho[a] = std::max(nd.rho[a], (std::abs(ch.oc[a] - nd.oc[a]) + ch.rho[a]) * (1.0 + 1e-12) + 1e-12);
               nd.delta[a] = std::max(nd.delta[a], (std::abs(ch.a[a] - nd.a[a]) + ch.delta[a]) * (1.0 + 1e-12) + 1e-15);
             }
           }
@@ -1203,11 +1226,11 @@ inline void tileBounds(TileCtx& c) {
 std::size_t g_dbg[16];
 /// Covers the beams of node (lv, ny, nx) from tau on; beams it cannot cover get walk = true.
 void tileCover(TileCtx& c, int lv, int ny, int nx, double tau) {
-  const TileNode& nd = c.node[lv][ny * kTile + nx];
-  if (nd.count == 0) return;
   if (lv == kLevels - 1) {  // one beam: its last piece, from tau to its point, is checked as one box or walked
     const int i = ny * kTile + nx;
-    const TileBeam& tb = *c.beam(i);  // count 1: present
+    const TileBeam* b = c.beam(i);
+    if (!b) return;
+    const TileBeam& tb = *b;
     if (tb.seed || !(tau < tb.len)) return;
     ++g_dbg[12];
     if (tb.len - tau <= kLeafTail) {
@@ -1222,6 +1245,8 @@ void tileCover(TileCtx& c, int lv, int ny, int nx, double tau) {
     c.pieces.push_back({i, tau, tb.len});
     return;
   }
+  const TileNode& nd = c.node[lv][ny * kTile + nx];
+  if (nd.count == 0) return;
   while (true) {
     const double t1 = std::min(tau + kTileStep, nd.len_max);
     if (!(t1 > tau)) { ++g_dbg[4*lv+3]; break; }
@@ -1576,7 +1601,7 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
     std::size_t skipped = 0, truncated = 0;
     std::int64_t covered_visits = 0;
     // Reads the 8 rows of band r0 / 8.
-    auto readBand = [&](int r0, std::vector<TileBeam>& out) {
+    auto readBand = [&](int r0, std::vector<TileBeam>& out) __attribute__((noinline)) {
       Eigen::Vector3d q0, q1;
       int hv[3];
       for (int y = 0; y < kTile; ++y) {
