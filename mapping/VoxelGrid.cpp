@@ -4,6 +4,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include <chrono>
 #include <cstring>
 #include <optional>
 #include <string>
@@ -1093,6 +1094,100 @@ struct TileBeam {
   bool seed;                  ///< walked already as a seed beam
 };
 
+/// Where the tile pass reads beams in lanes: the points of a cloud, one origin or one per beam
+/// (3 doubles each), and optionally T_world_sensor (R row-major, t) applied to both.
+struct BeamSource {
+  const CloudPoint* pts = nullptr;
+  const double* origins = nullptr;  ///< null: `origin` for every beam
+  double origin[3] = {0, 0, 0};
+  bool transform = false;
+  double R[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, t[3] = {0, 0, 0};
+};
+
+/// The grid as the lane reader sees it.
+struct BeamGrid {
+  double org[3], inv, n[3];
+  int m[3];
+};
+
+#ifdef RANGENAV_VOXEL_AVX2
+/// R p + t per lane in the order Eigen evaluates `R * p + t` for a 3 x 3 matrix: each row
+/// ((r0 x + r1 y) + r2 z), then + t.
+__attribute__((target("avx2"), always_inline)) inline void rigidLanes(const BeamSource& s, __m256d v[3]) {
+  __m256d w[3];
+  for (int i = 0; i < 3; ++i) {
+    const __m256d a = _mm256_mul_pd(_mm256_set1_pd(s.R[3 * i]), v[0]);
+    const __m256d b = _mm256_mul_pd(_mm256_set1_pd(s.R[3 * i + 1]), v[1]);
+    const __m256d c = _mm256_mul_pd(_mm256_set1_pd(s.R[3 * i + 2]), v[2]);
+    w[i] = _mm256_add_pd(_mm256_add_pd(_mm256_add_pd(a, b), c), _mm256_set1_pd(s.t[i]));
+  }
+  v[0] = w[0], v[1] = w[1], v[2] = w[2];
+}
+
+/// Beams b .. b+3 in AVX2 lanes, the same double operations as insertImpl's segment() without
+/// max_range (and Eigen's norm): q0, q1, u and len into out[0..3]; per lane ok (point and origin
+/// finite), in (both ends inside the box, len > 0) and the voxel of the point (hv, -1 outside).
+__attribute__((target("avx2"))) void readBeams4(const BeamSource& s, std::size_t b, const BeamGrid& g, TileBeam* out,
+                                                int ok[4], int in[4], int hv[4][3]) {
+  __m128 r0 = _mm_loadu_ps(&s.pts[b].x), r1 = _mm_loadu_ps(&s.pts[b + 1].x), r2 = _mm_loadu_ps(&s.pts[b + 2].x),
+         r3 = _mm_loadu_ps(&s.pts[b + 3].x);
+  _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
+  __m256d p[3] = {_mm256_cvtps_pd(r0), _mm256_cvtps_pd(r1), _mm256_cvtps_pd(r2)}, o[3];
+  const __m256d zero = _mm256_setzero_pd();
+  // finite: x - x == 0 fails for inf and NaN
+  __m256d okm = _mm256_and_pd(_mm256_cmp_pd(_mm256_sub_pd(p[0], p[0]), zero, _CMP_EQ_OQ),
+                              _mm256_and_pd(_mm256_cmp_pd(_mm256_sub_pd(p[1], p[1]), zero, _CMP_EQ_OQ),
+                                            _mm256_cmp_pd(_mm256_sub_pd(p[2], p[2]), zero, _CMP_EQ_OQ)));
+  if (s.origins) {
+    const double* q = s.origins + 3 * b;
+    for (int a = 0; a < 3; ++a) o[a] = _mm256_setr_pd(q[a], q[3 + a], q[6 + a], q[9 + a]);
+  } else {
+    for (int a = 0; a < 3; ++a) o[a] = _mm256_set1_pd(s.origin[a]);
+  }
+  for (int a = 0; a < 3; ++a) okm = _mm256_and_pd(okm, _mm256_cmp_pd(_mm256_sub_pd(o[a], o[a]), zero, _CMP_EQ_OQ));
+  if (s.transform) {
+    rigidLanes(s, p);
+    rigidLanes(s, o);
+  }
+  const __m256d inv = _mm256_set1_pd(g.inv);
+  __m256d q0[3], q1[3], d[3], hit = okm, inb = okm;
+  __m128i v[3];
+  for (int a = 0; a < 3; ++a) {
+    const __m256d org = _mm256_set1_pd(g.org[a]), n = _mm256_set1_pd(g.n[a]);
+    q0[a] = _mm256_mul_pd(_mm256_sub_pd(o[a], org), inv);
+    q1[a] = _mm256_mul_pd(_mm256_sub_pd(p[a], org), inv);
+    d[a] = _mm256_sub_pd(q1[a], q0[a]);
+    const __m256d e_in = _mm256_and_pd(_mm256_cmp_pd(q1[a], zero, _CMP_GE_OQ), _mm256_cmp_pd(q1[a], n, _CMP_LT_OQ));
+    const __m256d s_in = _mm256_and_pd(_mm256_cmp_pd(q0[a], zero, _CMP_GE_OQ), _mm256_cmp_pd(q0[a], n, _CMP_LT_OQ));
+    hit = _mm256_and_pd(hit, e_in);
+    inb = _mm256_and_pd(inb, _mm256_and_pd(e_in, s_in));
+    // truncation = floor for q1 >= 0; lanes outside are not used
+    v[a] = _mm_min_epi32(_mm256_cvttpd_epi32(_mm256_and_pd(q1[a], hit)), _mm_set1_epi32(g.m[a]));
+  }
+  const __m256d len2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(d[0], d[0]), _mm256_mul_pd(d[1], d[1])), _mm256_mul_pd(d[2], d[2]));
+  const __m256d len = _mm256_sqrt_pd(len2);
+  inb = _mm256_and_pd(inb, _mm256_cmp_pd(len, zero, _CMP_GT_OQ));
+  alignas(32) double t_q0[3][4], t_q1[3][4], t_u[3][4], t_len[4];
+  for (int a = 0; a < 3; ++a) {
+    _mm256_store_pd(t_q0[a], q0[a]);
+    _mm256_store_pd(t_q1[a], q1[a]);
+    _mm256_store_pd(t_u[a], _mm256_div_pd(d[a], len));
+  }
+  _mm256_store_pd(t_len, len);
+  alignas(16) int t_v[3][4];
+  for (int a = 0; a < 3; ++a) _mm_store_si128(reinterpret_cast<__m128i*>(t_v[a]), v[a]);
+  const int okb = _mm256_movemask_pd(okm), hitb = _mm256_movemask_pd(hit), inbb = _mm256_movemask_pd(inb);
+  for (int k = 0; k < 4; ++k) {
+    ok[k] = (okb >> k) & 1, in[k] = (inbb >> k) & 1;
+    const bool h = (hitb >> k) & 1;
+    for (int a = 0; a < 3; ++a) hv[k][a] = h ? t_v[a][k] : -1;
+    TileBeam& tb = out[k];
+    for (int a = 0; a < 3; ++a) tb.q0[a] = t_q0[a][k], tb.q1[a] = t_q1[a][k], tb.u[a] = t_u[a][k];
+    tb.len = t_len[k];
+  }
+}
+#endif
+
 /// A square of beams of a tile and the bounds of its beams about its centre line.
 struct TileNode {
   double oc[3], a[3];               ///< centre line oc + tau * a (a: the mean unit direction)
@@ -1224,6 +1319,8 @@ inline void tileBounds(TileCtx& c) {
 }
 
 std::size_t g_dbg[16];
+double g_ph[8];
+inline double nowSec() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 /// Covers the beams of node (lv, ny, nx) from tau on; beams it cannot cover get walk = true.
 void tileCover(TileCtx& c, int lv, int ny, int nx, double tau) {
   if (lv == kLevels - 1) {  // one beam: its last piece, from tau to its point, is checked as one box or walked
@@ -1412,9 +1509,9 @@ std::uint32_t VoxelGrid::beginScan() {
   return ++scans_;
 }
 
-template <class PointAt, class OriginAt, class Group>
+template <class PointAt, class OriginAt, class Group, class Source>
 ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointAt&& point_at, OriginAt&& origin_at,
-                                       Group&& group, const ScanInsertOptions& opts) {
+                                       Group&& group, const Source& source, const ScanInsertOptions& opts) {
   if (!(opts.max_range_m > 0.0))
     throw ConfigError("ScanInsertOptions: max_range_m must be > 0 [m] (infinity for no limit)");
   const VoxelWalkKernel kernel = resolveKernel(opts.kernel, dims_);
@@ -1594,6 +1691,11 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
       sp.segs.reset(kChunk);
     };
     const std::size_t ucols = static_cast<std::size_t>(cols);
+    // the beams in lanes where the source allows (no max_range: the scalar path cuts beams)
+    [[maybe_unused]] const bool lane_read = source.pts != nullptr && !limited;
+    BeamGrid beam_grid;
+    for (int a = 0; a < 3; ++a) beam_grid.org[a] = cfg_.origin_m[a], beam_grid.n[a] = dims_d[a], beam_grid.m[a] = dims_[a] - 1;
+    beam_grid.inv = inv_res_;
     static thread_local std::vector<TileBeam> band[2];  // 8 rows of beams each
     for (auto& v : band)
       if (v.size() < kTile * ucols) v.resize(kTile * ucols);
@@ -1601,51 +1703,87 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
     std::size_t skipped = 0, truncated = 0;
     std::int64_t covered_visits = 0;
     // Reads the 8 rows of band r0 / 8.
+    // A beam read, with q0, q1, u and len in tb: its hit, seed flag and visits; a beam leaving
+    // the box is walked as always (seeds were walked already) and left out of the tiles.
+    auto take = [&](TileBeam& tb, std::size_t row, std::size_t col, bool in, const int* hv) {
+      if (hv[0] >= 0) {
+        const std::size_t i = static_cast<std::size_t>(hv[0]) + sx * static_cast<std::size_t>(hv[1]) +
+                              sxy * static_cast<std::size_t>(hv[2]);
+        st.hit_voxels.push_back(i);
+        marks[i] = 2;  // the walks store 1 over some; pass 2 sets them back
+        lx = std::min(lx, hv[0]), ly = std::min(ly, hv[1]), lz = std::min(lz, hv[2]);
+        hx = std::max(hx, hv[0]), hy = std::max(hy, hv[1]), hz = std::max(hz, hv[2]);
+      }
+      const bool seed = row % kSeedEvery == 0 && col % kSeedEvery == 0;
+      tb.present = in;
+      tb.seed = seed;
+      if (!in) {
+        if (!seed)
+          walk(Eigen::Vector3d(tb.q0[0], tb.q0[1], tb.q0[2]), Eigen::Vector3d(tb.q1[0], tb.q1[1], tb.q1[2]));
+        return;
+      }
+      if (seed) return;
+      // its visits as its walk would count them: 1 + the faces it crosses (q0, q1 >= 0)
+      std::int64_t v = 1;
+      for (int a = 0; a < 3; ++a)
+        v += std::abs(static_cast<std::int64_t>(tb.q1[a]) - static_cast<std::int64_t>(tb.q0[a]));
+      covered_visits += v;
+    };
+    // Reads the 8 rows of band r0 / 8.
     auto readBand = [&](int r0, std::vector<TileBeam>& out) __attribute__((noinline)) {
       Eigen::Vector3d q0, q1;
       int hv[3];
       for (int y = 0; y < kTile; ++y) {
-        const int row = r0 + y;
-        for (std::size_t col = 0; col < ucols; ++col) {
-          TileBeam& tb = out[static_cast<std::size_t>(y) * ucols + col];
-          tb.present = false;
-          if (row >= rows) continue;
-          const int s = segment(static_cast<std::size_t>(row) * ucols + col, q0, q1, hv);
-          if (s == 0) {
+        const std::size_t row = static_cast<std::size_t>(r0 + y);
+        TileBeam* const line = out.data() + static_cast<std::size_t>(y) * ucols;
+        if (r0 + y >= rows) {
+          for (std::size_t col = 0; col < ucols; ++col) line[col].present = false;
+          continue;
+        }
+        std::size_t col = 0;
+#ifdef RANGENAV_VOXEL_AVX2
+        if (lane_read)
+          for (; col + 4 <= ucols; col += 4) {
+            int ok[4], in[4], hv4[4][3];
+            readBeams4(source, row * ucols + col, beam_grid, line + col, ok, in, hv4);
+            for (std::size_t k = 0; k < 4; ++k) {
+              if (!ok[k]) {
+                line[col + k].present = false;
+                ++skipped;
+                continue;
+              }
+              take(line[col + k], row, col + k, in[k] != 0, hv4[k]);
+            }
+          }
+#endif
+        for (; col < ucols; ++col) {
+          TileBeam& tb = line[col];
+          const int sg = segment(row * ucols + col, q0, q1, hv);
+          if (sg == 0) {
+            tb.present = false;
             ++skipped;
             continue;
           }
-          truncated += s == 2;
-          if (hv[0] >= 0) {
-            const std::size_t i = static_cast<std::size_t>(hv[0]) + sx * static_cast<std::size_t>(hv[1]) +
-                                  sxy * static_cast<std::size_t>(hv[2]);
-            st.hit_voxels.push_back(i);
-            marks[i] = 2;  // the walks store 1 over some; pass 2 sets them back
-            lx = std::min(lx, hv[0]), ly = std::min(ly, hv[1]), lz = std::min(lz, hv[2]);
-            hx = std::max(hx, hv[0]), hy = std::max(hy, hv[1]), hz = std::max(hz, hv[2]);
-          }
-          const bool seed = row % kSeedEvery == 0 && col % kSeedEvery == 0;
+          truncated += sg == 2;
           const Eigen::Vector3d d = q1 - q0;
           const double len = d.norm();
-          const bool inside = len > 0.0 && std::isfinite(len) && (q0.array() >= 0.0).all() &&
-                              (q0.array() < dims_d.array()).all() && (q1.array() >= 0.0).all() &&
-                              (q1.array() < dims_d.array()).all();
-          if (!seed && !inside) walk(q0, q1);  // a beam leaving the box: walked as always (seeds were)
-          if (!inside) continue;
+          const bool in = len > 0.0 && std::isfinite(len) && (q0.array() >= 0.0).all() &&
+                          (q0.array() < dims_d.array()).all() && (q1.array() >= 0.0).all() &&
+                          (q1.array() < dims_d.array()).all();
           for (int a = 0; a < 3; ++a) tb.q0[a] = q0[a], tb.q1[a] = q1[a], tb.u[a] = d[a] / len;
           tb.len = len;
-          tb.seed = seed;
-          tb.present = true;
-          if (seed) continue;
-          // its visits as its walk would count them: 1 + the faces it crosses (q0, q1 >= 0)
-          std::int64_t v = 1;
-          for (int a = 0; a < 3; ++a)
-            v += std::abs(static_cast<std::int64_t>(q1[a]) - static_cast<std::int64_t>(q0[a]));
-          covered_visits += v;
+          take(tb, row, col, in, hv);
         }
       }
       flush();
     };
+    if (getenv("RN_SEG")) {
+      double ts = nowSec(); Eigen::Vector3d q0, q1; int hv[3]; double acc = 0;
+      for (std::size_t b = 0; b < n; ++b) { if (segment(b, q0, q1, hv)) acc += q0[0] + q1[1] + hv[0]; }
+      g_ph[6] += nowSec() - ts; if (acc == 1.2345) fprintf(stderr, "x");
+      ts = nowSec();
+    }
+    double T0 = nowSec();
     {  // the seed beams, walked first
       Eigen::Vector3d q0, q1;
       int hv[3];
@@ -1654,22 +1792,30 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
           if (segment(static_cast<std::size_t>(row) * ucols + static_cast<std::size_t>(col), q0, q1, hv)) walk(q0, q1);
       flush();
     }
+    double T1 = nowSec(); g_ph[0] += T1 - T0;
     static thread_local TileCtx tc;
     tc.marks = marks;
     tc.dims = dims_;
     tc.sx = sx, tc.sxy = sxy;
     tc.stride = ucols;
+    double ta = nowSec();
     readBand(0, band[0]);
+    g_ph[1] += nowSec() - ta;
     for (int r0 = 0; r0 < rows; r0 += kTile) {
       std::vector<TileBeam>& cur = band[(r0 / kTile) % 2];
+      ta = nowSec();
       if (r0 + kTile < rows) readBand(r0 + kTile, band[(r0 / kTile + 1) % 2]);
+      double tb_ = nowSec(); g_ph[1] += tb_ - ta;
       tc.h = std::min(kTile, rows - r0);
       for (int c0 = 0; c0 < cols; c0 += kTile) {
         tc.row = cur.data() + c0;
         tc.w = std::min(kTile, cols - c0);
+        double t3 = nowSec();
         tileBounds(tc);
+        double t4 = nowSec(); g_ph[2] += t4 - t3;
         tc.pieces.clear();
         tileCover(tc, 0, 0, 0, 0.0);
+        g_ph[3] += nowSec() - t4;
         for (const TilePiece& pc : tc.pieces) {
           const TileBeam& tb = *tc.beam(pc.i);
           Eigen::Vector3d a, e;
@@ -1681,12 +1827,15 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
           if (sp.segs.n == kChunk) flushPieces();
         }
       }
+      double t5 = nowSec();
       flushPieces();  // the walks of this band mark before the next band asks
+      g_ph[4] += nowSec() - t5;
     }
     st.skipped_invalid = skipped;
     st.truncated = truncated;
     st.visits += covered_visits;
-    if (getenv("RN_DBG")) { for (int i = 0; i < 16; ++i) fprintf(stderr, " %zu", g_dbg[i]); fprintf(stderr, "\n"); std::fill(g_dbg, g_dbg+16, 0); }
+    g_ph[5] += nowSec() - T0;
+    if (getenv("RN_DBG")) { for (int i = 0; i < 7; ++i) fprintf(stderr, " %.2f", g_ph[i]*1e3); std::fill(g_ph, g_ph+8, 0.0); for (int i = 0; i < 16; ++i) fprintf(stderr, " %zu", g_dbg[i]); fprintf(stderr, "\n"); std::fill(g_dbg, g_dbg+16, 0); }
     if (hx >= 0) {
       st.grow(lx, ly, lz);
       st.grow(hx, hy, hz);
@@ -1852,6 +2001,9 @@ void groupWorldCloud(const OrganizedCloud& cloud, const double* origins, bool la
 ScanInsertResult VoxelGrid::insertScan(const OrganizedCloud& cloud, const Eigen::Vector3d& origin,
                                        const ScanInsertOptions& opts) {
   const bool origin_ok = origin.allFinite();
+  BeamSource src;
+  src.pts = cloud.points.data();
+  for (int k = 0; k < 3; ++k) src.origin[k] = origin[k];
   return insertImpl(
       cloud.size(), cloud.rows, cloud.cols, [&](std::size_t b, Eigen::Vector3d& p) { return cloudPoint(cloud, b, p); },
       [&](std::size_t, Eigen::Vector3d& o) {
@@ -1865,7 +2017,7 @@ ScanInsertResult VoxelGrid::insertScan(const OrganizedCloud& cloud, const Eigen:
         }
         groupWorldCloud(cloud, nullptr, lanes, g, row_scratch_, out);
       },
-      opts);
+      src, opts);
 }
 
 ScanInsertResult VoxelGrid::insertScan(const OrganizedCloud& cloud, const std::vector<Eigen::Vector3d>& origins,
@@ -1874,6 +2026,10 @@ ScanInsertResult VoxelGrid::insertScan(const OrganizedCloud& cloud, const std::v
     throw InputError("VoxelGrid::insertScan: " + std::to_string(origins.size()) + " beam origins for a cloud of " +
                      std::to_string(cloud.size()) + " points; expected one origin per point");
   static_assert(sizeof(Eigen::Vector3d) == 3 * sizeof(double), "origins are read as 3 doubles per beam");
+  BeamSource src;
+  src.pts = cloud.points.data();
+  src.origins = origins.empty() ? nullptr : origins.front().data();
+  if (!src.origins) src.pts = nullptr;  // an empty scan: nothing to read
   return insertImpl(
       cloud.size(), cloud.rows, cloud.cols, [&](std::size_t b, Eigen::Vector3d& p) { return cloudPoint(cloud, b, p); },
       [&](std::size_t b, Eigen::Vector3d& o) {
@@ -1883,7 +2039,7 @@ ScanInsertResult VoxelGrid::insertScan(const OrganizedCloud& cloud, const std::v
       [&](bool lanes, const GroupGrid& g, GroupList& out) {
         groupWorldCloud(cloud, origins.empty() ? nullptr : origins.front().data(), lanes, g, row_scratch_, out);
       },
-      opts);
+      src, opts);
 }
 
 ScanInsertResult VoxelGrid::insertScan(const OrganizedCloud& cloud, const std::vector<Eigen::Vector3d>& origins,
@@ -1901,6 +2057,14 @@ ScanInsertResult VoxelGrid::insertScan(const OrganizedCloud& cloud, const std::v
     p = R * Eigen::Vector3d(c.x, c.y, c.z) + t;
     return true;
   };
+  BeamSource src;
+  src.pts = origins.empty() ? nullptr : cloud.points.data();
+  src.origins = origins.empty() ? nullptr : origins.front().data();
+  src.transform = true;
+  for (int i = 0; i < 3; ++i) {
+    src.t[i] = t[i];
+    for (int j = 0; j < 3; ++j) src.R[3 * i + j] = R(i, j);
+  }
   return insertImpl(
       cloud.size(), cloud.rows, cloud.cols, point_at,
       [&](std::size_t b, Eigen::Vector3d& o) {
@@ -1911,7 +2075,7 @@ ScanInsertResult VoxelGrid::insertScan(const OrganizedCloud& cloud, const std::v
       [&](bool, const GroupGrid& g, GroupList& out) {
         groupScalar(0, cloud.size(), point_at, [&](std::size_t b) { return origins[b].allFinite(); }, g, out);
       },
-      opts);
+      src, opts);
 }
 
 }  // namespace rangenav

@@ -200,9 +200,9 @@ private:
     return v.log_odds >= cfg_.occupied_threshold_log_odds ? VoxelState::Occupied : VoxelState::Empty;
   }
   std::uint32_t beginScan();
-  template <class PointAt, class OriginAt, class Group>
+  template <class PointAt, class OriginAt, class Group, class Source>
   ScanInsertResult insertImpl(std::size_t n, int rows, int cols, PointAt&& point_at, OriginAt&& origin_at,
-                              Group&& group, const ScanInsertOptions& opts);
+                              Group&& group, const Source& source, const ScanInsertOptions& opts);
 
   VoxelGridConfig cfg_;
   Eigen::Vector3i dims_;
