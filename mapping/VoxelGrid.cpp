@@ -1074,7 +1074,7 @@ void forChunks(std::size_t chunks, std::size_t threads, tbb::task_arena* arena, 
 // The result is the map of walking every beam, voxel for voxel: the marks of skipped beams were
 // set already.
 
-constexpr int kTile = 8;               ///< beams per tile side
+constexpr int kTile = 32;              ///< beams per tile side
 constexpr int kSeedEvery = 4;          ///< seed beams: every 4th row and column
 constexpr double kTileStep = 1.0;      ///< [voxels] a node's piece of its centre line
 constexpr double kTileMaxR = 1.5;      ///< [voxels] a node with a wider spread hands over to its children
@@ -1082,7 +1082,7 @@ constexpr double kTileEps = 1e-6;      ///< [voxels] margin of the boxes against
 constexpr double kLeafTail = 6.0;      ///< [voxels] a single beam's last piece longer than this is walked
 
 /// Beams per side of the nodes of each level of a tile: the tile, its quarters, single beams.
-constexpr int kSide[] = {8, 4, 1};
+constexpr int kSide[] = {32, 16, 8, 4, 1};
 constexpr int kLevels = sizeof(kSide) / sizeof(kSide[0]);
 static_assert(kSide[0] == kTile && kSide[kLevels - 1] == 1, "a tile's levels run from the tile to single beams");
 
