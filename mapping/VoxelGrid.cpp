@@ -4,7 +4,6 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
-#include <chrono>
 #include <cstring>
 #include <optional>
 #include <string>
@@ -1075,7 +1074,7 @@ void forChunks(std::size_t chunks, std::size_t threads, tbb::task_arena* arena, 
 // set already.
 
 constexpr int kTile = 32;              ///< beams per tile side
-constexpr int kSeedEvery = 4;          ///< seed beams: every 4th row and column
+constexpr double kSeedGap = 1.0;      ///< [voxels] the widest typical gap between neighbouring seed beams at their points
 constexpr double kTileStep = 1.0;      ///< [voxels] a node's piece of its centre line
 constexpr double kTileMaxR = 1.5;      ///< [voxels] a node with a wider spread hands over to its children
 constexpr double kTileEps = 1e-6;      ///< [voxels] margin of the boxes against rounding
@@ -1318,9 +1317,6 @@ inline void tileBounds(TileCtx& c) {
   }
 }
 
-std::size_t g_dbg[16];
-double g_ph[8];
-inline double nowSec() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 /// Covers the beams of node (lv, ny, nx) from tau on; beams it cannot cover get walk = true.
 void tileCover(TileCtx& c, int lv, int ny, int nx, double tau) {
   if (lv == kLevels - 1) {  // one beam: its last piece, from tau to its point, is checked as one box or walked
@@ -1329,7 +1325,6 @@ void tileCover(TileCtx& c, int lv, int ny, int nx, double tau) {
     if (!b) return;
     const TileBeam& tb = *b;
     if (tb.seed || !(tau < tb.len)) return;
-    ++g_dbg[12];
     if (tb.len - tau <= kLeafTail) {
       double lo[3], hi[3];
       for (int a = 0; a < 3; ++a) {
@@ -1338,7 +1333,6 @@ void tileCover(TileCtx& c, int lv, int ny, int nx, double tau) {
       }
       if (allMarked(c, lo, hi)) return;
     }
-    ++g_dbg[15];
     c.pieces.push_back({i, tau, tb.len});
     return;
   }
@@ -1346,8 +1340,7 @@ void tileCover(TileCtx& c, int lv, int ny, int nx, double tau) {
   if (nd.count == 0) return;
   while (true) {
     const double t1 = std::min(tau + kTileStep, nd.len_max);
-    if (!(t1 > tau)) { ++g_dbg[4*lv+3]; break; }
-    ++g_dbg[4*lv];
+    if (!(t1 > tau)) break;
     double lo[3], hi[3], rmax = 0.0;
     for (int a = 0; a < 3; ++a) {
       const double R = nd.rho[a] + t1 * nd.delta[a] + kTileEps;
@@ -1355,9 +1348,9 @@ void tileCover(TileCtx& c, int lv, int ny, int nx, double tau) {
       const double p0 = nd.oc[a] + tau * nd.a[a], p1 = nd.oc[a] + t1 * nd.a[a];
       lo[a] = std::min(p0, p1) - R, hi[a] = std::max(p0, p1) + R;
     }
-    if (rmax > kTileMaxR) { ++g_dbg[4*lv+1]; break; }
+    if (rmax > kTileMaxR) break;
     
-    if (!allMarked(c, lo, hi)) { ++g_dbg[4*lv+2]; break; }
+    if (!allMarked(c, lo, hi)) break;
     tau = t1;
   }
   const int k = kSide[lv] / kSide[lv + 1];
@@ -1703,6 +1696,33 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
     std::size_t skipped = 0, truncated = 0;
     std::int64_t covered_visits = 0;
     // Reads the 8 rows of band r0 / 8.
+    // The seed spacing: the largest of 16, 8, 4 beams at which neighbouring seeds lie at most
+    // kSeedGap apart at their points, for the median of a sample of neighbouring beam pairs (the
+    // gap is the angle between the two beams times the length). Only the speed depends on it.
+    std::size_t seed_every = 4;
+    {
+      std::vector<double> gaps;
+      Eigen::Vector3d a0, a1, b0, b1;
+      int hv[3];
+      for (std::size_t row = 0; row < static_cast<std::size_t>(rows); row += 16)
+        for (std::size_t col = 0; col + 1 < ucols; col += 16) {
+          const std::size_t b = row * ucols + col;
+          if (!segment(b, a0, a1, hv) || !segment(b + 1, b0, b1, hv)) continue;
+          const double la = (a1 - a0).norm(), lb = (b1 - b0).norm();
+          if (!(la > 0.0) || !(lb > 0.0) || !std::isfinite(la + lb)) continue;
+          gaps.push_back(((a1 - a0) / la - (b1 - b0) / lb).norm() * std::min(la, lb));
+        }
+      if (!gaps.empty()) {
+        std::nth_element(gaps.begin(), gaps.begin() + static_cast<std::ptrdiff_t>(gaps.size() / 2), gaps.end());
+        const double g = gaps[gaps.size() / 2];
+        for (std::size_t e : {16, 8}) {
+          if (e * g <= kSeedGap) {
+            seed_every = e;
+            break;
+          }
+        }
+      }
+    }
     // A beam read, with q0, q1, u and len in tb: its hit, seed flag and visits; a beam leaving
     // the box is walked as always (seeds were walked already) and left out of the tiles.
     auto take = [&](TileBeam& tb, std::size_t row, std::size_t col, bool in, const int* hv) {
@@ -1714,7 +1734,7 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
         lx = std::min(lx, hv[0]), ly = std::min(ly, hv[1]), lz = std::min(lz, hv[2]);
         hx = std::max(hx, hv[0]), hy = std::max(hy, hv[1]), hz = std::max(hz, hv[2]);
       }
-      const bool seed = row % kSeedEvery == 0 && col % kSeedEvery == 0;
+      const bool seed = row % seed_every == 0 && col % seed_every == 0;
       tb.present = in;
       tb.seed = seed;
       if (!in) {
@@ -1777,45 +1797,30 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
       }
       flush();
     };
-    if (getenv("RN_SEG")) {
-      double ts = nowSec(); Eigen::Vector3d q0, q1; int hv[3]; double acc = 0;
-      for (std::size_t b = 0; b < n; ++b) { if (segment(b, q0, q1, hv)) acc += q0[0] + q1[1] + hv[0]; }
-      g_ph[6] += nowSec() - ts; if (acc == 1.2345) fprintf(stderr, "x");
-      ts = nowSec();
-    }
-    double T0 = nowSec();
     {  // the seed beams, walked first
       Eigen::Vector3d q0, q1;
       int hv[3];
-      for (int row = 0; row < rows; row += kSeedEvery)
-        for (int col = 0; col < cols; col += kSeedEvery)
+      for (int row = 0; row < rows; row += static_cast<int>(seed_every))
+        for (int col = 0; col < cols; col += static_cast<int>(seed_every))
           if (segment(static_cast<std::size_t>(row) * ucols + static_cast<std::size_t>(col), q0, q1, hv)) walk(q0, q1);
       flush();
     }
-    double T1 = nowSec(); g_ph[0] += T1 - T0;
     static thread_local TileCtx tc;
     tc.marks = marks;
     tc.dims = dims_;
     tc.sx = sx, tc.sxy = sxy;
     tc.stride = ucols;
-    double ta = nowSec();
     readBand(0, band[0]);
-    g_ph[1] += nowSec() - ta;
     for (int r0 = 0; r0 < rows; r0 += kTile) {
       std::vector<TileBeam>& cur = band[(r0 / kTile) % 2];
-      ta = nowSec();
       if (r0 + kTile < rows) readBand(r0 + kTile, band[(r0 / kTile + 1) % 2]);
-      double tb_ = nowSec(); g_ph[1] += tb_ - ta;
       tc.h = std::min(kTile, rows - r0);
       for (int c0 = 0; c0 < cols; c0 += kTile) {
         tc.row = cur.data() + c0;
         tc.w = std::min(kTile, cols - c0);
-        double t3 = nowSec();
         tileBounds(tc);
-        double t4 = nowSec(); g_ph[2] += t4 - t3;
         tc.pieces.clear();
         tileCover(tc, 0, 0, 0, 0.0);
-        g_ph[3] += nowSec() - t4;
         for (const TilePiece& pc : tc.pieces) {
           const TileBeam& tb = *tc.beam(pc.i);
           Eigen::Vector3d a, e;
@@ -1827,15 +1832,11 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
           if (sp.segs.n == kChunk) flushPieces();
         }
       }
-      double t5 = nowSec();
       flushPieces();  // the walks of this band mark before the next band asks
-      g_ph[4] += nowSec() - t5;
     }
     st.skipped_invalid = skipped;
     st.truncated = truncated;
     st.visits += covered_visits;
-    g_ph[5] += nowSec() - T0;
-    if (getenv("RN_DBG")) { for (int i = 0; i < 7; ++i) fprintf(stderr, " %.2f", g_ph[i]*1e3); std::fill(g_ph, g_ph+8, 0.0); for (int i = 0; i < 16; ++i) fprintf(stderr, " %zu", g_dbg[i]); fprintf(stderr, "\n"); std::fill(g_dbg, g_dbg+16, 0); }
     if (hx >= 0) {
       st.grow(lx, ly, lz);
       st.grow(hx, hy, hz);
