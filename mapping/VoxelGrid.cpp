@@ -1085,12 +1085,12 @@ constexpr int kSide[] = {32, 16, 8, 4, 1};
 constexpr int kLevels = sizeof(kSide) / sizeof(kSide[0]);
 static_assert(kSide[0] == kTile && kSide[kLevels - 1] == 1, "a tile's levels run from the tile to single beams");
 
-/// One beam of a tile in grid units.
-struct TileBeam {
-  double q0[3], q1[3], u[3];  ///< start, end, unit direction
-  double len;                 ///< |q1 - q0|
-  bool present;               ///< a beam inside the box (else: no return, or walked as always)
-  bool seed;                  ///< walked already as a seed beam
+/// Four neighbouring beams of a row in grid units, one lane each.
+struct TileBeam4 {
+  double q0[3][4], q1[3][4], u[3][4];  ///< start, end, unit direction
+  double len[4];                       ///< |q1 - q0|
+  bool present[4];                     ///< a beam inside the box (else: no return, or walked as always)
+  bool seed[4];                        ///< walked already as a seed beam
 };
 
 /// Where the tile pass reads beams in lanes: the points of a cloud, one origin or one per beam
@@ -1124,9 +1124,9 @@ __attribute__((target("avx2"), always_inline)) inline void rigidLanes(const Beam
 }
 
 /// Beams b .. b+3 in AVX2 lanes, the same double operations as insertImpl's segment() without
-/// max_range (and Eigen's norm): q0, q1, u and len into out[0..3]; per lane ok (point and origin
+/// max_range (and Eigen's norm): q0, q1, u and len into the lanes of out; per lane ok (point and origin
 /// finite), in (both ends inside the box, len > 0) and the voxel of the point (hv, -1 outside).
-__attribute__((target("avx2"))) void readBeams4(const BeamSource& s, std::size_t b, const BeamGrid& g, TileBeam* out,
+__attribute__((target("avx2"))) void readBeams4(const BeamSource& s, std::size_t b, const BeamGrid& g, TileBeam4& out,
                                                 int ok[4], int in[4], int hv[4][3]) {
   __m128 r0 = _mm_loadu_ps(&s.pts[b].x), r1 = _mm_loadu_ps(&s.pts[b + 1].x), r2 = _mm_loadu_ps(&s.pts[b + 2].x),
          r3 = _mm_loadu_ps(&s.pts[b + 3].x);
@@ -1166,13 +1166,12 @@ __attribute__((target("avx2"))) void readBeams4(const BeamSource& s, std::size_t
   const __m256d len2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(d[0], d[0]), _mm256_mul_pd(d[1], d[1])), _mm256_mul_pd(d[2], d[2]));
   const __m256d len = _mm256_sqrt_pd(len2);
   inb = _mm256_and_pd(inb, _mm256_cmp_pd(len, zero, _CMP_GT_OQ));
-  alignas(32) double t_q0[3][4], t_q1[3][4], t_u[3][4], t_len[4];
   for (int a = 0; a < 3; ++a) {
-    _mm256_store_pd(t_q0[a], q0[a]);
-    _mm256_store_pd(t_q1[a], q1[a]);
-    _mm256_store_pd(t_u[a], _mm256_div_pd(d[a], len));
+    _mm256_storeu_pd(out.q0[a], q0[a]);
+    _mm256_storeu_pd(out.q1[a], q1[a]);
+    _mm256_storeu_pd(out.u[a], _mm256_div_pd(d[a], len));
   }
-  _mm256_store_pd(t_len, len);
+  _mm256_storeu_pd(out.len, len);
   alignas(16) int t_v[3][4];
   for (int a = 0; a < 3; ++a) _mm_store_si128(reinterpret_cast<__m128i*>(t_v[a]), v[a]);
   const int okb = _mm256_movemask_pd(okm), hitb = _mm256_movemask_pd(hit), inbb = _mm256_movemask_pd(inb);
@@ -1180,9 +1179,6 @@ __attribute__((target("avx2"))) void readBeams4(const BeamSource& s, std::size_t
     ok[k] = (okb >> k) & 1, in[k] = (inbb >> k) & 1;
     const bool h = (hitb >> k) & 1;
     for (int a = 0; a < 3; ++a) hv[k][a] = h ? t_v[a][k] : -1;
-    TileBeam& tb = out[k];
-    for (int a = 0; a < 3; ++a) tb.q0[a] = t_q0[a][k], tb.q1[a] = t_q1[a][k], tb.u[a] = t_u[a][k];
-    tb.len = t_len[k];
   }
 }
 #endif
@@ -1197,21 +1193,17 @@ struct TileNode {
 
 /// A piece [tau0, tau1] of beam i of a tile that is not covered.
 struct TilePiece {
-  int i;
+  const TileBeam4* g;
+  int k;  ///< lane
   double tau0, tau1;
 };
 
 struct TileCtx {
-  TileBeam* row = nullptr;        ///< beam (y, x) of the tile at row[y * stride + x]
-  std::size_t stride = 0;
-  int w = 0, h = 0;               ///< beams of the tile per side (less at the scan's edges)
-  std::vector<TilePiece> pieces;  ///< the pieces of the tile's beams to walk
-  const TileBeam* beam(int i) const {
-    const int y = i / kTile, x = i % kTile;
-    if (y >= h || x >= w) return nullptr;
-    const TileBeam* tb = row + static_cast<std::size_t>(y) * stride + static_cast<std::size_t>(x);
-    return tb->present ? tb : nullptr;
-  }
+  const TileBeam4* row = nullptr;  ///< beam (y, x) of the tile: lane x % 4 of row[y * stride + x / 4]
+  std::size_t stride = 0;          ///< groups of 4 per row of the scan
+  int w = 0, h = 0;                ///< beams of the tile per side (less at the scan's edges)
+  std::vector<TilePiece> pieces;   ///< the pieces of the tile's beams to walk
+  const TileBeam4& group(int y, int x) const { return row[static_cast<std::size_t>(y) * stride + static_cast<std::size_t>(x / 4)]; }
   TileNode node[kLevels][kTile * kTile];  ///< per level (kSide), node (y, x) at y * 8 + x
   const std::uint8_t* marks;
   Eigen::Vector3i dims;
@@ -1254,28 +1246,32 @@ inline bool allMarked(const TileCtx& c, const double lo[3], const double hi[3]) 
 /// node's spread covers its children's, |q0 - oc| <= |oc_child - oc| + rho_child (and so for
 /// delta), with a relative slack for the rounding of these sums.
 inline void tileBounds(TileCtx& c) {
-  // the last level of nodes, from the beams
-  constexpr int lb = kLevels - 2, kb = kSide[lb];
-  for (int ny = 0; ny < kTile / kb; ++ny)
-    for (int nx = 0; nx < kTile / kb; ++nx) {
+  // the last level of nodes (4 x 4 beams: 4 rows of one group), from the beams
+  constexpr int lb = kLevels - 2;
+  static_assert(kSide[lb] == 4, "the last level of nodes is 4 x 4 beams, one group of each of 4 rows");
+  for (int ny = 0; ny < kTile / 4; ++ny)
+    for (int nx = 0; nx < kTile / 4; ++nx) {
       TileNode& nd = c.node[lb][ny * kTile + nx];
       double s0[3] = {0, 0, 0}, s1[3] = {0, 0, 0}, lo0[3], hi0[3], lo1[3], hi1[3];
       for (int a = 0; a < 3; ++a) lo0[a] = lo1[a] = kInf, hi0[a] = hi1[a] = -kInf;
       nd.count = 0;
       nd.len_max = 0.0;
-      const int y1 = std::min((ny + 1) * kb, c.h), x1 = std::min((nx + 1) * kb, c.w);
-      for (int y = ny * kb; y < y1; ++y)
-        for (int x = nx * kb; x < x1; ++x) {
-          const TileBeam& b = c.row[static_cast<std::size_t>(y) * c.stride + static_cast<std::size_t>(x)];
-          if (!b.present) continue;
+      const int y1 = std::min(4 * ny + 4, c.h), x0 = 4 * nx, nk = std::min(4, c.w - x0);
+      for (int y = 4 * ny; y < y1; ++y) {
+        if (nk <= 0) break;
+        const TileBeam4& g = c.group(y, x0);
+        for (int k = 0; k < nk; ++k) {
+          if (!g.present[k]) continue;
           ++nd.count;
           for (int a = 0; a < 3; ++a) {
-            s0[a] += b.q0[a], s1[a] += b.u[a];
-            lo0[a] = std::min(lo0[a], b.q0[a]), hi0[a] = std::max(hi0[a], b.q0[a]);
-            lo1[a] = std::min(lo1[a], b.u[a]), hi1[a] = std::max(hi1[a], b.u[a]);
+            const double q = g.q0[a][k], u = g.u[a][k];
+            s0[a] += q, s1[a] += u;
+            lo0[a] = std::min(lo0[a], q), hi0[a] = std::max(hi0[a], q);
+            lo1[a] = std::min(lo1[a], u), hi1[a] = std::max(hi1[a], u);
           }
-          nd.len_max = std::max(nd.len_max, b.len);
+          nd.len_max = std::max(nd.len_max, g.len[k]);
         }
+      }
       if (nd.count == 0) continue;
       const double inv = 1.0 / nd.count;
       for (int a = 0; a < 3; ++a) {
@@ -1320,20 +1316,19 @@ inline void tileBounds(TileCtx& c) {
 /// Covers the beams of node (lv, ny, nx) from tau on; beams it cannot cover get walk = true.
 void tileCover(TileCtx& c, int lv, int ny, int nx, double tau) {
   if (lv == kLevels - 1) {  // one beam: its last piece, from tau to its point, is checked as one box or walked
-    const int i = ny * kTile + nx;
-    const TileBeam* b = c.beam(i);
-    if (!b) return;
-    const TileBeam& tb = *b;
-    if (tb.seed || !(tau < tb.len)) return;
-    if (tb.len - tau <= kLeafTail) {
+    if (ny >= c.h || nx >= c.w) return;
+    const TileBeam4& g = c.group(ny, nx);
+    const int k = nx % 4;
+    if (!g.present[k] || g.seed[k] || !(tau < g.len[k])) return;
+    if (g.len[k] - tau <= kLeafTail) {
       double lo[3], hi[3];
       for (int a = 0; a < 3; ++a) {
-        const double p0 = tb.q0[a] + tau * tb.u[a];
-        lo[a] = std::min(p0, tb.q1[a]) - kTileEps, hi[a] = std::max(p0, tb.q1[a]) + kTileEps;
+        const double p0 = g.q0[a][k] + tau * g.u[a][k], p1 = g.q1[a][k];
+        lo[a] = std::min(p0, p1) - kTileEps, hi[a] = std::max(p0, p1) + kTileEps;
       }
       if (allMarked(c, lo, hi)) return;
     }
-    c.pieces.push_back({i, tau, tb.len});
+    c.pieces.push_back({&g, k, tau, g.len[k]});
     return;
   }
   const TileNode& nd = c.node[lv][ny * kTile + nx];
@@ -1689,9 +1684,10 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
     BeamGrid beam_grid;
     for (int a = 0; a < 3; ++a) beam_grid.org[a] = cfg_.origin_m[a], beam_grid.n[a] = dims_d[a], beam_grid.m[a] = dims_[a] - 1;
     beam_grid.inv = inv_res_;
-    static thread_local std::vector<TileBeam> band[2];  // 8 rows of beams each
+    const std::size_t groups = (ucols + 3) / 4;  // groups of 4 beams per row
+    static thread_local std::vector<TileBeam4> band[2];  // kTile rows each
     for (auto& v : band)
-      if (v.size() < kTile * ucols) v.resize(kTile * ucols);
+      if (v.size() < kTile * groups) v.resize(kTile * groups);
     int lx = std::numeric_limits<int>::max(), ly = lx, lz = lx, hx = -1, hy = -1, hz = -1;
     std::size_t skipped = 0, truncated = 0;
     std::int64_t covered_visits = 0;
@@ -1723,9 +1719,9 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
         }
       }
     }
-    // A beam read, with q0, q1, u and len in tb: its hit, seed flag and visits; a beam leaving
-    // the box is walked as always (seeds were walked already) and left out of the tiles.
-    auto take = [&](TileBeam& tb, std::size_t row, std::size_t col, bool in, const int* hv) {
+    // A beam read, with q0, q1, u and len in lane k of g: its hit, seed flag and visits; a beam
+    // leaving the box is walked as always (seeds were walked already) and left out of the tiles.
+    auto take = [&](TileBeam4& g, int k, std::size_t row, std::size_t col, bool in, const int* hv) {
       if (hv[0] >= 0) {
         const std::size_t i = static_cast<std::size_t>(hv[0]) + sx * static_cast<std::size_t>(hv[1]) +
                               sxy * static_cast<std::size_t>(hv[2]);
@@ -1735,29 +1731,29 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
         hx = std::max(hx, hv[0]), hy = std::max(hy, hv[1]), hz = std::max(hz, hv[2]);
       }
       const bool seed = row % seed_every == 0 && col % seed_every == 0;
-      tb.present = in;
-      tb.seed = seed;
+      g.present[k] = in;
+      g.seed[k] = seed;
       if (!in) {
         if (!seed)
-          walk(Eigen::Vector3d(tb.q0[0], tb.q0[1], tb.q0[2]), Eigen::Vector3d(tb.q1[0], tb.q1[1], tb.q1[2]));
+          walk(Eigen::Vector3d(g.q0[0][k], g.q0[1][k], g.q0[2][k]), Eigen::Vector3d(g.q1[0][k], g.q1[1][k], g.q1[2][k]));
         return;
       }
       if (seed) return;
       // its visits as its walk would count them: 1 + the faces it crosses (q0, q1 >= 0)
       std::int64_t v = 1;
       for (int a = 0; a < 3; ++a)
-        v += std::abs(static_cast<std::int64_t>(tb.q1[a]) - static_cast<std::int64_t>(tb.q0[a]));
+        v += std::abs(static_cast<std::int64_t>(g.q1[a][k]) - static_cast<std::int64_t>(g.q0[a][k]));
       covered_visits += v;
     };
-    // Reads the 8 rows of band r0 / 8.
-    auto readBand = [&](int r0, std::vector<TileBeam>& out) __attribute__((noinline)) {
+    // Reads the rows of the band from row r0.
+    auto readBand = [&](int r0, std::vector<TileBeam4>& out) {
       Eigen::Vector3d q0, q1;
       int hv[3];
       for (int y = 0; y < kTile; ++y) {
         const std::size_t row = static_cast<std::size_t>(r0 + y);
-        TileBeam* const line = out.data() + static_cast<std::size_t>(y) * ucols;
+        TileBeam4* const line = out.data() + static_cast<std::size_t>(y) * groups;
         if (r0 + y >= rows) {
-          for (std::size_t col = 0; col < ucols; ++col) line[col].present = false;
+          for (std::size_t q = 0; q < groups; ++q) std::fill(std::begin(line[q].present), std::end(line[q].present), false);
           continue;
         }
         std::size_t col = 0;
@@ -1765,22 +1761,25 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
         if (lane_read)
           for (; col + 4 <= ucols; col += 4) {
             int ok[4], in[4], hv4[4][3];
-            readBeams4(source, row * ucols + col, beam_grid, line + col, ok, in, hv4);
-            for (std::size_t k = 0; k < 4; ++k) {
+            TileBeam4& g = line[col / 4];
+            readBeams4(source, row * ucols + col, beam_grid, g, ok, in, hv4);
+            for (int k = 0; k < 4; ++k) {
               if (!ok[k]) {
-                line[col + k].present = false;
+                g.present[k] = false;
                 ++skipped;
                 continue;
               }
-              take(line[col + k], row, col + k, in[k] != 0, hv4[k]);
+              take(g, k, row, col + static_cast<std::size_t>(k), in[k] != 0, hv4[k]);
             }
           }
 #endif
-        for (; col < ucols; ++col) {
-          TileBeam& tb = line[col];
+        for (; col < groups * 4; ++col) {
+          TileBeam4& g = line[col / 4];
+          const int k = static_cast<int>(col % 4);
+          g.present[k] = false;
+          if (col >= ucols) continue;
           const int sg = segment(row * ucols + col, q0, q1, hv);
           if (sg == 0) {
-            tb.present = false;
             ++skipped;
             continue;
           }
@@ -1790,9 +1789,9 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
           const bool in = len > 0.0 && std::isfinite(len) && (q0.array() >= 0.0).all() &&
                           (q0.array() < dims_d.array()).all() && (q1.array() >= 0.0).all() &&
                           (q1.array() < dims_d.array()).all();
-          for (int a = 0; a < 3; ++a) tb.q0[a] = q0[a], tb.q1[a] = q1[a], tb.u[a] = d[a] / len;
-          tb.len = len;
-          take(tb, row, col, in, hv);
+          for (int a = 0; a < 3; ++a) g.q0[a][k] = q0[a], g.q1[a][k] = q1[a], g.u[a][k] = d[a] / len;
+          g.len[k] = len;
+          take(g, k, row, col, in, hv);
         }
       }
       flush();
@@ -1809,24 +1808,25 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
     tc.marks = marks;
     tc.dims = dims_;
     tc.sx = sx, tc.sxy = sxy;
-    tc.stride = ucols;
+    tc.stride = groups;
     readBand(0, band[0]);
     for (int r0 = 0; r0 < rows; r0 += kTile) {
-      std::vector<TileBeam>& cur = band[(r0 / kTile) % 2];
+      const std::vector<TileBeam4>& cur = band[(r0 / kTile) % 2];
       if (r0 + kTile < rows) readBand(r0 + kTile, band[(r0 / kTile + 1) % 2]);
       tc.h = std::min(kTile, rows - r0);
       for (int c0 = 0; c0 < cols; c0 += kTile) {
-        tc.row = cur.data() + c0;
+        tc.row = cur.data() + c0 / 4;
         tc.w = std::min(kTile, cols - c0);
         tileBounds(tc);
         tc.pieces.clear();
         tileCover(tc, 0, 0, 0, 0.0);
         for (const TilePiece& pc : tc.pieces) {
-          const TileBeam& tb = *tc.beam(pc.i);
+          const TileBeam4& g = *pc.g;
+          const int k = pc.k;
           Eigen::Vector3d a, e;
           for (int ax = 0; ax < 3; ++ax) {
-            a[ax] = pc.tau0 == 0.0 ? tb.q0[ax] : tb.q0[ax] + pc.tau0 * tb.u[ax];
-            e[ax] = pc.tau1 == tb.len ? tb.q1[ax] : tb.q0[ax] + pc.tau1 * tb.u[ax];
+            a[ax] = pc.tau0 == 0.0 ? g.q0[ax][k] : g.q0[ax][k] + pc.tau0 * g.u[ax][k];
+            e[ax] = pc.tau1 == g.len[k] ? g.q1[ax][k] : g.q0[ax][k] + pc.tau1 * g.u[ax][k];
           }
           sp.segs.push(a, e);
           if (sp.segs.n == kChunk) flushPieces();
