@@ -1166,10 +1166,11 @@ __attribute__((target("avx2"))) void readBeams4(const BeamSource& s, std::size_t
   const __m256d len2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(d[0], d[0]), _mm256_mul_pd(d[1], d[1])), _mm256_mul_pd(d[2], d[2]));
   const __m256d len = _mm256_sqrt_pd(len2);
   inb = _mm256_and_pd(inb, _mm256_cmp_pd(len, zero, _CMP_GT_OQ));
+  const __m256d rlen = _mm256_div_pd(_mm256_set1_pd(1.0), len);  // u only bounds the tiles: one division
   for (int a = 0; a < 3; ++a) {
     _mm256_storeu_pd(out.q0[a], q0[a]);
     _mm256_storeu_pd(out.q1[a], q1[a]);
-    _mm256_storeu_pd(out.u[a], _mm256_div_pd(d[a], len));
+    _mm256_storeu_pd(out.u[a], _mm256_mul_pd(d[a], rlen));
   }
   _mm256_storeu_pd(out.len, len);
   alignas(16) int t_v[3][4];
@@ -1242,6 +1243,53 @@ inline bool allMarked(const TileCtx& c, const double lo[3], const double hi[3]) 
   return true;
 }
 
+#ifdef RANGENAV_VOXEL_AVX2
+/// The bounds of a node of 4 x 4 beams (rows [y0, y1) of the group g0 and those below it, lanes
+/// [0, nk)) in AVX2 lanes: the sums, minima and maxima of q0 and u per axis, the longest beam.
+__attribute__((target("avx2"))) inline int nodeSums4(const TileBeam4* g0, std::size_t stride, int rows, int nk,
+                                                   double s0[3], double s1[3], double lo0[3], double hi0[3],
+                                                   double lo1[3], double hi1[3], double& len_max) {
+  const __m256d inf = _mm256_set1_pd(kInf), ninf = _mm256_set1_pd(-kInf), zero = _mm256_setzero_pd();
+  const __m256i lane = _mm256_setr_epi64x(0, 1, 2, 3);
+  const __m256d in_lanes = _mm256_castsi256_pd(_mm256_cmpgt_epi64(_mm256_set1_epi64x(nk), lane));
+  __m256d vs0[3], vs1[3], vl0[3], vh0[3], vl1[3], vh1[3], vlen = zero, vcount = zero;
+  for (int a = 0; a < 3; ++a) vs0[a] = vs1[a] = zero, vl0[a] = vl1[a] = inf, vh0[a] = vh1[a] = ninf;
+  for (int y = 0; y < rows; ++y) {
+    const TileBeam4& g = g0[static_cast<std::size_t>(y) * stride];
+    int pw;
+    std::memcpy(&pw, g.present, 4);
+    const __m256i pres = _mm256_cvtepu8_epi64(_mm_cvtsi32_si128(pw));
+    const __m256d m = _mm256_and_pd(in_lanes, _mm256_castsi256_pd(_mm256_cmpgt_epi64(pres, _mm256_setzero_si256())));
+    vcount = _mm256_add_pd(vcount, _mm256_and_pd(m, _mm256_set1_pd(1.0)));
+    for (int a = 0; a < 3; ++a) {
+      const __m256d q = _mm256_loadu_pd(g.q0[a]), u = _mm256_loadu_pd(g.u[a]);
+      vs0[a] = _mm256_add_pd(vs0[a], _mm256_and_pd(m, q));
+      vs1[a] = _mm256_add_pd(vs1[a], _mm256_and_pd(m, u));
+      vl0[a] = _mm256_min_pd(vl0[a], _mm256_blendv_pd(inf, q, m));
+      vh0[a] = _mm256_max_pd(vh0[a], _mm256_blendv_pd(ninf, q, m));
+      vl1[a] = _mm256_min_pd(vl1[a], _mm256_blendv_pd(inf, u, m));
+      vh1[a] = _mm256_max_pd(vh1[a], _mm256_blendv_pd(ninf, u, m));
+    }
+    vlen = _mm256_max_pd(vlen, _mm256_and_pd(m, _mm256_loadu_pd(g.len)));
+  }
+  alignas(32) double t[4];
+  const auto sum = [](const double* v) { return (v[0] + v[1]) + (v[2] + v[3]); };
+  const auto mn = [](const double* v) { return std::min(std::min(v[0], v[1]), std::min(v[2], v[3])); };
+  const auto mx = [](const double* v) { return std::max(std::max(v[0], v[1]), std::max(v[2], v[3])); };
+  for (int a = 0; a < 3; ++a) {
+    _mm256_store_pd(t, vs0[a]), s0[a] = sum(t);
+    _mm256_store_pd(t, vs1[a]), s1[a] = sum(t);
+    _mm256_store_pd(t, vl0[a]), lo0[a] = mn(t);
+    _mm256_store_pd(t, vh0[a]), hi0[a] = mx(t);
+    _mm256_store_pd(t, vl1[a]), lo1[a] = mn(t);
+    _mm256_store_pd(t, vh1[a]), hi1[a] = mx(t);
+  }
+  _mm256_store_pd(t, vlen), len_max = mx(t);
+  _mm256_store_pd(t, vcount);
+  return static_cast<int>(sum(t));
+}
+#endif
+
 /// The bounds of the beams of every node of a tile, from the beams (last level) up: per axis a
 /// node's spread covers its children's, |q0 - oc| <= |oc_child - oc| + rho_child (and so for
 /// delta), with a relative slack for the rounding of these sums.
@@ -1257,6 +1305,10 @@ inline void tileBounds(TileCtx& c) {
       nd.count = 0;
       nd.len_max = 0.0;
       const int y1 = std::min(4 * ny + 4, c.h), x0 = 4 * nx, nk = std::min(4, c.w - x0);
+#ifdef RANGENAV_VOXEL_AVX2
+      if (nk > 0 && y1 > 4 * ny)
+        nd.count = nodeSums4(&c.group(4 * ny, x0), c.stride, y1 - 4 * ny, nk, s0, s1, lo0, hi0, lo1, hi1, nd.len_max);
+#else
       for (int y = 4 * ny; y < y1; ++y) {
         if (nk <= 0) break;
         const TileBeam4& g = c.group(y, x0);
@@ -1272,6 +1324,7 @@ inline void tileBounds(TileCtx& c) {
           nd.len_max = std::max(nd.len_max, g.len[k]);
         }
       }
+#endif
       if (nd.count == 0) continue;
       const double inv = 1.0 / nd.count;
       for (int a = 0; a < 3; ++a) {
