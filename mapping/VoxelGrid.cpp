@@ -1783,7 +1783,7 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
         lx = std::min(lx, hv[0]), ly = std::min(ly, hv[1]), lz = std::min(lz, hv[2]);
         hx = std::max(hx, hv[0]), hy = std::max(hy, hv[1]), hz = std::max(hz, hv[2]);
       }
-      const bool seed = row % seed_every == 0 && col % seed_every == 0;
+      const bool seed = ((row | col) & (seed_every - 1)) == 0;  // seed_every: a power of 2
       g.present[k] = in;
       g.seed[k] = seed;
       if (!in) {
