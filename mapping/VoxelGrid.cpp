@@ -1290,6 +1290,73 @@ __attribute__((target("avx2"))) inline int nodeSums4(const TileBeam4* g0, std::s
 }
 #endif
 
+/// Whether every voxel that the capsule {c(tau) + r : tau in [t0, t1], |r_a| <= R[a]} with the
+/// centre line c(tau) = oc + tau * dir meets is marked; voxels outside the grid are ignored. Per
+/// row of voxels (y, z) only the part of the row the capsule can reach is read: the centre
+/// line's parameters that reach the row in y and z bound the x range.
+inline bool capsuleMarked(const TileCtx& c, const double oc[3], const double dir[3], double t0, double t1,
+                          const double R[3]) {
+  int l[3], h[3];
+  for (int a = 0; a < 3; ++a) {
+    const double p0 = oc[a] + t0 * dir[a], p1 = oc[a] + t1 * dir[a];
+    l[a] = static_cast<int>(std::max(std::min(p0, p1) - R[a], 0.0));
+    h[a] = static_cast<int>(std::min(std::max(p0, p1) + R[a], static_cast<double>(c.dims[a] - 1)));
+    if (l[a] > h[a]) return true;
+  }
+  // the parameters [lo, hi] within [t0, t1] at which c_a(tau) lies within [v - R, v + 1 + R],
+  // widened by a slack for rounding; false: none
+  const double inv1 = dir[1] != 0.0 ? 1.0 / dir[1] : 0.0, inv2 = dir[2] != 0.0 ? 1.0 / dir[2] : 0.0;
+  auto range = [&](int a, double inv, int v, double& lo, double& hi) {
+    lo = t0, hi = t1;
+    const double x0 = v - R[a] - oc[a], x1 = v + 1.0 + R[a] - oc[a];
+    if (dir[a] == 0.0) return x0 <= 0.0 && 0.0 <= x1;
+    double ta = x0 * inv, tb = x1 * inv;
+    if (ta > tb) std::swap(ta, tb);
+    const double slack = 1e-9 * (1.0 + std::abs(ta) + std::abs(tb));
+    lo = std::max(lo, ta - slack), hi = std::min(hi, tb + slack);
+    return lo <= hi;
+  };
+  constexpr int kMaxRows = 64;
+  if (h[1] - l[1] >= kMaxRows) {  // a box this tall: the whole box
+    const double lo[3] = {double(l[0]), double(l[1]), double(l[2])}, hi[3] = {double(h[0]), double(h[1]), double(h[2])};
+    return allMarked(c, lo, hi);
+  }
+  double ylo[kMaxRows], yhi[kMaxRows];
+  bool yok[kMaxRows];
+  for (int y = l[1]; y <= h[1]; ++y) yok[y - l[1]] = range(1, inv1, y, ylo[y - l[1]], yhi[y - l[1]]);
+  constexpr std::uint64_t ones = 0x0101010101010101ull, highs = 0x8080808080808080ull;
+  for (int z = l[2]; z <= h[2]; ++z) {
+    double zl, zh;
+    if (!range(2, inv2, z, zl, zh)) continue;
+    for (int y = l[1]; y <= h[1]; ++y) {
+      const int iy = y - l[1];
+      if (!yok[iy]) continue;
+      const double yl = std::max(ylo[iy], zl), yh = std::min(yhi[iy], zh);
+      if (yl > yh) continue;
+      const double xa = oc[0] + yl * dir[0], xb = oc[0] + yh * dir[0];
+      const int x0 = std::max(l[0], static_cast<int>(std::max(std::min(xa, xb) - R[0], 0.0)));
+      const int x1 = std::min(h[0], static_cast<int>(std::min(std::max(xa, xb) + R[0], static_cast<double>(c.dims[0] - 1))));
+      if (x0 > x1) continue;
+      const std::uint8_t* row = c.marks + static_cast<std::size_t>(x0) + c.sx * static_cast<std::size_t>(y) +
+                                c.sxy * static_cast<std::size_t>(z);
+      const int nx = x1 - x0 + 1;
+      int x = 0;
+      for (; x + 8 <= nx; x += 8) {
+        std::uint64_t w;
+        std::memcpy(&w, row + x, 8);
+        if ((w - ones) & ~w & highs) return false;  // a zero byte
+      }
+      if (x < nx) {
+        std::uint64_t w;
+        std::memcpy(&w, row + x, 8);
+        w |= (~std::uint64_t{0} << (8 * (nx - x))) & ones;
+        if ((w - ones) & ~w & highs) return false;
+      }
+    }
+  }
+  return true;
+}
+
 /// The bounds of the beams of every node of a tile, from the beams (last level) up: per axis a
 /// node's spread covers its children's, |q0 - oc| <= |oc_child - oc| + rho_child (and so for
 /// delta), with a relative slack for the rounding of these sums.
@@ -1389,16 +1456,13 @@ void tileCover(TileCtx& c, int lv, int ny, int nx, double tau) {
   while (true) {
     const double t1 = std::min(tau + kTileStep, nd.len_max);
     if (!(t1 > tau)) break;
-    double lo[3], hi[3], rmax = 0.0;
+    double R[3], rmax = 0.0;
     for (int a = 0; a < 3; ++a) {
-      const double R = nd.rho[a] + t1 * nd.delta[a] + kTileEps;
-      rmax = std::max(rmax, R);
-      const double p0 = nd.oc[a] + tau * nd.a[a], p1 = nd.oc[a] + t1 * nd.a[a];
-      lo[a] = std::min(p0, p1) - R, hi[a] = std::max(p0, p1) + R;
+      R[a] = nd.rho[a] + t1 * nd.delta[a] + kTileEps;
+      rmax = std::max(rmax, R[a]);
     }
     if (rmax > kTileMaxR) break;
-    
-    if (!allMarked(c, lo, hi)) break;
+    if (!capsuleMarked(c, nd.oc, nd.a, tau, t1, R)) break;
     tau = t1;
   }
   const int k = kSide[lv] / kSide[lv + 1];
