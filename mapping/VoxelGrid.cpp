@@ -1189,6 +1189,8 @@ struct TileNode {
   double oc[3], a[3];               ///< centre line oc + tau * a (a: the mean unit direction)
   double rho[3], delta[3];          ///< per axis: |q0 - oc| <= rho, |u - a| <= delta for every beam
   double len_max;                   ///< the longest beam
+  double q0lo[3], q0hi[3];          ///< per axis the least and greatest start (exact)
+  double ulo[3], uhi[3];            ///< per axis the least and greatest direction component
   int count;
 };
 
@@ -1295,12 +1297,12 @@ __attribute__((target("avx2"))) inline int nodeSums4(const TileBeam4* g0, std::s
 /// row of voxels (y, z) only the part of the row the capsule can reach is read: the centre
 /// line's parameters that reach the row in y and z bound the x range.
 inline bool capsuleMarked(const TileCtx& c, const double oc[3], const double dir[3], double t0, double t1,
-                          const double R[3]) {
+                          const double R[3], const double lo_exact[3], const double hi_exact[3]) {
   int l[3], h[3];
   for (int a = 0; a < 3; ++a) {
     const double p0 = oc[a] + t0 * dir[a], p1 = oc[a] + t1 * dir[a];
-    l[a] = static_cast<int>(std::max(std::min(p0, p1) - R[a], 0.0));
-    h[a] = static_cast<int>(std::min(std::max(p0, p1) + R[a], static_cast<double>(c.dims[a] - 1)));
+    l[a] = static_cast<int>(std::max({std::min(p0, p1) - R[a], lo_exact[a], 0.0}));
+    h[a] = static_cast<int>(std::min({std::max(p0, p1) + R[a], hi_exact[a], static_cast<double>(c.dims[a] - 1)}));
     if (l[a] > h[a]) return true;
   }
   // the parameters [lo, hi] within [t0, t1] at which c_a(tau) lies within [v - R, v + 1 + R],
@@ -1399,6 +1401,7 @@ inline void tileBounds(TileCtx& c) {
         // the farthest beam from the mean is at the min or the max
         nd.rho[a] = std::max(hi0[a] - nd.oc[a], nd.oc[a] - lo0[a]) * (1.0 + 1e-12) + 1e-12;
         nd.delta[a] = std::max(hi1[a] - nd.a[a], nd.a[a] - lo1[a]) * (1.0 + 1e-12) + 1e-15;
+        nd.q0lo[a] = lo0[a], nd.q0hi[a] = hi0[a], nd.ulo[a] = lo1[a], nd.uhi[a] = hi1[a];
       }
     }
   for (int lv = kLevels - 3; lv >= 0; --lv) {
@@ -1419,12 +1422,17 @@ inline void tileBounds(TileCtx& c) {
           }
         if (nd.count == 0) continue;
         const double inv = 1.0 / nd.count;
-        for (int a = 0; a < 3; ++a) nd.oc[a] = s0[a] * inv, nd.a[a] = s1[a] * inv, nd.rho[a] = 0.0, nd.delta[a] = 0.0;
+        for (int a = 0; a < 3; ++a) {
+          nd.oc[a] = s0[a] * inv, nd.a[a] = s1[a] * inv, nd.rho[a] = 0.0, nd.delta[a] = 0.0;
+          nd.q0lo[a] = nd.ulo[a] = kInf, nd.q0hi[a] = nd.uhi[a] = -kInf;
+        }
         for (int y = ny * k; y < (ny + 1) * k; ++y)
           for (int x = nx * k; x < (nx + 1) * k; ++x) {
             const TileNode& ch = c.node[lv + 1][y * kTile + x];
             if (ch.count == 0) continue;
             for (int a = 0; a < 3; ++a) {
+              nd.q0lo[a] = std::min(nd.q0lo[a], ch.q0lo[a]), nd.q0hi[a] = std::max(nd.q0hi[a], ch.q0hi[a]);
+              nd.ulo[a] = std::min(nd.ulo[a], ch.ulo[a]), nd.uhi[a] = std::max(nd.uhi[a], ch.uhi[a]);
               nd.rho[a] = std::max(nd.rho[a], (std::abs(ch.oc[a] - nd.oc[a]) + ch.rho[a]) * (1.0 + 1e-12) + 1e-12);
               nd.delta[a] = std::max(nd.delta[a], (std::abs(ch.a[a] - nd.a[a]) + ch.delta[a]) * (1.0 + 1e-12) + 1e-15);
             }
@@ -1441,10 +1449,12 @@ void tileCover(TileCtx& c, int lv, int ny, int nx, double tau) {
     const int k = nx % 4;
     if (!g.present[k] || g.seed[k] || !(tau < g.len[k])) return;
     if (g.len[k] - tau <= kLeafTail) {
+      // from its start the walk stays within the voxels of its two ends, exactly
+      const double eps = tau == 0.0 ? 0.0 : kTileEps;
       double lo[3], hi[3];
       for (int a = 0; a < 3; ++a) {
-        const double p0 = g.q0[a][k] + tau * g.u[a][k], p1 = g.q1[a][k];
-        lo[a] = std::min(p0, p1) - kTileEps, hi[a] = std::max(p0, p1) + kTileEps;
+        const double p0 = tau == 0.0 ? g.q0[a][k] : g.q0[a][k] + tau * g.u[a][k], p1 = g.q1[a][k];
+        lo[a] = std::min(p0, p1) - eps, hi[a] = std::max(p0, p1) + eps;
       }
       if (allMarked(c, lo, hi)) return;
     }
@@ -1462,7 +1472,16 @@ void tileCover(TileCtx& c, int lv, int ny, int nx, double tau) {
       rmax = std::max(rmax, R[a]);
     }
     if (rmax > kTileMaxR) break;
-    if (!capsuleMarked(c, nd.oc, nd.a, tau, t1, R)) break;
+    // On the first piece the side behind the starts is exact: a walk never enters a voxel behind
+    // its start on an axis it moves away from, so starts on a voxel face (an origin on a corner
+    // of the grid) leave the voxels behind out.
+    double lo_exact[3] = {-kInf, -kInf, -kInf}, hi_exact[3] = {kInf, kInf, kInf};
+    if (tau == 0.0)
+      for (int a = 0; a < 3; ++a) {
+        if (nd.ulo[a] >= 0.0) lo_exact[a] = nd.q0lo[a];
+        if (nd.uhi[a] <= 0.0) hi_exact[a] = nd.q0hi[a];
+      }
+    if (!capsuleMarked(c, nd.oc, nd.a, tau, t1, R, lo_exact, hi_exact)) break;
     tau = t1;
   }
   const int k = kSide[lv] / kSide[lv + 1];
@@ -1667,8 +1686,9 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
   };
   // Exact mode on an organized scan, one thread: coherent tiles (tileCover) skip the beams whose
   // voxels are all marked already.
+  std::size_t covered_beams = 0;  // tiles: beams not walked
   const bool tiled = opts.mode == InsertMode::Exact && opts.threads == 1 && kernel != VoxelWalkKernel::Scalar &&
-                     rows >= kTile && cols >= kTile &&
+                     rows >= 4 && cols >= 4 &&
                      static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols) == n;
 
   // Pass 1: free space. Every walk raises the marks of the voxels it passes to 1; the voxels
@@ -1856,6 +1876,7 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
         return;
       }
       if (seed) return;
+      ++covered_beams;  // until tileCover lists a piece of it
       // its visits as its walk would count them: 1 + the faces it crosses (q0, q1 >= 0)
       std::int64_t v = 1;
       for (int a = 0; a < 3; ++a)
@@ -1946,6 +1967,7 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
             e[ax] = pc.tau1 == g.len[k] ? g.q1[ax][k] : g.q0[ax][k] + pc.tau1 * g.u[ax][k];
           }
           sp.segs.push(a, e);
+          --covered_beams;
           if (sp.segs.n == kChunk) flushPieces();
         }
       }
@@ -2012,6 +2034,7 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
     }
   }
   r.voxels_traversed = static_cast<std::size_t>(visits);
+  r.covered = covered_beams;
   if (opts.mode == InsertMode::Exact) r.rays = n - r.skipped_invalid;
 
   // Pass 3: one update per marked voxel of the touched box, marks back to 0; slices of constant

@@ -103,7 +103,8 @@ struct ScanInsertResult {
   std::size_t truncated = 0;         ///< longer than max_range_m: carved up to it, no hit
   std::size_t outside_box = 0;       ///< beams that do not touch the world box at all
   std::size_t hits = 0;              ///< beams (Exact) or rays (Discretized) whose hit lies inside the box
-  std::size_t voxels_traversed = 0;  ///< voxel visits of the traversals (with repeats across beams)
+  std::size_t voxels_traversed = 0;  ///< voxel visits of the traversals (with repeats across beams; see covered)
+  std::size_t covered = 0;           ///< Exact mode, tiles: beams not walked, each voxel they pass being marked already (counted in voxels_traversed as 1 + the faces they cross)
   std::size_t voxels_hit = 0;        ///< distinct voxels updated as hit
   std::size_t voxels_missed = 0;     ///< distinct voxels updated as miss
   std::size_t rays = 0;              ///< rays walked: beams touching the box (Exact) or distinct endpoint voxels (Discretized)

@@ -574,6 +574,107 @@ TEST_P(InsertReference, DiscretizedOrganizedScansMatchTheReference) {
   }
 }
 
+TEST_P(InsertReference, ExactOrganizedScansMatchTheReference) {
+  // Exact mode on organized scans, through all three insertScan overloads. With one thread and
+  // a lane kernel the tiles of neighbouring beams skip the beams whose voxels are all marked
+  // already and walk only pieces of some others (see VoxelGrid.hpp); the map must still be the
+  // one of walking every beam, voxel for voxel, and the visit counts those of the per-beam
+  // walks. The scans are dense (most beams covered), with holes, infinite points, beams leaving
+  // the box, duplicates, single-voxel beams and bad origins (organizedScan), sizes that leave
+  // ragged tiles and groups of 4, one scan cut by max_range, and several scans into one grid.
+  const Variant var = GetParam();
+  VoxelGridConfig c;
+  c.origin_m = Eigen::Vector3d(-1.0, -0.5, -0.25);
+  c.size_m = Eigen::Vector3d(2.875, 2.125, 1.375);  // 23 x 17 x 11 voxels, binary fractions: exact grid units
+  c.resolution_m = 0.125;
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = (Eigen::AngleAxisd(-0.4, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(0.15, Eigen::Vector3d::UnitX()))
+                   .toRotationMatrix();
+  T.translation() = Eigen::Vector3d(0.25, -0.15, 0.3);
+  const bool tiles = var.threads == 1 && var.kernel != VoxelWalkKernel::Scalar;
+  for (int overload = 0; overload < 3; ++overload) {
+    VoxelGrid g(c);
+    ReferenceGrid ref(c, g.dims());
+    std::mt19937 rng(2718 + overload);
+    for (int scan = 0; scan < 5; ++scan) {
+      SCOPED_TRACE("overload " + std::to_string(overload) + ", scan " + std::to_string(scan));
+      const Eigen::Vector3d o(0.2 + 0.1 * std::sqrt(2.0) + 0.04 * scan, 0.5 + 0.03 * std::sqrt(3.0) - 0.05 * scan,
+                              0.35 + 0.02 * std::sqrt(5.0));
+      const int rows = scan == 4 ? 5 : 150 + 7 * scan, cols = scan == 4 ? 301 : 203 - 9 * scan;
+      OrganizedScan os = organizedScan(rng, o, rows, cols, overload > 0, overload == 2 ? &T : nullptr);
+      Scan& s = os.world;
+      if (overload == 0) std::fill(s.origins.begin(), s.origins.end(), o);
+      ScanInsertOptions opt;
+      opt.threads = var.threads;
+      opt.kernel = var.kernel;
+      opt.mode = InsertMode::Exact;
+      opt.max_range_m = scan == 2 ? 1.1 : std::numeric_limits<double>::infinity();
+      const ScanInsertResult r = overload == 0   ? g.insertScan(s.cloud, o, opt)
+                                 : overload == 1 ? g.insertScan(s.cloud, s.origins, opt)
+                                                 : g.insertScan(os.sensor_cloud, os.sensor_origins, T, opt);
+      ref.insert(s.points, s.origins, opt.max_range_m);
+      expectSameCounts(r, ref.last);
+      EXPECT_EQ(r.rays, s.points.size() - r.skipped_invalid);
+      expectSameGrid(g, ref);
+      if (tiles && scan < 4) {
+        EXPECT_GT(r.covered, r.rays / 2);  // the tiles did skip beams
+      } else if (!tiles) {
+        EXPECT_EQ(r.covered, 0u);
+      }
+      if (scan == 2) {
+        EXPECT_GT(r.truncated, 1000u);
+      }
+    }
+    const auto [clamped_hi, clamped_lo] = ref.clampedCounts();
+    EXPECT_GT(clamped_hi, 5u);  // hit in every scan
+    EXPECT_GT(clamped_lo, 100u);
+  }
+}
+
+TEST_P(InsertReference, ExactTilesOnAVoxelLatticeMatchTheBeamWalks) {
+  // A scan from a voxel corner through a lattice of directions whose beams run along voxel
+  // faces and through edges and corners (the rounding cases of VoxelGrid.hpp). The tiles (one
+  // thread) walk pieces of beams where the chunk pass (two threads) walks whole beams; both
+  // must give the same map here.
+  const Variant var = GetParam();
+  if (var.threads != 1) GTEST_SKIP() << "compares one thread (tiles) with two (beam walks)";
+  VoxelGridConfig c;
+  c.origin_m = Eigen::Vector3d(-2.0, -2.0, -1.0);
+  c.size_m = Eigen::Vector3d(4.0, 4.0, 2.0);
+  c.resolution_m = 0.125;
+  OrganizedCloud cloud;
+  cloud.rows = 96;
+  cloud.cols = 96;
+  const Eigen::Vector3d o(0.0, 0.0, 0.0);  // a voxel corner
+  for (int r = 0; r < cloud.rows; ++r)
+    for (int q = 0; q < cloud.cols; ++q) {
+      // directions of binary fractions onto a wall on a voxel face (upper rows: half a voxel
+      // further): the points lie on faces and edges, some beams pass edges and corners exactly
+      const Eigen::Vector3d d(8.0, (q - cloud.cols / 2) / 16.0, (r - cloud.rows / 2) / 16.0);
+      const double wall = r < cloud.rows / 2 ? 1.5 : 1.5625;
+      const Eigen::Vector3d p = o + d * (wall / 8.0);
+      cloud.points.push_back(CloudPoint{static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()), 0.0f});
+    }
+  VoxelGrid a(c), b(c);
+  ScanInsertOptions one, two;
+  one.kernel = two.kernel = var.kernel;
+  one.threads = 1, two.threads = 2;
+  for (int scan = 0; scan < 2; ++scan) {
+    const ScanInsertResult ra = a.insertScan(cloud, o, one), rb = b.insertScan(cloud, o, two);
+    EXPECT_EQ(ra.voxels_hit, rb.voxels_hit);
+    EXPECT_EQ(ra.voxels_missed, rb.voxels_missed);
+    EXPECT_EQ(ra.hits, rb.hits);
+    if (var.kernel != VoxelWalkKernel::Scalar) {
+      EXPECT_GT(ra.covered, cloud.size() / 4);
+    }
+  }
+  std::size_t differ = 0;
+  for (int k = 0; k < a.dims().z(); ++k)
+    for (int j = 0; j < a.dims().y(); ++j)
+      for (int i = 0; i < a.dims().x(); ++i) differ += a.logOdds({i, j, k}) != b.logOdds({i, j, k});
+  EXPECT_EQ(differ, 0u);
+}
+
 TEST_P(InsertReference, RepeatedScansClampLikeTheReference) {
   // Exact mode, the same random scan 8 times: log-odds reach both clamps (pass 3's update at
   // the clamps, in lanes and one by one).
