@@ -1194,18 +1194,25 @@ struct TileNode {
   int count;
 };
 
-/// A piece [tau0, tau1] of beam i of a tile that is not covered.
-struct TilePiece {
+/// A beam of a tile that is not covered: lane k of g.
+struct TileWalk {
   const TileBeam4* g;
-  int k;  ///< lane
-  double tau0, tau1;
+  int k;
 };
+
+/// The visits a walk of lane k of g counts, 1 + the faces it crosses (both ends inside the grid,
+/// so >= 0), unless the beam crosses an edge or a corner exactly (see ScanInsertResult::covered).
+inline std::int64_t coveredVisits(const TileBeam4& g, int k) {
+  std::int64_t v = 1;
+  for (int a = 0; a < 3; ++a) v += std::abs(static_cast<std::int64_t>(g.q1[a][k]) - static_cast<std::int64_t>(g.q0[a][k]));
+  return v;
+}
 
 struct TileCtx {
   const TileBeam4* row = nullptr;  ///< beam (y, x) of the tile: lane x % 4 of row[y * stride + x / 4]
   std::size_t stride = 0;          ///< groups of 4 per row of the scan
   int w = 0, h = 0;                ///< beams of the tile per side (less at the scan's edges)
-  std::vector<TilePiece> pieces;   ///< the pieces of the tile's beams to walk
+  std::vector<TileWalk> walks;     ///< the tile's beams to walk
   const TileBeam4& group(int y, int x) const { return row[static_cast<std::size_t>(y) * stride + static_cast<std::size_t>(x / 4)]; }
   TileNode node[kLevels][kTile * kTile];  ///< per level (kSide), node (y, x) at y * 8 + x
   const std::uint8_t* marks;
@@ -1458,7 +1465,7 @@ void tileCover(TileCtx& c, int lv, int ny, int nx, double tau) {
       }
       if (allMarked(c, lo, hi)) return;
     }
-    c.pieces.push_back({&g, k, tau, g.len[k]});
+    c.walks.push_back({&g, k});
     return;
   }
   const TileNode& nd = c.node[lv][ny * kTile + nx];
@@ -1806,15 +1813,6 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
       sc.segs.push(q0, q1);
       if (sc.segs.n == kChunk) flush();
     };
-    // Pieces of beams: walked to mark their voxels; the visits are counted per beam instead.
-    static thread_local Scratch sp;
-    ChunkStats st_pieces;
-    sp.segs.reset(kChunk);
-    auto flushPieces = [&] {
-      if (sp.segs.n == 0) return;
-      walkChunk(sp, dims_, marks, kernel, st_pieces);
-      sp.segs.reset(kChunk);
-    };
     const std::size_t ucols = static_cast<std::size_t>(cols);
     // the beams in lanes where the source allows (no max_range: the scalar path cuts beams)
     [[maybe_unused]] const bool lane_read = source.pts != nullptr && !limited;
@@ -1876,12 +1874,8 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
         return;
       }
       if (seed) return;
-      ++covered_beams;  // until tileCover lists a piece of it
-      // its visits as its walk would count them: 1 + the faces it crosses (q0, q1 >= 0)
-      std::int64_t v = 1;
-      for (int a = 0; a < 3; ++a)
-        v += std::abs(static_cast<std::int64_t>(g.q1[a][k]) - static_cast<std::int64_t>(g.q0[a][k]));
-      covered_visits += v;
+      ++covered_beams;  // until tileCover lists it to be walked
+      covered_visits += coveredVisits(g, k);
     };
     // Reads the rows of the band from row r0.
     auto readBand = [&](int r0, std::vector<TileBeam4>& out) {
@@ -1956,22 +1950,17 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
         tc.row = cur.data() + c0 / 4;
         tc.w = std::min(kTile, cols - c0);
         tileBounds(tc);
-        tc.pieces.clear();
+        tc.walks.clear();
         tileCover(tc, 0, 0, 0, 0.0);
-        for (const TilePiece& pc : tc.pieces) {
-          const TileBeam4& g = *pc.g;
-          const int k = pc.k;
-          Eigen::Vector3d a, e;
-          for (int ax = 0; ax < 3; ++ax) {
-            a[ax] = pc.tau0 == 0.0 ? g.q0[ax][k] : g.q0[ax][k] + pc.tau0 * g.u[ax][k];
-            e[ax] = pc.tau1 == g.len[k] ? g.q1[ax][k] : g.q0[ax][k] + pc.tau1 * g.u[ax][k];
-          }
-          sp.segs.push(a, e);
+        for (const TileWalk& tw : tc.walks) {  // walked whole: the voxels and visits of the beam walk
+          const TileBeam4& g = *tw.g;
+          const int k = tw.k;
+          covered_visits -= coveredVisits(g, k);
           --covered_beams;
-          if (sp.segs.n == kChunk) flushPieces();
+          walk(Eigen::Vector3d(g.q0[0][k], g.q0[1][k], g.q0[2][k]), Eigen::Vector3d(g.q1[0][k], g.q1[1][k], g.q1[2][k]));
         }
       }
-      flushPieces();  // the walks of this band mark before the next band asks
+      flush();  // the walks of this band mark before the next band asks
     }
     st.skipped_invalid = skipped;
     st.truncated = truncated;
@@ -1980,7 +1969,6 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
       st.grow(lx, ly, lz);
       st.grow(hx, hy, hz);
     }
-    for (int a = 0; a < 3; ++a) st.lo[a] = std::min(st.lo[a], st_pieces.lo[a]), st.hi[a] = std::max(st.hi[a], st_pieces.hi[a]);
   } else forChunks(chunks, opts.threads, arena_ptr, [&](std::size_t c) {
     Scratch& sc = threadScratch();
     sc.segs.reset(kChunk);
