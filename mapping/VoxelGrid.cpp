@@ -1075,7 +1075,7 @@ void forChunks(std::size_t chunks, std::size_t threads, tbb::task_arena* arena, 
 
 constexpr int kTile = 32;              ///< beams per tile side
 constexpr double kSeedGap = 1.0;      ///< [voxels] the widest typical gap between neighbouring seed beams at their points
-constexpr double kTileStep = 1.0;      ///< [voxels] a node's piece of its centre line
+constexpr double kTileStep = 2.0;      ///< [voxels] a node's piece of its centre line
 constexpr double kTileMaxR = 1.5;      ///< [voxels] a node with a wider spread hands over to its children
 constexpr double kTileEps = 1e-6;      ///< [voxels] margin of the boxes against rounding
 constexpr double kLeafTail = 6.0;      ///< [voxels] a single beam's last piece longer than this is walked
