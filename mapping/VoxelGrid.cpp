@@ -1819,10 +1819,7 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
     BeamGrid beam_grid;
     for (int a = 0; a < 3; ++a) beam_grid.org[a] = cfg_.origin_m[a], beam_grid.n[a] = dims_d[a], beam_grid.m[a] = dims_[a] - 1;
     beam_grid.inv = inv_res_;
-    const std::size_t groups = (ucols + 3) / 4;  // groups of 4 beams per row
-    static thread_local std::vector<TileBeam4> band[2];  // kTile rows each
-    for (auto& v : band)
-      if (v.size() < kTile * groups) v.resize(kTile * groups);
+    static thread_local std::vector<TileBeam4> tile(kTile * kTile / 4);  // kTile rows of kTile / 4 groups
     int lx = std::numeric_limits<int>::max(), ly = lx, lz = lx, hx = -1, hy = -1, hz = -1;
     std::size_t skipped = 0, truncated = 0;
     std::int64_t covered_visits = 0;
@@ -1878,22 +1875,25 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
       covered_visits += coveredVisits(g, k);
     };
     // Reads the rows of the band from row r0.
-    auto readBand = [&](int r0, std::vector<TileBeam4>& out) {
+    // Reads the beams of the tile at row r0, column c0 into out (kTile rows of kTile / 4 groups).
+    auto readTile = [&](int r0, int c0, TileBeam4* out) {
       Eigen::Vector3d q0, q1;
       int hv[3];
+      const std::size_t c_begin = static_cast<std::size_t>(c0);
+      const std::size_t c_end = std::min(ucols, c_begin + kTile);
       for (int y = 0; y < kTile; ++y) {
         const std::size_t row = static_cast<std::size_t>(r0 + y);
-        TileBeam4* const line = out.data() + static_cast<std::size_t>(y) * groups;
+        TileBeam4* const line = out + static_cast<std::size_t>(y) * (kTile / 4);
         if (r0 + y >= rows) {
-          for (std::size_t q = 0; q < groups; ++q) std::fill(std::begin(line[q].present), std::end(line[q].present), false);
+          for (int q = 0; q < kTile / 4; ++q) std::fill(std::begin(line[q].present), std::end(line[q].present), false);
           continue;
         }
-        std::size_t col = 0;
+        std::size_t col = c_begin;
 #ifdef RANGENAV_VOXEL_AVX2
         if (lane_read)
-          for (; col + 4 <= ucols; col += 4) {
+          for (; col + 4 <= c_end; col += 4) {
             int ok[4], in[4], hv4[4][3];
-            TileBeam4& g = line[col / 4];
+            TileBeam4& g = line[(col - c_begin) / 4];
             readBeams4(source, row * ucols + col, beam_grid, g, ok, in, hv4);
             for (int k = 0; k < 4; ++k) {
               if (!ok[k]) {
@@ -1905,11 +1905,11 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
             }
           }
 #endif
-        for (; col < groups * 4; ++col) {
-          TileBeam4& g = line[col / 4];
+        for (; col < c_begin + kTile; ++col) {
+          TileBeam4& g = line[(col - c_begin) / 4];
           const int k = static_cast<int>(col % 4);
           g.present[k] = false;
-          if (col >= ucols) continue;
+          if (col >= c_end) continue;
           const int sg = segment(row * ucols + col, q0, q1, hv);
           if (sg == 0) {
             ++skipped;
@@ -1926,7 +1926,6 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
           take(g, k, row, col, in, hv);
         }
       }
-      flush();
     };
     {  // the seed beams, walked first
       Eigen::Vector3d q0, q1;
@@ -1940,14 +1939,13 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
     tc.marks = marks;
     tc.dims = dims_;
     tc.sx = sx, tc.sxy = sxy;
-    tc.stride = groups;
-    readBand(0, band[0]);
+    tc.stride = kTile / 4;
     for (int r0 = 0; r0 < rows; r0 += kTile) {
-      const std::vector<TileBeam4>& cur = band[(r0 / kTile) % 2];
-      if (r0 + kTile < rows) readBand(r0 + kTile, band[(r0 / kTile + 1) % 2]);
       tc.h = std::min(kTile, rows - r0);
       for (int c0 = 0; c0 < cols; c0 += kTile) {
-        tc.row = cur.data() + c0 / 4;
+        readTile(r0, c0, tile.data());
+        flush();  // the beams leaving the box
+        tc.row = tile.data();
         tc.w = std::min(kTile, cols - c0);
         tileBounds(tc);
         tc.walks.clear();
@@ -1959,8 +1957,8 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
           --covered_beams;
           walk(Eigen::Vector3d(g.q0[0][k], g.q0[1][k], g.q0[2][k]), Eigen::Vector3d(g.q1[0][k], g.q1[1][k], g.q1[2][k]));
         }
+        flush();  // the walks of this tile mark before the next tile asks
       }
-      flush();  // the walks of this band mark before the next band asks
     }
     st.skipped_invalid = skipped;
     st.truncated = truncated;
