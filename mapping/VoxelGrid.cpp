@@ -1126,8 +1126,9 @@ __attribute__((target("avx2"), always_inline)) inline void rigidLanes(const Beam
 /// Beams b .. b+3 in AVX2 lanes, the same double operations as insertImpl's segment() without
 /// max_range (and Eigen's norm): q0, q1, u and len into the lanes of out; per lane ok (point and origin
 /// finite), in (both ends inside the box, len > 0) and the voxel of the point (hv, -1 outside).
-__attribute__((target("avx2"))) void readBeams4(const BeamSource& s, std::size_t b, const BeamGrid& g, TileBeam4& out,
-                                                int ok[4], int in[4], int hv[4][3]) {
+__attribute__((target("avx2"), always_inline)) inline void readBeams4(const BeamSource& s, std::size_t b,
+                                                                     const BeamGrid& g, TileBeam4& out, int ok[4],
+                                                                     int in[4], int hv[4][3]) {
   __m128 r0 = _mm_loadu_ps(&s.pts[b].x), r1 = _mm_loadu_ps(&s.pts[b + 1].x), r2 = _mm_loadu_ps(&s.pts[b + 2].x),
          r3 = _mm_loadu_ps(&s.pts[b + 3].x);
   _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
@@ -1181,6 +1182,12 @@ __attribute__((target("avx2"))) void readBeams4(const BeamSource& s, std::size_t
     const bool h = (hitb >> k) & 1;
     for (int a = 0; a < 3; ++a) hv[k][a] = h ? t_v[a][k] : -1;
   }
+}
+
+/// readBeams4 for the groups [0, n) of a row from beam b on (4 beams each).
+__attribute__((target("avx2"))) void readBeamGroups(const BeamSource& s, std::size_t b, std::size_t n, const BeamGrid& g,
+                                                    TileBeam4* out, int (*ok)[4], int (*in)[4], int (*hv)[4][3]) {
+  for (std::size_t q = 0; q < n; ++q) readBeams4(s, b + 4 * q, g, out[q], ok[q], in[q], hv[q]);
 }
 #endif
 
@@ -1890,20 +1897,21 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
         }
         std::size_t col = c_begin;
 #ifdef RANGENAV_VOXEL_AVX2
-        if (lane_read)
-          for (; col + 4 <= c_end; col += 4) {
-            int ok[4], in[4], hv4[4][3];
-            TileBeam4& g = line[(col - c_begin) / 4];
-            readBeams4(source, row * ucols + col, beam_grid, g, ok, in, hv4);
+        if (lane_read) {
+          const std::size_t n4 = (c_end - c_begin) / 4;
+          int ok[kTile / 4][4], in[kTile / 4][4], hv4[kTile / 4][4][3];
+          readBeamGroups(source, row * ucols + c_begin, n4, beam_grid, line, ok, in, hv4);
+          for (std::size_t q = 0; q < n4; ++q)
             for (int k = 0; k < 4; ++k) {
-              if (!ok[k]) {
-                g.present[k] = false;
+              if (!ok[q][k]) {
+                line[q].present[k] = false;
                 ++skipped;
                 continue;
               }
-              take(g, k, row, col + static_cast<std::size_t>(k), in[k] != 0, hv4[k]);
+              take(line[q], k, row, c_begin + 4 * q + static_cast<std::size_t>(k), in[q][k] != 0, hv4[q][k]);
             }
-          }
+          col = c_begin + 4 * n4;
+        }
 #endif
         for (; col < c_begin + kTile; ++col) {
           TileBeam4& g = line[(col - c_begin) / 4];
