@@ -167,6 +167,7 @@ void BM_Frame(benchmark::State& state) {
   state.counters["cspace_ms"] = median(t_cs);
   state.counters["plan_ms"] = median(t_plan);
   state.counters["rays"] = static_cast<double>(ins.rays);
+  state.counters["covered"] = static_cast<double>(ins.covered);  // Exact mode: beams the tiles did not walk
   state.counters["changed_cells"] =
       changed.empty() ? 0.0 : static_cast<double>(changed.col_max - changed.col_min + 1) * (changed.row_max - changed.row_min + 1);
   state.counters["grid_cells"] = static_cast<double>(cs.classes.size());

@@ -73,6 +73,7 @@ void BM_VoxelInsert(benchmark::State& state) {
   state.SetLabel(std::string("kernel=") + toString(r.kernel) + (opts.mode == InsertMode::Exact ? " exact" : " discretized"));
   state.counters["rays"] = static_cast<double>(r.rays);
   state.counters["voxel_visits"] = static_cast<double>(r.voxels_traversed);
+  state.counters["covered"] = static_cast<double>(r.covered);  // Exact mode: beams the tiles did not walk
   state.counters["beams_per_s"] = benchmark::Counter(static_cast<double>(s.cloud.size()),
                                                      benchmark::Counter::kIsIterationInvariantRate);
 }
@@ -237,6 +238,18 @@ void BM_VoxelVsOctomap(benchmark::State& state) {
   auto minimum = [](const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); };
   state.SetLabel(std::string("kernel=") + toString(r.kernel) + (discretized ? " discretized" : " exact"));
   state.counters["rays"] = static_cast<double>(r.rays);
+  state.counters["covered"] = static_cast<double>(r.covered);
+  {  // the map against walking every beam (the chunk pass, two threads): voxels whose log-odds differ
+    VoxelGrid walked(roomGrid(res));
+    ScanInsertOptions all = opts;
+    all.threads = 2;
+    walked.insertScan(s.cloud, s.origin, all);
+    std::size_t differ = 0;
+    for (int k = 0; k < grid.dims().z(); ++k)
+      for (int j = 0; j < grid.dims().y(); ++j)
+        for (int i = 0; i < grid.dims().x(); ++i) differ += grid.logOdds({i, j, k}) != walked.logOdds({i, j, k});
+    state.counters["voxels_differ_vs_walks"] = static_cast<double>(differ);
+  }
   state.counters["octomap_ms"] = 1e3 * median(theirs);
   state.counters["speedup_median"] = median(theirs) / median(ours);
   state.counters["speedup_min"] = minimum(theirs) / minimum(ours);

@@ -1056,31 +1056,37 @@ void forChunks(std::size_t chunks, std::size_t threads, tbb::task_arena* arena, 
 // ---- Exact mode: coherent tiles of an organized scan ------------------------------------------
 //
 // The map of a scan depends only on the set of voxels its beams pass (the union), not on how
-// many beams pass each voxel. At 10 cm a voxel is passed by some 360 beams of a 640 x 480 scan.
-// So a beam whose every voxel is marked already changes nothing, and need not be walked. The
-// tile pass proves that for whole 8 x 8 tiles of neighbouring beams at once:
-// - The beams of a node (a square of the tile) lie, at the distance tau [grid units] along
-//   each, within R(tau) = rho + tau * delta of the node's centre line oc + tau * a (rho: the
-//   spread of the origins, delta: of the unit directions). So over [tau0, tau1] they lie in the
-//   box around that piece of the centre line widened by R(tau1).
-// - If every voxel of that box is marked (passed by a beam walked already, or holding a hit),
-//   the piece is covered. A node steps along its centre line as far as its shortest beam while
-//   the pieces are covered; then its four children go on from there, down to single beams,
-//   whose last piece up to their point is covered if the box of that segment is all marked.
-// - A beam not covered to its point is walked in full, with the same exact walk as always.
-// A grid of seed beams (every 4th row and column) is walked first, so that the marks are there
-// before the tiles ask. Beams that leave the box, and scans that are not organized, are walked.
-// The result is the map of walking every beam, voxel for voxel: the marks of skipped beams were
-// set already.
+// many beams pass each voxel: at 10 cm a voxel of the benchmark's 640 x 480 scan is passed by
+// some 360 beams. A beam whose every voxel is marked already changes nothing and need not be
+// walked. The tile pass proves that for many neighbouring beams at once:
+// - Seeds first: every 4th (8th, 16th) beam of every 4th (8th, 16th) row is walked, the
+//   spacing chosen so that neighbouring seeds lie about a voxel apart at their points
+//   (kSeedGap). The hits of each tile are marked as its beams are read.
+// - A node is a square of beams of a 32 x 32 tile (sides 32, 16, 8, 4, 1). At the distance tau
+//   [grid units] along each beam its beams lie within R_a(tau) = rho_a + tau * delta_a, per
+//   axis, of the node's centre line oc + tau * a (rho: the spread of the starts about oc,
+//   delta: of the unit directions about a; bounds built from the beams up, with slack for
+//   rounding). Over a piece [tau0, tau1] they so lie in a capsule about that piece of the line.
+// - A piece is covered when every voxel the capsule meets is marked (capsuleMarked: per row of
+//   voxels only the reach of the capsule is read; the side behind the starts is exact on the
+//   first piece). A node steps along its line in pieces of kTileStep while they are covered, as
+//   far as its longest beam (beams that end before a piece do not matter to it); where a piece
+//   is not covered, its children go on from there. A single beam's rest up to its point is
+//   covered if the voxels of that segment are all marked; otherwise the beam is walked, whole,
+//   with the same walk as always.
+// - Beams that leave the box, or have no return, are walked (or skipped) as always.
+// So every voxel is marked as by walking every beam, voxel for voxel: the tiles skip only beams
+// whose voxels all carry a mark already, and marks only rise during a scan. The visit count of
+// a skipped beam is 1 + the faces it crosses (ScanInsertResult::covered).
 
-constexpr int kTile = 32;              ///< beams per tile side
-constexpr double kSeedGap = 1.0;      ///< [voxels] the widest typical gap between neighbouring seed beams at their points
-constexpr double kTileStep = 2.0;      ///< [voxels] a node's piece of its centre line
-constexpr double kTileMaxR = 1.5;      ///< [voxels] a node with a wider spread hands over to its children
-constexpr double kTileEps = 1e-6;      ///< [voxels] margin of the boxes against rounding
-constexpr double kLeafTail = 6.0;      ///< [voxels] a single beam's last piece longer than this is walked
+constexpr int kTile = 32;           ///< beams per tile side
+constexpr double kSeedGap = 1.0;    ///< [voxels] the typical gap between neighbouring seeds at their points, at most
+constexpr double kTileStep = 2.0;   ///< [voxels] a node's piece of its centre line
+constexpr double kTileMaxR = 1.5;   ///< [voxels] a node whose beams spread wider hands over to its children
+constexpr double kTileEps = 1e-6;   ///< [voxels] margin of the capsules against rounding
+constexpr double kLeafTail = 6.0;   ///< [voxels] a single beam's rest longer than this is walked
 
-/// Beams per side of the nodes of each level of a tile: the tile, its quarters, single beams.
+/// Beams per side of the nodes of each level of a tile, from the tile down to single beams.
 constexpr int kSide[] = {32, 16, 8, 4, 1};
 constexpr int kLevels = sizeof(kSide) / sizeof(kSide[0]);
 static_assert(kSide[0] == kTile && kSide[kLevels - 1] == 1, "a tile's levels run from the tile to single beams");
@@ -1455,9 +1461,9 @@ inline void tileBounds(TileCtx& c) {
   }
 }
 
-/// Covers the beams of node (lv, ny, nx) from tau on; beams it cannot cover get walk = true.
+/// Covers the beams of node (lv, ny, nx) from tau on; the beams it cannot cover are listed in c.walks.
 void tileCover(TileCtx& c, int lv, int ny, int nx, double tau) {
-  if (lv == kLevels - 1) {  // one beam: its last piece, from tau to its point, is checked as one box or walked
+  if (lv == kLevels - 1) {  // one beam: its rest, from tau to its point, is covered as one box or walked
     if (ny >= c.h || nx >= c.w) return;
     const TileBeam4& g = c.group(ny, nx);
     const int k = nx % 4;

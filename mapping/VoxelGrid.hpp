@@ -25,6 +25,13 @@
 /// AVX-512 lanes, or 8 in AVX2 lanes, chosen at run time like the conversion kernels; the same
 /// double arithmetic as traverseGridSegment, so the same voxels) and, with
 /// ScanInsertOptions::threads != 1, chunks in parallel (oneTBB).
+/// Tiles (Exact mode, an organized cloud, one thread, a lane kernel): within a scan a voxel is
+/// passed by many beams, and the map depends only on which voxels are passed. So insertScan
+/// walks a grid of seed beams first and then, for 32 x 32 tiles of neighbouring beams and their
+/// quarters down to single beams, proves from bounds on the beams' starts and directions that
+/// every voxel a group's beams could pass is marked already; those beams are not walked
+/// (ScanInsertResult::covered), every other beam is walked whole as above. The map is the one of
+/// walking every beam, voxel for voxel (docs/mapping.md, "How exact insertion is computed").
 /// ScanInsertOptions::mode = Discretized walks one ray per distinct endpoint voxel instead of
 /// every beam (OctoMap's discretize): far fewer rays, a coarser carving of free space. Within a scan every walk only raises a per-voxel scan mark (1 = passed,
 /// 2 = hit); one pass over the box the scan touched then applies the updates, so the result does
