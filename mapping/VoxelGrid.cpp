@@ -756,7 +756,7 @@ struct GroupList {
 
 /// The key of a point [m]: the linear index of its voxel, or kOutside. The operations of the
 /// lane version (groupLanesAvx2) give the same integers.
-inline std::int64_t voxelKey(const GroupGrid& g, const Eigen::Vector3d& p) {
+__attribute__((always_inline)) inline std::int64_t voxelKey(const GroupGrid& g, const Eigen::Vector3d& p) {
   const double qx = (p.x() - g.org[0]) * g.inv, qy = (p.y() - g.org[1]) * g.inv, qz = (p.z() - g.org[2]) * g.inv;
   if (!(qx >= 0.0 && qy >= 0.0 && qz >= 0.0 && qx < g.n[0] && qy < g.n[1] && qz < g.n[2])) return kOutside;
   return std::min(static_cast<int>(qx), g.m[0]) + g.sx * std::min(static_cast<int>(qy), g.m[1]) +
@@ -766,8 +766,8 @@ inline std::int64_t voxelKey(const GroupGrid& g, const Eigen::Vector3d& p) {
 /// Groups beams [b0, b1) one by one: point_at(b, p) as insertImpl's, origin_ok(b) whether the
 /// beam's origin is finite.
 template <class PointAt, class OriginOk>
-void groupScalar(std::size_t b0, std::size_t b1, PointAt&& point_at, OriginOk&& origin_ok, const GroupGrid& g,
-                 GroupList& out) {
+__attribute__((always_inline)) inline void groupScalar(std::size_t b0, std::size_t b1, PointAt&& point_at,
+                                                       OriginOk&& origin_ok, const GroupGrid& g, GroupList& out) {
   for (std::size_t b = b0; b < b1; ++b) {
     Eigen::Vector3d p;
     out.see(b, point_at(b, p) && origin_ok(b) ? voxelKey(g, p) : kNoPoint);
@@ -1809,6 +1809,8 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
       walkChunk(sc, dims_, marks, kernel, st);
     });
   } else if (tiled) {
+    // a function of its own, so that the other paths of insertImpl keep their inlining
+    [&]() __attribute__((noinline)) {
     // Exact mode on an organized scan (tileCover). The scan is taken 8 rows at a time: the rows
     // of tiles r + 1 are read (hits marked, seed beams and beams leaving the box walked) before
     // the tiles of rows r are covered, so that the marks near those tiles are there.
@@ -1981,6 +1983,7 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
       st.grow(lx, ly, lz);
       st.grow(hx, hy, hz);
     }
+    }();
   } else forChunks(chunks, opts.threads, arena_ptr, [&](std::size_t c) {
     Scratch& sc = threadScratch();
     sc.segs.reset(kChunk);
@@ -2102,6 +2105,11 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
 }
 
 namespace {
+/// Whether all three coordinates are finite (inlined: Eigen's allFinite is not always).
+__attribute__((always_inline)) inline bool finite3(const double* v) {
+  return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]);
+}
+
 /// The point of beam b of a cloud in the world frame, as insertImpl reads it.
 inline bool cloudPoint(const OrganizedCloud& cloud, std::size_t b, Eigen::Vector3d& p) {
   const CloudPoint& c = cloud.points[b];
@@ -2133,7 +2141,7 @@ void groupWorldCloud(const OrganizedCloud& cloud, const double* origins, bool la
   groupScalar(
       from, cloud.size(), [&](std::size_t b, Eigen::Vector3d& p) { return cloudPoint(cloud, b, p); },
       [&](std::size_t b) {
-        return !origins || Eigen::Map<const Eigen::Vector3d>(origins + 3 * b).allFinite();
+        return !origins || finite3(origins + 3 * b);
       },
       g, out);
 }
@@ -2175,7 +2183,7 @@ ScanInsertResult VoxelGrid::insertScan(const OrganizedCloud& cloud, const std::v
       cloud.size(), cloud.rows, cloud.cols, [&](std::size_t b, Eigen::Vector3d& p) { return cloudPoint(cloud, b, p); },
       [&](std::size_t b, Eigen::Vector3d& o) {
         o = origins[b];
-        return o.allFinite();
+        return finite3(o.data());
       },
       [&](bool lanes, const GroupGrid& g, GroupList& out) {
         groupWorldCloud(cloud, origins.empty() ? nullptr : origins.front().data(), lanes, g, row_scratch_, out);
@@ -2209,12 +2217,12 @@ ScanInsertResult VoxelGrid::insertScan(const OrganizedCloud& cloud, const std::v
   return insertImpl(
       cloud.size(), cloud.rows, cloud.cols, point_at,
       [&](std::size_t b, Eigen::Vector3d& o) {
-        if (!origins[b].allFinite()) return false;
+        if (!finite3(origins[b].data())) return false;
         o = R * origins[b] + t;
         return true;
       },
       [&](bool, const GroupGrid& g, GroupList& out) {
-        groupScalar(0, cloud.size(), point_at, [&](std::size_t b) { return origins[b].allFinite(); }, g, out);
+        groupScalar(0, cloud.size(), point_at, [&](std::size_t b) { return finite3(origins[b].data()); }, g, out);
       },
       src, opts);
 }
