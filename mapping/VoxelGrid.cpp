@@ -5,6 +5,7 @@
 #include <tbb/task_arena.h>
 
 #include <cstring>
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -1227,7 +1228,8 @@ struct TileCtx {
   int w = 0, h = 0;                ///< beams of the tile per side (less at the scan's edges)
   std::vector<TileWalk> walks;     ///< the tile's beams to walk
   const TileBeam4& group(int y, int x) const { return row[static_cast<std::size_t>(y) * stride + static_cast<std::size_t>(x / 4)]; }
-  TileNode node[kLevels][kTile * kTile];  ///< per level (kSide), node (y, x) at y * 8 + x
+  static constexpr int kNodesPerSide = kTile / 4;  ///< at most, on the last level of nodes (4 x 4 beams)
+  TileNode node[kLevels - 1][kNodesPerSide * kNodesPerSide];  ///< per level of nodes (kSide), node (y, x) at y * kNodesPerSide + x
   const std::uint8_t* marks;
   Eigen::Vector3i dims;
   std::size_t sx, sxy;
@@ -1388,7 +1390,7 @@ inline void tileBounds(TileCtx& c) {
   static_assert(kSide[lb] == 4, "the last level of nodes is 4 x 4 beams, one group of each of 4 rows");
   for (int ny = 0; ny < kTile / 4; ++ny)
     for (int nx = 0; nx < kTile / 4; ++nx) {
-      TileNode& nd = c.node[lb][ny * kTile + nx];
+      TileNode& nd = c.node[lb][ny * TileCtx::kNodesPerSide + nx];
       double s0[3] = {0, 0, 0}, s1[3] = {0, 0, 0}, lo0[3], hi0[3], lo1[3], hi1[3];
       for (int a = 0; a < 3; ++a) lo0[a] = lo1[a] = kInf, hi0[a] = hi1[a] = -kInf;
       nd.count = 0;
@@ -1428,13 +1430,13 @@ inline void tileBounds(TileCtx& c) {
     const int per = kTile / kSide[lv], k = kSide[lv] / kSide[lv + 1];  // nodes per side, children per side
     for (int ny = 0; ny < per; ++ny)
       for (int nx = 0; nx < per; ++nx) {
-        TileNode& nd = c.node[lv][ny * kTile + nx];
+        TileNode& nd = c.node[lv][ny * TileCtx::kNodesPerSide + nx];
         double s0[3] = {0, 0, 0}, s1[3] = {0, 0, 0};
         nd.count = 0;
         nd.len_max = 0.0;
         for (int y = ny * k; y < (ny + 1) * k; ++y)
           for (int x = nx * k; x < (nx + 1) * k; ++x) {
-            const TileNode& ch = c.node[lv + 1][y * kTile + x];
+            const TileNode& ch = c.node[lv + 1][y * TileCtx::kNodesPerSide + x];
             if (ch.count == 0) continue;
             nd.count += ch.count;
             for (int a = 0; a < 3; ++a) s0[a] += ch.oc[a] * ch.count, s1[a] += ch.a[a] * ch.count;
@@ -1448,7 +1450,7 @@ inline void tileBounds(TileCtx& c) {
         }
         for (int y = ny * k; y < (ny + 1) * k; ++y)
           for (int x = nx * k; x < (nx + 1) * k; ++x) {
-            const TileNode& ch = c.node[lv + 1][y * kTile + x];
+            const TileNode& ch = c.node[lv + 1][y * TileCtx::kNodesPerSide + x];
             if (ch.count == 0) continue;
             for (int a = 0; a < 3; ++a) {
               nd.q0lo[a] = std::min(nd.q0lo[a], ch.q0lo[a]), nd.q0hi[a] = std::max(nd.q0hi[a], ch.q0hi[a]);
@@ -1481,7 +1483,7 @@ void tileCover(TileCtx& c, int lv, int ny, int nx, double tau) {
     c.walks.push_back({&g, k});
     return;
   }
-  const TileNode& nd = c.node[lv][ny * kTile + nx];
+  const TileNode& nd = c.node[lv][ny * TileCtx::kNodesPerSide + nx];
   if (nd.count == 0) return;
   while (true) {
     const double t1 = std::min(tau + kTileStep, nd.len_max);
@@ -1951,7 +1953,9 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
           if (segment(static_cast<std::size_t>(row) * ucols + static_cast<std::size_t>(col), q0, q1, hv)) walk(q0, q1);
       flush();
     }
-    static thread_local TileCtx tc;
+    static thread_local std::unique_ptr<TileCtx> tc_owner;  // 60 KB: on the heap, kept from scan to scan
+    if (!tc_owner) tc_owner = std::make_unique<TileCtx>();
+    TileCtx& tc = *tc_owner;
     tc.marks = marks;
     tc.dims = dims_;
     tc.sx = sx, tc.sxy = sxy;
