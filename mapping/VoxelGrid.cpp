@@ -1235,6 +1235,25 @@ struct TileCtx {
   std::size_t sx, sxy;
 };
 
+/// Whether the n bytes from row on are all nonzero; reads whole 8-byte words (the marks end in
+/// 7 bytes of padding).
+inline bool rowMarked(const std::uint8_t* row, int n) {
+  constexpr std::uint64_t ones = 0x0101010101010101ull, highs = 0x8080808080808080ull;
+  int x = 0;
+  for (; x + 8 <= n; x += 8) {
+    std::uint64_t w;
+    std::memcpy(&w, row + x, 8);
+    if ((w - ones) & ~w & highs) return false;  // a zero byte
+  }
+  if (x < n) {
+    std::uint64_t w;
+    std::memcpy(&w, row + x, 8);
+    w |= (~std::uint64_t{0} << (8 * (n - x))) & ones;  // the bytes beyond the row count as marked
+    if ((w - ones) & ~w & highs) return false;
+  }
+  return true;
+}
+
 /// Whether every voxel of the box [lo, hi] (grid units, clipped to the grid) is marked. marks
 /// must be readable 7 bytes beyond the last voxel.
 inline bool allMarked(const TileCtx& c, const double lo[3], const double hi[3]) {
@@ -1245,24 +1264,11 @@ inline bool allMarked(const TileCtx& c, const double lo[3], const double hi[3]) 
     if (l[a] > h[a]) return true;  // nothing of the grid (eligible beams lie inside it)
   }
   const int nx = h[0] - l[0] + 1;
-  constexpr std::uint64_t ones = 0x0101010101010101ull, highs = 0x8080808080808080ull;
-  const std::uint64_t fill = nx >= 8 ? 0 : (~std::uint64_t{0} << (8 * nx)) & ones;
   for (int z = l[2]; z <= h[2]; ++z)
     for (int y = l[1]; y <= h[1]; ++y) {
       const std::uint8_t* row = c.marks + static_cast<std::size_t>(l[0]) + c.sx * static_cast<std::size_t>(y) +
                                 c.sxy * static_cast<std::size_t>(z);
-      int x = 0;
-      for (; x + 8 <= nx; x += 8) {
-        std::uint64_t w;
-        std::memcpy(&w, row + x, 8);
-        if ((w - ones) & ~w & highs) return false;  // a zero byte
-      }
-      if (x < nx) {
-        std::uint64_t w;
-        std::memcpy(&w, row + x, 8);
-        w |= fill;
-        if ((w - ones) & ~w & highs) return false;
-      }
+      if (!rowMarked(row, nx)) return false;
     }
   return true;
 }
@@ -1348,7 +1354,6 @@ inline bool capsuleMarked(const TileCtx& c, const double oc[3], const double dir
   double ylo[kMaxRows], yhi[kMaxRows];
   bool yok[kMaxRows];
   for (int y = l[1]; y <= h[1]; ++y) yok[y - l[1]] = range(1, inv1, y, ylo[y - l[1]], yhi[y - l[1]]);
-  constexpr std::uint64_t ones = 0x0101010101010101ull, highs = 0x8080808080808080ull;
   for (int z = l[2]; z <= h[2]; ++z) {
     double zl, zh;
     if (!range(2, inv2, z, zl, zh)) continue;
@@ -1363,19 +1368,7 @@ inline bool capsuleMarked(const TileCtx& c, const double oc[3], const double dir
       if (x0 > x1) continue;
       const std::uint8_t* row = c.marks + static_cast<std::size_t>(x0) + c.sx * static_cast<std::size_t>(y) +
                                 c.sxy * static_cast<std::size_t>(z);
-      const int nx = x1 - x0 + 1;
-      int x = 0;
-      for (; x + 8 <= nx; x += 8) {
-        std::uint64_t w;
-        std::memcpy(&w, row + x, 8);
-        if ((w - ones) & ~w & highs) return false;  // a zero byte
-      }
-      if (x < nx) {
-        std::uint64_t w;
-        std::memcpy(&w, row + x, 8);
-        w |= (~std::uint64_t{0} << (8 * (nx - x))) & ones;
-        if ((w - ones) & ~w & highs) return false;
-      }
+      if (!rowMarked(row, x1 - x0 + 1)) return false;
     }
   }
   return true;

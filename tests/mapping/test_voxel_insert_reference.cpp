@@ -511,6 +511,41 @@ OrganizedScan organizedScan(std::mt19937& rng, const Eigen::Vector3d& o, int row
   return out;
 }
 
+/// The grid of the organized-scan tests: 23 x 17 x 11 voxels, binary fractions (exact grid units).
+VoxelGridConfig organizedScanGrid() {
+  VoxelGridConfig c;
+  c.origin_m = Eigen::Vector3d(-1.0, -0.5, -0.25);
+  c.size_m = Eigen::Vector3d(2.875, 2.125, 1.375);
+  c.resolution_m = 0.125;
+  return c;
+}
+
+/// Options of the organized-scan tests.
+ScanInsertOptions organizedScanOptions(const Variant& var, InsertMode mode, double max_range) {
+  ScanInsertOptions opt;
+  opt.threads = var.threads;
+  opt.kernel = var.kernel;
+  opt.mode = mode;
+  opt.max_range_m = max_range;
+  return opt;
+}
+
+/// Inserts an organized scan through overload 0 (one origin o), 1 (one origin per beam) or 2
+/// (the sensor frame and T).
+ScanInsertResult insertOrganized(VoxelGrid& g, int overload, const OrganizedScan& os, const Eigen::Vector3d& o,
+                                 const Eigen::Isometry3d& T, const ScanInsertOptions& opt) {
+  if (overload == 0) return g.insertScan(os.world.cloud, o, opt);
+  if (overload == 1) return g.insertScan(os.world.cloud, os.world.origins, opt);
+  return g.insertScan(os.sensor_cloud, os.sensor_origins, T, opt);
+}
+
+Eigen::Isometry3d organizedScanPose(const Eigen::Quaterniond& q, const Eigen::Vector3d& t) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = q.toRotationMatrix();
+  T.translation() = t;
+  return T;
+}
+
 }  // namespace
 
 TEST_P(InsertReference, DiscretizedOrganizedScansMatchTheReference) {
@@ -520,14 +555,10 @@ TEST_P(InsertReference, DiscretizedOrganizedScansMatchTheReference) {
   // organizedScan). Several scans into one grid, more than it takes to clamp the log-odds at
   // both ends, so that pass 3's update is checked at the clamps too.
   const Variant var = GetParam();
-  VoxelGridConfig c;
-  c.origin_m = Eigen::Vector3d(-1.0, -0.5, -0.25);
-  c.size_m = Eigen::Vector3d(2.875, 2.125, 1.375);  // 23 x 17 x 11 voxels, binary fractions: exact grid units
-  c.resolution_m = 0.125;
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = (Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitY()))
-                   .toRotationMatrix();
-  T.translation() = Eigen::Vector3d(0.3, -0.2, 0.4);
+  const VoxelGridConfig c = organizedScanGrid();
+  const Eigen::Isometry3d T = organizedScanPose(Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()) *
+                                                    Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitY()),
+                                                Eigen::Vector3d(0.3, -0.2, 0.4));
   for (int overload = 0; overload < 3; ++overload) {
     VoxelGrid g(c);
     ReferenceGrid ref(c, g.dims());
@@ -546,14 +577,9 @@ TEST_P(InsertReference, DiscretizedOrganizedScansMatchTheReference) {
       OrganizedScan os = organizedScan(rng, o, rows, cols, overload > 0, overload == 2 ? &T : nullptr);
       Scan& s = os.world;
       if (overload == 0) std::fill(s.origins.begin(), s.origins.end(), o);  // one origin for all beams
-      ScanInsertOptions opt;
-      opt.threads = var.threads;
-      opt.kernel = var.kernel;
-      opt.mode = InsertMode::Discretized;
-      opt.max_range_m = scan == 3 ? 1.2 : std::numeric_limits<double>::infinity();
-      const ScanInsertResult r = overload == 0   ? g.insertScan(s.cloud, o, opt)
-                                 : overload == 1 ? g.insertScan(s.cloud, s.origins, opt)
-                                                 : g.insertScan(os.sensor_cloud, os.sensor_origins, T, opt);
+      const ScanInsertOptions opt = organizedScanOptions(
+          var, InsertMode::Discretized, scan == 3 ? 1.2 : std::numeric_limits<double>::infinity());
+      const ScanInsertResult r = insertOrganized(g, overload, os, o, T, opt);
       std::size_t invalid = 0;
       const Scan rays = discretizedRays(s, c, g.dims(), invalid);
       ref.insert(rays.points, rays.origins, opt.max_range_m);
@@ -583,14 +609,10 @@ TEST_P(InsertReference, ExactOrganizedScansMatchTheReference) {
   // the box, duplicates, single-voxel beams and bad origins (organizedScan), sizes that leave
   // ragged tiles and groups of 4, one scan cut by max_range, and several scans into one grid.
   const Variant var = GetParam();
-  VoxelGridConfig c;
-  c.origin_m = Eigen::Vector3d(-1.0, -0.5, -0.25);
-  c.size_m = Eigen::Vector3d(2.875, 2.125, 1.375);  // 23 x 17 x 11 voxels, binary fractions: exact grid units
-  c.resolution_m = 0.125;
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = (Eigen::AngleAxisd(-0.4, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(0.15, Eigen::Vector3d::UnitX()))
-                   .toRotationMatrix();
-  T.translation() = Eigen::Vector3d(0.25, -0.15, 0.3);
+  const VoxelGridConfig c = organizedScanGrid();
+  const Eigen::Isometry3d T = organizedScanPose(Eigen::AngleAxisd(-0.4, Eigen::Vector3d::UnitZ()) *
+                                                    Eigen::AngleAxisd(0.15, Eigen::Vector3d::UnitX()),
+                                                Eigen::Vector3d(0.25, -0.15, 0.3));
   const bool tiles = var.threads == 1 && var.kernel != VoxelWalkKernel::Scalar;
   for (int overload = 0; overload < 3; ++overload) {
     VoxelGrid g(c);
@@ -604,14 +626,9 @@ TEST_P(InsertReference, ExactOrganizedScansMatchTheReference) {
       OrganizedScan os = organizedScan(rng, o, rows, cols, overload > 0, overload == 2 ? &T : nullptr);
       Scan& s = os.world;
       if (overload == 0) std::fill(s.origins.begin(), s.origins.end(), o);
-      ScanInsertOptions opt;
-      opt.threads = var.threads;
-      opt.kernel = var.kernel;
-      opt.mode = InsertMode::Exact;
-      opt.max_range_m = scan == 2 ? 1.1 : std::numeric_limits<double>::infinity();
-      const ScanInsertResult r = overload == 0   ? g.insertScan(s.cloud, o, opt)
-                                 : overload == 1 ? g.insertScan(s.cloud, s.origins, opt)
-                                                 : g.insertScan(os.sensor_cloud, os.sensor_origins, T, opt);
+      const ScanInsertOptions opt =
+          organizedScanOptions(var, InsertMode::Exact, scan == 2 ? 1.1 : std::numeric_limits<double>::infinity());
+      const ScanInsertResult r = insertOrganized(g, overload, os, o, T, opt);
       ref.insert(s.points, s.origins, opt.max_range_m);
       expectSameCounts(r, ref.last);
       EXPECT_EQ(r.rays, s.points.size() - r.skipped_invalid);
