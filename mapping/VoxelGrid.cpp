@@ -1116,9 +1116,16 @@ struct BeamGrid {
   int m[3];
 };
 
+/// R p + t, each row as ((r0 x + r1 y) + r2 z) + t: insertScan with T_world_sensor and the lanes
+/// of the tiles (rigidLanes) both compute it so, to the same doubles. (Eigen's `R * p + t`
+/// associates its third row differently in an SSE2 build.)
+__attribute__((always_inline)) inline void rigidPoint(const BeamSource& s, double x, double y, double z,
+                                                      Eigen::Vector3d& out) {
+  for (int i = 0; i < 3; ++i) out[i] = ((s.R[3 * i] * x + s.R[3 * i + 1] * y) + s.R[3 * i + 2] * z) + s.t[i];
+}
+
 #ifdef RANGENAV_VOXEL_AVX2
-/// R p + t per lane in the order Eigen evaluates `R * p + t` for a 3 x 3 matrix: each row
-/// ((r0 x + r1 y) + r2 z), then + t.
+/// R p + t per lane, as rigidPoint computes it.
 __attribute__((target("avx2"), always_inline)) inline void rigidLanes(const BeamSource& s, __m256d v[3]) {
   __m256d w[3];
   for (int i = 0; i < 3; ++i) {
@@ -2197,25 +2204,25 @@ ScanInsertResult VoxelGrid::insertScan(const OrganizedCloud& cloud, const std::v
     throw InputError("VoxelGrid::insertScan: T_world_sensor is not finite");
   const Eigen::Matrix3d R = T_world_sensor.linear();
   const Eigen::Vector3d t = T_world_sensor.translation();
-  auto point_at = [&](std::size_t b, Eigen::Vector3d& p) {
-    const CloudPoint& c = cloud.points[b];
-    if (!isFinite(c)) return false;
-    p = R * Eigen::Vector3d(c.x, c.y, c.z) + t;
-    return true;
-  };
   BeamSource src;
-  src.pts = origins.empty() ? nullptr : cloud.points.data();
-  src.origins = origins.empty() ? nullptr : origins.front().data();
-  src.transform = true;
   for (int i = 0; i < 3; ++i) {
     src.t[i] = t[i];
     for (int j = 0; j < 3; ++j) src.R[3 * i + j] = R(i, j);
   }
+  auto point_at = [&](std::size_t b, Eigen::Vector3d& p) {
+    const CloudPoint& c = cloud.points[b];
+    if (!isFinite(c)) return false;
+    rigidPoint(src, c.x, c.y, c.z, p);
+    return true;
+  };
+  src.pts = origins.empty() ? nullptr : cloud.points.data();
+  src.origins = origins.empty() ? nullptr : origins.front().data();
+  src.transform = true;
   return insertImpl(
       cloud.size(), cloud.rows, cloud.cols, point_at,
       [&](std::size_t b, Eigen::Vector3d& o) {
         if (!finite3(origins[b].data())) return false;
-        o = R * origins[b] + t;
+        rigidPoint(src, origins[b].x(), origins[b].y(), origins[b].z(), o);
         return true;
       },
       [&](bool, const GroupGrid& g, GroupList& out) {

@@ -615,7 +615,7 @@ TEST_P(InsertReference, ExactOrganizedScansMatchTheReference) {
                                                 Eigen::Vector3d(0.25, -0.15, 0.3));
   const bool tiles = var.threads == 1 && var.kernel != VoxelWalkKernel::Scalar;
   for (int overload = 0; overload < 3; ++overload) {
-    VoxelGrid g(c);
+    VoxelGrid g(c), walked(c);  // walked: the chunk pass (two threads) walks every beam
     ReferenceGrid ref(c, g.dims());
     std::mt19937 rng(2718 + overload);
     for (int scan = 0; scan < 5; ++scan) {
@@ -629,10 +629,21 @@ TEST_P(InsertReference, ExactOrganizedScansMatchTheReference) {
       const ScanInsertOptions opt =
           organizedScanOptions(var, InsertMode::Exact, scan == 2 ? 1.1 : std::numeric_limits<double>::infinity());
       const ScanInsertResult r = insertOrganized(g, overload, os, o, T, opt);
+      ScanInsertOptions two = opt;
+      two.threads = 2;
+      const ScanInsertResult rw = insertOrganized(walked, overload, os, o, T, two);
+      expectSameCounts(r, rw);  // the tiles' lanes read the beams as the chunk pass does
       ref.insert(s.points, s.origins, opt.max_range_m);
       expectSameCounts(r, ref.last);
       EXPECT_EQ(r.rays, s.points.size() - r.skipped_invalid);
       expectSameGrid(g, ref);
+      std::size_t differ = 0;
+      for (std::size_t v = 0; v < g.voxelCount(); ++v) {
+        const Eigen::Vector3i x(static_cast<int>(v % g.dims().x()), static_cast<int>(v / g.dims().x() % g.dims().y()),
+                                static_cast<int>(v / (g.dims().x() * g.dims().y())));
+        differ += g.logOdds(x) != walked.logOdds(x);
+      }
+      EXPECT_EQ(differ, 0u);
       if (tiles && scan < 4) {
         EXPECT_GT(r.covered, r.rays / 2);  // the tiles did skip beams
       } else if (!tiles) {
