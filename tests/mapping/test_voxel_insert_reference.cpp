@@ -703,6 +703,68 @@ TEST_P(InsertReference, ExactTilesOnAVoxelLatticeMatchTheBeamWalks) {
   EXPECT_EQ(differ, 0u);
 }
 
+TEST(ExactTiles, MatchTheChunkPassOnHostileScans) {
+  // Seeded organized scans of what a hostile file could hold: huge and tiny coordinates, NaN
+  // and infinite ones, points on voxel faces and corners, origins outside the box and on its
+  // faces, zero-length beams, scans down to 4 x 4. The tiles (one thread) must give the map and
+  // the counts of the chunk pass (two threads), which walks every beam.
+  if (!voxelWalkKernelSupported(VoxelWalkKernel::Avx2)) GTEST_SKIP() << "no AVX2 walk on this CPU";
+  std::mt19937 rng(4242);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  std::size_t covered = 0;
+  for (int round = 0; round < 40; ++round) {
+    SCOPED_TRACE("round " + std::to_string(round));
+    VoxelGridConfig c;
+    c.resolution_m = round % 3 == 0 ? 0.125 : 0.1;
+    c.origin_m = Eigen::Vector3d(-1.0, -1.0, -0.5);
+    c.size_m = Eigen::Vector3d(2.0 + u(rng), 2.0, 1.0 + u(rng));
+    OrganizedCloud cloud;
+    cloud.rows = 4 + static_cast<int>(u(rng) * 60);
+    cloud.cols = 4 + static_cast<int>(u(rng) * 60);
+    const Eigen::Vector3d o = round % 5 == 0   ? Eigen::Vector3d(0.0, 0.0, 0.0)  // a voxel corner
+                              : round % 5 == 1 ? Eigen::Vector3d(-1.0, 0.3, 0.1)  // on the box's face
+                              : round % 5 == 2 ? Eigen::Vector3d(-3.0, 0.2, 0.1)  // outside the box
+                                               : Eigen::Vector3d(0.1 * u(rng), 0.1 * u(rng), 0.05 * u(rng));
+    for (int r = 0; r < cloud.rows; ++r)
+      for (int q = 0; q < cloud.cols; ++q) {
+        const double az = -0.9 + 1.8 * q / cloud.cols, el = -0.4 + 0.8 * r / cloud.rows;
+        Eigen::Vector3d p = o + (0.3 + 1.5 * u(rng) * (u(rng) < 0.2 ? 3.0 : 1.0)) *
+                                    Eigen::Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+        const double pick = u(rng);
+        if (pick < 0.03) p = Eigen::Vector3d(1e20, -1e20, 1e20);
+        else if (pick < 0.05) p = Eigen::Vector3d(1e-300, 1e-300, 1e-300);
+        else if (pick < 0.07) p.x() = nan;
+        else if (pick < 0.08) p.z() = -inf;
+        else if (pick < 0.10) p = o;  // a beam of length 0
+        else if (pick < 0.14) p = (p / c.resolution_m).array().round().matrix() * c.resolution_m;  // on a corner
+        else if (pick < 0.16) p.y() = std::floor(p.y() / c.resolution_m) * c.resolution_m;  // on a face
+        cloud.points.push_back(CloudPoint{static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()), 0.0f});
+      }
+    VoxelGrid a(c), b(c);
+    ScanInsertOptions one, two;
+    one.kernel = two.kernel = VoxelWalkKernel::Avx2;
+    two.threads = 2;
+    if (round % 4 == 3) one.max_range_m = two.max_range_m = 1.0;
+    for (int scan = 0; scan < 2; ++scan) {
+      const ScanInsertResult ra = a.insertScan(cloud, o, one), rb = b.insertScan(cloud, o, two);
+      EXPECT_EQ(ra.skipped_invalid, rb.skipped_invalid);
+      EXPECT_EQ(ra.truncated, rb.truncated);
+      EXPECT_EQ(ra.outside_box, rb.outside_box);
+      EXPECT_EQ(ra.hits, rb.hits);
+      EXPECT_EQ(ra.voxels_hit, rb.voxels_hit);
+      EXPECT_EQ(ra.voxels_missed, rb.voxels_missed);
+      covered += ra.covered;
+    }
+    std::size_t differ = 0;
+    for (int k = 0; k < a.dims().z(); ++k)
+      for (int j = 0; j < a.dims().y(); ++j)
+        for (int i = 0; i < a.dims().x(); ++i) differ += a.logOdds({i, j, k}) != b.logOdds({i, j, k});
+    EXPECT_EQ(differ, 0u);
+  }
+  EXPECT_GT(covered, 10000u) << covered;  // the tiles did skip beams
+}
+
 TEST_P(InsertReference, RepeatedScansClampLikeTheReference) {
   // Exact mode, the same random scan 8 times: log-odds reach both clamps (pass 3's update at
   // the clamps, in lanes and one by one).
