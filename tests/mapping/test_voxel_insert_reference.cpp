@@ -217,13 +217,32 @@ void expectSameGrid(const VoxelGrid& g, const ReferenceGrid& ref) {
 
 /// The counts of what the rays did (not of the beams given: a discretized insertion's reference
 /// is fed its rays, one per endpoint voxel).
-void expectSameRayCounts(const ScanInsertResult& a, const ScanInsertResult& b) {
+/// visits = false: voxels_traversed left out (the tiles count a covered beam's visits as 1 + the
+/// faces it crosses).
+void expectSameRayCounts(const ScanInsertResult& a, const ScanInsertResult& b, bool visits = true) {
   EXPECT_EQ(a.truncated, b.truncated);
   EXPECT_EQ(a.outside_box, b.outside_box);
   EXPECT_EQ(a.hits, b.hits);
-  EXPECT_EQ(a.voxels_traversed, b.voxels_traversed);
+  if (visits) {
+    EXPECT_EQ(a.voxels_traversed, b.voxels_traversed);
+  }
   EXPECT_EQ(a.voxels_hit, b.voxels_hit);
   EXPECT_EQ(a.voxels_missed, b.voxels_missed);
+}
+
+/// What two insertions of the same scan must share whichever path ran (voxels_traversed aside).
+void expectSameOutcome(const ScanInsertResult& a, const ScanInsertResult& b) {
+  EXPECT_EQ(a.skipped_invalid, b.skipped_invalid);
+  expectSameRayCounts(a, b, false);
+}
+
+/// The voxels whose log-odds differ between two grids of one configuration.
+std::size_t logOddsDiffer(const VoxelGrid& a, const VoxelGrid& b) {
+  std::size_t differ = 0;
+  for (int k = 0; k < a.dims().z(); ++k)
+    for (int j = 0; j < a.dims().y(); ++j)
+      for (int i = 0; i < a.dims().x(); ++i) differ += a.logOdds({i, j, k}) != b.logOdds({i, j, k});
+  return differ;
 }
 
 void expectSameCounts(const ScanInsertResult& a, const ScanInsertResult& b) {
@@ -637,13 +656,7 @@ TEST_P(InsertReference, ExactOrganizedScansMatchTheReference) {
       expectSameCounts(r, ref.last);
       EXPECT_EQ(r.rays, s.points.size() - r.skipped_invalid);
       expectSameGrid(g, ref);
-      std::size_t differ = 0;
-      for (std::size_t v = 0; v < g.voxelCount(); ++v) {
-        const Eigen::Vector3i x(static_cast<int>(v % g.dims().x()), static_cast<int>(v / g.dims().x() % g.dims().y()),
-                                static_cast<int>(v / (g.dims().x() * g.dims().y())));
-        differ += g.logOdds(x) != walked.logOdds(x);
-      }
-      EXPECT_EQ(differ, 0u);
+      EXPECT_EQ(logOddsDiffer(g, walked), 0u);
       if (tiles && scan < 4) {
         EXPECT_GT(r.covered, r.rays / 2);  // the tiles did skip beams
       } else if (!tiles) {
@@ -689,18 +702,12 @@ TEST_P(InsertReference, ExactTilesOnAVoxelLatticeMatchTheBeamWalks) {
   one.threads = 1, two.threads = 2;
   for (int scan = 0; scan < 2; ++scan) {
     const ScanInsertResult ra = a.insertScan(cloud, o, one), rb = b.insertScan(cloud, o, two);
-    EXPECT_EQ(ra.voxels_hit, rb.voxels_hit);
-    EXPECT_EQ(ra.voxels_missed, rb.voxels_missed);
-    EXPECT_EQ(ra.hits, rb.hits);
+    expectSameOutcome(ra, rb);
     if (var.kernel != VoxelWalkKernel::Scalar) {
       EXPECT_GT(ra.covered, cloud.size() / 4);
     }
   }
-  std::size_t differ = 0;
-  for (int k = 0; k < a.dims().z(); ++k)
-    for (int j = 0; j < a.dims().y(); ++j)
-      for (int i = 0; i < a.dims().x(); ++i) differ += a.logOdds({i, j, k}) != b.logOdds({i, j, k});
-  EXPECT_EQ(differ, 0u);
+  EXPECT_EQ(logOddsDiffer(a, b), 0u);
 }
 
 TEST(ExactTiles, MatchTheChunkPassOnHostileScans) {
@@ -748,19 +755,10 @@ TEST(ExactTiles, MatchTheChunkPassOnHostileScans) {
     if (round % 4 == 3) one.max_range_m = two.max_range_m = 1.0;
     for (int scan = 0; scan < 2; ++scan) {
       const ScanInsertResult ra = a.insertScan(cloud, o, one), rb = b.insertScan(cloud, o, two);
-      EXPECT_EQ(ra.skipped_invalid, rb.skipped_invalid);
-      EXPECT_EQ(ra.truncated, rb.truncated);
-      EXPECT_EQ(ra.outside_box, rb.outside_box);
-      EXPECT_EQ(ra.hits, rb.hits);
-      EXPECT_EQ(ra.voxels_hit, rb.voxels_hit);
-      EXPECT_EQ(ra.voxels_missed, rb.voxels_missed);
+      expectSameOutcome(ra, rb);
       covered += ra.covered;
     }
-    std::size_t differ = 0;
-    for (int k = 0; k < a.dims().z(); ++k)
-      for (int j = 0; j < a.dims().y(); ++j)
-        for (int i = 0; i < a.dims().x(); ++i) differ += a.logOdds({i, j, k}) != b.logOdds({i, j, k});
-    EXPECT_EQ(differ, 0u);
+    EXPECT_EQ(logOddsDiffer(a, b), 0u);
   }
   EXPECT_GT(covered, 10000u) << covered;  // the tiles did skip beams
 }
