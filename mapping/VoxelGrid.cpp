@@ -1813,9 +1813,9 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
   } else if (tiled) {
     // a function of its own, so that the other paths of insertImpl keep their inlining
     [&]() __attribute__((noinline)) {
-    // Exact mode on an organized scan (tileCover). The scan is taken 8 rows at a time: the rows
-    // of tiles r + 1 are read (hits marked, seed beams and beams leaving the box walked) before
-    // the tiles of rows r are covered, so that the marks near those tiles are there.
+    // Exact mode on an organized scan (tileCover): the seed beams are walked, then tile by tile
+    // the beams are read (hits marked, beams leaving the box walked), covered, and the beams not
+    // covered walked, so that the next tile finds their marks.
     stats.assign(1, ChunkStats{});
     ChunkStats& st = stats[0];
     st.hit_voxels.reserve(n);
@@ -1840,7 +1840,6 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
     int lx = std::numeric_limits<int>::max(), ly = lx, lz = lx, hx = -1, hy = -1, hz = -1;
     std::size_t skipped = 0, truncated = 0;
     std::int64_t covered_visits = 0;
-    // Reads the 8 rows of band r0 / 8.
     // The seed spacing: the largest of 16, 8, 4 beams at which neighbouring seeds lie at most
     // kSeedGap apart at their points, for the median of a sample of neighbouring beam pairs (the
     // gap is the angle between the two beams times the length). Only the speed depends on it.
@@ -1891,7 +1890,6 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
       ++covered_beams;  // until tileCover lists it to be walked
       covered_visits += coveredVisits(g, k);
     };
-    // Reads the rows of the band from row r0.
     // Reads the beams of the tile at row r0, column c0 into out (kTile rows of kTile / 4 groups).
     auto readTile = [&](int r0, int c0, TileBeam4* out) {
       Eigen::Vector3d q0, q1;
