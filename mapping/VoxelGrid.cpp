@@ -1080,6 +1080,11 @@ void forChunks(std::size_t chunks, std::size_t threads, tbb::task_arena* arena, 
 // whose voxels all carry a mark already, and marks only rise during a scan. The visit count of
 // a skipped beam is 1 + the faces it crosses (ScanInsertResult::covered).
 
+#ifdef RANGENAV_VOXEL_AVX2
+constexpr bool kTilesBuilt = true;  ///< the tiles read and bound beams in AVX2 lanes only
+#else
+constexpr bool kTilesBuilt = false;
+#endif
 constexpr int kTile = 32;           ///< beams per tile side
 constexpr double kSeedGap = 1.0;    ///< [voxels] the typical gap between neighbouring seeds at their points, at most
 constexpr double kTileStep = 2.0;   ///< [voxels] a node's piece of its centre line
@@ -1396,25 +1401,9 @@ inline void tileBounds(TileCtx& c) {
       nd.count = 0;
       nd.len_max = 0.0;
       const int y1 = std::min(4 * ny + 4, c.h), x0 = 4 * nx, nk = std::min(4, c.w - x0);
-#ifdef RANGENAV_VOXEL_AVX2
+#ifdef RANGENAV_VOXEL_AVX2  // the tiles run only with a lane kernel (kTilesBuilt)
       if (nk > 0 && y1 > 4 * ny)
         nd.count = nodeSums4(&c.group(4 * ny, x0), c.stride, y1 - 4 * ny, nk, s0, s1, lo0, hi0, lo1, hi1, nd.len_max);
-#else
-      for (int y = 4 * ny; y < y1; ++y) {
-        if (nk <= 0) break;
-        const TileBeam4& g = c.group(y, x0);
-        for (int k = 0; k < nk; ++k) {
-          if (!g.present[k]) continue;
-          ++nd.count;
-          for (int a = 0; a < 3; ++a) {
-            const double q = g.q0[a][k], u = g.u[a][k];
-            s0[a] += q, s1[a] += u;
-            lo0[a] = std::min(lo0[a], q), hi0[a] = std::max(hi0[a], q);
-            lo1[a] = std::min(lo1[a], u), hi1[a] = std::max(hi1[a], u);
-          }
-          nd.len_max = std::max(nd.len_max, g.len[k]);
-        }
-      }
 #endif
       if (nd.count == 0) continue;
       const double inv = 1.0 / nd.count;
@@ -1687,6 +1676,9 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
   // hv: the voxel holding its point inside the box, hv[0] = -1 for none (no hit).
   const int mx = dims_.x() - 1, my = dims_.y() - 1, mz = dims_.z() - 1;
   const std::size_t sx = static_cast<std::size_t>(dims_.x()), sxy = sx * static_cast<std::size_t>(dims_.y());
+  auto voxelIndex = [&](const int* v) {
+    return static_cast<std::size_t>(v[0]) + sx * static_cast<std::size_t>(v[1]) + sxy * static_cast<std::size_t>(v[2]);
+  };
   auto segment = [&](std::size_t b, Eigen::Vector3d& q0, Eigen::Vector3d& q1, int* hv) -> int {
     Eigen::Vector3d p, o;
     if (!point_at(b, p) || !origin_at(b, o)) return 0;
@@ -1709,8 +1701,8 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
   // Exact mode on an organized scan, one thread: coherent tiles (tileCover) skip the beams whose
   // voxels are all marked already.
   std::size_t covered_beams = 0;  // tiles: beams not walked
-  const bool tiled = opts.mode == InsertMode::Exact && opts.threads == 1 && kernel != VoxelWalkKernel::Scalar &&
-                     rows >= 4 && cols >= 4 &&
+  const bool tiled = kTilesBuilt && opts.mode == InsertMode::Exact && opts.threads == 1 &&
+                     kernel != VoxelWalkKernel::Scalar && rows >= 4 && cols >= 4 &&
                      static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols) == n;
 
   // Pass 1: free space. Every walk raises the marks of the voxels it passes to 1; the voxels
@@ -1871,8 +1863,7 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
     // leaving the box is walked as always (seeds were walked already) and left out of the tiles.
     auto take = [&](TileBeam4& g, int k, std::size_t row, std::size_t col, bool in, const int* hv) {
       if (hv[0] >= 0) {
-        const std::size_t i = static_cast<std::size_t>(hv[0]) + sx * static_cast<std::size_t>(hv[1]) +
-                              sxy * static_cast<std::size_t>(hv[2]);
+        const std::size_t i = voxelIndex(hv);
         st.hit_voxels.push_back(i);
         marks[i] = 2;  // the walks store 1 over some; pass 2 sets them back
         lx = std::min(lx, hv[0]), ly = std::min(ly, hv[1]), lz = std::min(lz, hv[2]);
@@ -2006,8 +1997,7 @@ ScanInsertResult VoxelGrid::insertImpl(std::size_t n, int rows, int cols, PointA
       if (hv[0] >= 0) {
         lx = std::min(lx, hv[0]), ly = std::min(ly, hv[1]), lz = std::min(lz, hv[2]);
         hx = std::max(hx, hv[0]), hy = std::max(hy, hv[1]), hz = std::max(hz, hv[2]);
-        st.hit_voxels.push_back(static_cast<std::size_t>(hv[0]) + sx * static_cast<std::size_t>(hv[1]) +
-                                sxy * static_cast<std::size_t>(hv[2]));
+        st.hit_voxels.push_back(voxelIndex(hv));
       }
       if (s == 2) ++st.truncated;
       sc.segs.push(q0, q1);
@@ -2203,6 +2193,9 @@ ScanInsertResult VoxelGrid::insertScan(const OrganizedCloud& cloud, const std::v
   const Eigen::Matrix3d R = T_world_sensor.linear();
   const Eigen::Vector3d t = T_world_sensor.translation();
   BeamSource src;
+  src.pts = origins.empty() ? nullptr : cloud.points.data();
+  src.origins = origins.empty() ? nullptr : origins.front().data();
+  src.transform = true;
   for (int i = 0; i < 3; ++i) {
     src.t[i] = t[i];
     for (int j = 0; j < 3; ++j) src.R[3 * i + j] = R(i, j);
@@ -2213,9 +2206,6 @@ ScanInsertResult VoxelGrid::insertScan(const OrganizedCloud& cloud, const std::v
     rigidPoint(src, c.x, c.y, c.z, p);
     return true;
   };
-  src.pts = origins.empty() ? nullptr : cloud.points.data();
-  src.origins = origins.empty() ? nullptr : origins.front().data();
-  src.transform = true;
   return insertImpl(
       cloud.size(), cloud.rows, cloud.cols, point_at,
       [&](std::size_t b, Eigen::Vector3d& o) {
